@@ -1,0 +1,51 @@
+// The BSDF interface every material implements and every integrator uses.
+//
+// Directions are in the local shading frame (z = shading normal), both pointing away from the
+// surface. eval() returns f * |cos(wi)|; sample() returns the weight f * |cos(wi)| / pdf.
+#pragma once
+#include <memory>
+#include <optional>
+#include "fiiray/vec.h"
+
+namespace fiiray {
+
+// Radiance: camera paths (wo toward the camera). Importance: light paths (wo toward the light),
+// which differ for refraction (radiance scales by eta^2) and for shading normals.
+enum class TransportMode { Radiance, Importance };
+
+struct BSDFContext {
+    TransportMode mode = TransportMode::Radiance;
+    Vec2 uv;  // for textured parameters
+};
+
+struct BSDFSample {
+    Vec3 wi;
+    Spectrum weight;  // f * |cos| / pdf; for delta lobes the lobe's reflectance or transmittance
+    float pdf = 0;    // solid-angle density; for delta lobes the discrete probability of the lobe
+    bool delta = false;
+};
+
+inline float cos_theta(const Vec3& w) { return w.z; }
+inline float abs_cos_theta(const Vec3& w) { return std::fabs(w.z); }
+inline bool same_hemisphere(const Vec3& a, const Vec3& b) { return a.z * b.z > 0; }
+
+class BSDF {
+public:
+    virtual ~BSDF() = default;
+    virtual Spectrum eval(const BSDFContext& ctx, const Vec3& wo, const Vec3& wi) const = 0;
+    virtual float pdf(const BSDFContext& ctx, const Vec3& wo, const Vec3& wi) const = 0;
+    // uc picks among lobes, u picks the direction within one.
+    virtual std::optional<BSDFSample> sample(const BSDFContext& ctx, const Vec3& wo, float uc,
+                                             Vec2 u) const = 0;
+    // True when every lobe is a Dirac delta: eval() and pdf() are then always zero, and light
+    // sampling is pointless at this vertex.
+    virtual bool is_delta() const { return false; }
+    // True when some lobe is a Dirac delta (MIS must treat sampled delta directions specially).
+    virtual bool has_delta() const { return is_delta(); }
+    // Directional-hemispherical reflectance estimate used for Russian roulette and albedo tests.
+    virtual Spectrum albedo_hint() const = 0;
+};
+
+using BSDFPtr = std::shared_ptr<const BSDF>;
+
+}  // namespace fiiray

@@ -1,0 +1,44 @@
+// Cameras map a film position and a lens sample to a primary ray.
+#pragma once
+#include <memory>
+#include <string>
+#include "fiiray/params.h"
+#include "fiiray/ray.h"
+
+namespace fiiray {
+
+// What the scene says about the camera; the camera itself is made for a resolution.
+struct CameraDesc {
+    std::string type = "pinhole";
+    Vec3 pos{0, 0, 0}, look_at{0, 0, -1}, up{0, 1, 0};
+    float fov_degrees = 45;     // vertical
+    float focus_distance = -1;  // < 0: distance from pos to look_at
+    float fstop = 2.8f;
+    float focal_length = 0.05f;  // scene units
+    float scale = 1;             // orthographic half-height
+};
+
+// Validates and reads camera parameters (names as in the scene file).
+CameraDesc make_camera_desc(const std::string& type, const ParamMap& params);
+
+struct CameraBasis {
+    Vec3 pos, forward, right, up;  // right-handed, unit length
+    float aspect;                  // width / height
+    CameraBasis(const CameraDesc& d, int width, int height);
+    // ndc in [0,1]^2 with (0,0) the top-left corner of the image; returns the image-plane offset.
+    Vec2 screen(Vec2 ndc) const { return {(2 * ndc.x - 1) * aspect, 1 - 2 * ndc.y}; }
+};
+
+class Camera {
+public:
+    virtual ~Camera() = default;
+    virtual Ray generate_ray(Vec2 ndc, Vec2 lens) const = 0;
+    virtual bool uses_lens() const { return false; }
+};
+
+std::unique_ptr<Camera> make_pinhole_camera(const CameraDesc& d, int width, int height);
+std::unique_ptr<Camera> make_thin_lens_camera(const CameraDesc& d, int width, int height);
+std::unique_ptr<Camera> make_orthographic_camera(const CameraDesc& d, int width, int height);
+std::unique_ptr<Camera> make_camera(const CameraDesc& d, int width, int height);
+
+}  // namespace fiiray

@@ -1,0 +1,33 @@
+// Pixel reconstruction filters, applied by filter importance sampling: each sample's offset from
+// its pixel centre is drawn in proportion to |filter|, and the sample counts only toward its own
+// pixel with weight sign(filter). Tiles are therefore independent and need no overlap.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+#include "fiiray/vec.h"
+
+namespace fiiray {
+
+class Filter {
+public:
+    // radius <= 0 selects the filter's usual radius.
+    Filter(const std::string& type, float radius);
+    struct Sample {
+        Vec2 offset;   // from the pixel centre, in pixels
+        float weight;  // +1 or -1
+    };
+    Sample sample(Vec2 u) const;
+    float radius() const { return radius_; }
+    // The separable 1D profile, for tests.
+    float eval_1d(float x) const;
+
+private:
+    float sample_1d(float u, float& sign) const;
+    std::string type_;
+    float radius_;
+    std::vector<float> cdf_;   // of |f| over [-radius, radius], tabulated
+    std::vector<float> sign_;  // sign of f in each cell
+};
+
+}  // namespace fiiray

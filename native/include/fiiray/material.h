@@ -1,0 +1,22 @@
+// A material: the BSDF of a surface and, for emitters, the radiance it emits.
+#pragma once
+#include <string>
+#include <vector>
+#include "fiiray/bsdf.h"
+#include "fiiray/params.h"
+
+namespace fiiray {
+
+struct Material {
+    std::string type;
+    BSDFPtr bsdf;
+    Spectrum emission;  // radiance leaving the front side (both sides when two_sided)
+    bool two_sided = false;
+    bool is_emitter() const { return !is_black(emission); }
+};
+
+// Builds a material of a named type ("diffuse", "orenNayar", "perfectSpecular", "glass",
+// "specular", "phong", "emitter", "mix", "fresnelMix"). Mixtures refer to earlier materials by index.
+Material make_material(const std::string& type, const ParamMap& params, const std::vector<Material>& earlier);
+
+}  // namespace fiiray

@@ -1,0 +1,54 @@
+// A triangle mesh with its own bottom-level BVH. Stored once however many instances use it.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+#include "fiiray/bvh.h"
+#include "fiiray/vec.h"
+
+namespace fiiray {
+
+// Four triangles in structure-of-arrays form, the unit the SIMD intersector tests at once.
+struct alignas(16) TrianglePacket {
+    float v0[3][4], v1[3][4], v2[3][4];
+    uint32_t prim[4];  // triangle index in the mesh; lanes past the leaf's count repeat lane 0
+};
+
+class Mesh {
+public:
+    // indices: 3 per triangle. normals and uvs are empty or one per vertex.
+    // Degenerate triangles (zero area or repeated indices) are dropped; dropped_triangles() tells.
+    Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
+         std::vector<Vec2> uvs, int threads);
+
+    size_t triangle_count() const { return indices_.size() / 3; }
+    size_t vertex_count() const { return positions_.size(); }
+    size_t dropped_triangles() const { return dropped_; }
+    bool has_normals() const { return !normals_.empty(); }
+    bool has_uvs() const { return !uvs_.empty(); }
+    const Bounds3& bounds() const { return bvh_.bounds; }
+    const Bvh4& bvh() const { return bvh_; }
+    const std::vector<TrianglePacket>& packets() const { return packets_; }
+    size_t memory_bytes() const;
+
+    void triangle(uint32_t prim, Vec3& a, Vec3& b, Vec3& c) const {
+        a = positions_[indices_[3 * prim]];
+        b = positions_[indices_[3 * prim + 1]];
+        c = positions_[indices_[3 * prim + 2]];
+    }
+    float triangle_area(uint32_t prim) const;
+    // Interpolated shading normal and uv at barycentrics (b1, b2) of vertices 1 and 2.
+    Vec3 shading_normal(uint32_t prim, float b1, float b2) const;
+    Vec2 uv(uint32_t prim, float b1, float b2) const;
+
+private:
+    std::vector<Vec3> positions_;
+    std::vector<uint32_t> indices_;
+    std::vector<Vec3> normals_;
+    std::vector<Vec2> uvs_;
+    Bvh4 bvh_;  // leaf children index packets_
+    std::vector<TrianglePacket> packets_;
+    size_t dropped_ = 0;
+};
+
+}  // namespace fiiray

@@ -1,0 +1,48 @@
+// Renders one chunk of a frame: a pixel rectangle times a range of sample indices, into sums
+// that any number of chunks add up to the whole frame.
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+#include "fiiray/scene.h"
+
+namespace fiiray {
+
+struct RenderSettings {
+    int width = 512, height = 512;
+    int max_depth = 8;
+    std::string integrator = "path";
+    std::string filter = "gaussian";
+    float filter_radius = 0;  // 0: the filter's usual radius
+};
+
+struct PixelRect {
+    int x0, y0, x1, y1;  // half-open; y grows downward from the top row
+    int width() const { return x1 - x0; }
+    int height() const { return y1 - y0; }
+};
+
+struct ChunkBuffers {
+    int width = 0, height = 0;
+    std::vector<double> radiance;     // width*height*3: sum of w * L
+    std::vector<double> weight;       // width*height: sum of w
+    std::vector<double> radiance_sq;  // width*height*3: sum of w * L^2
+    uint64_t nonfinite_samples = 0;   // samples discarded because they were NaN or infinite
+};
+
+class RenderCancelled : public std::runtime_error {
+public:
+    RenderCancelled() : std::runtime_error("render cancelled") {}
+};
+
+// Called from the calling thread about every 100 ms with the fraction done; returning false cancels.
+using ProgressFn = std::function<bool(double)>;
+
+ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, PixelRect rect, uint64_t first_sample,
+                          uint64_t sample_count, uint64_t seed, int threads, const std::atomic<bool>* cancel,
+                          const ProgressFn& progress);
+
+}  // namespace fiiray

@@ -1,0 +1,30 @@
+// Collects meshes, materials, instances and the camera, validating each as it arrives, and
+// builds the immutable Scene.
+#pragma once
+#include <memory>
+#include <vector>
+#include "fiiray/scene.h"
+
+namespace fiiray {
+
+class SceneBuilder {
+public:
+    uint32_t add_mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
+                      std::vector<Vec2> uvs, int threads);
+    size_t mesh_dropped(uint32_t mesh) const;
+    uint32_t add_material(const std::string& type, const ParamMap& params);
+    // matrix: 4x4 row-major, acting on column vectors; the last row must be (0, 0, 0, 1).
+    uint32_t add_instance(uint32_t mesh, const double matrix[16], uint32_t material);
+    void set_camera(const std::string& type, const ParamMap& params) { camera_ = make_camera_desc(type, params); }
+    void set_environment(const Spectrum& radiance);
+    std::shared_ptr<const Scene> build(int threads);
+
+private:
+    std::vector<std::shared_ptr<const Mesh>> meshes_;
+    std::vector<Material> materials_;
+    std::vector<Instance> instances_;
+    CameraDesc camera_;
+    Spectrum environment_;
+};
+
+}  // namespace fiiray

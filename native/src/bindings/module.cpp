@@ -1,0 +1,387 @@
+// Python binding of the native core: the only file that knows about Python.
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <thread>
+#include "fiiray/bsdfs.h"
+#include "fiiray/render.h"
+#include "fiiray/scene_builder.h"
+
+namespace py = pybind11;
+using namespace fiiray;
+
+namespace {
+
+using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using IndexArray = py::array_t<uint32_t, py::array::c_style | py::array::forcecast>;
+
+ParamMap to_params(const std::string& owner, const py::dict& d) {
+    ParamMap p(owner);
+    for (auto [key, value] : d) {
+        std::string name = py::str(key);
+        if (py::isinstance<py::bool_>(value)) p.set(name, value.cast<bool>());
+        else if (py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value)) p.set(name, value.cast<double>());
+        else {
+            auto seq = value.cast<std::vector<double>>();
+            if (seq.size() != 3) throw std::invalid_argument(owner + ": parameter '" + name + "' must have 3 components");
+            p.set(name, Vec3(float(seq[0]), float(seq[1]), float(seq[2])));
+        }
+    }
+    return p;
+}
+
+template <typename T, int N>
+std::vector<T> rows(const py::array_t<float, py::array::c_style | py::array::forcecast>& a, const char* what) {
+    if (a.ndim() != 2 || a.shape(1) != N)
+        throw std::invalid_argument(std::string(what) + " must have shape (n, " + std::to_string(N) + ")");
+    std::vector<T> out(a.shape(0));
+    std::memcpy(out.data(), a.data(), out.size() * sizeof(T));
+    return out;
+}
+
+const Vec3* vec3_rows(const FloatArray& a, const char* what, ssize_t n) {
+    if (a.ndim() != 2 || a.shape(1) != 3 || (n >= 0 && a.shape(0) != n))
+        throw std::invalid_argument(std::string(what) + " must have shape (n, 3)");
+    return reinterpret_cast<const Vec3*>(a.data());
+}
+
+// Runs fn(i) for i in [0, n) on `threads` threads (0 = all cores) without the GIL.
+template <typename Fn>
+void parallel_for(ssize_t n, int threads, Fn fn) {
+    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    py::gil_scoped_release release;
+    std::vector<std::thread> pool;
+    ssize_t per = (n + threads - 1) / threads;
+    for (int t = 0; t < threads; ++t) {
+        ssize_t lo = t * per, hi = std::min(n, lo + per);
+        if (lo >= hi) break;
+        pool.emplace_back([=] {
+            for (ssize_t i = lo; i < hi; ++i) fn(i);
+        });
+    }
+    for (auto& th : pool) th.join();
+}
+
+struct CancelToken {
+    std::atomic<bool> flag{false};
+};
+
+py::dict scene_info(const Scene& s) {
+    py::dict d;
+    size_t unique = 0;
+    for (const auto& m : s.meshes()) unique += m->triangle_count();
+    d["triangles"] = s.triangle_count();
+    d["unique_triangles"] = unique;
+    d["meshes"] = s.meshes().size();
+    d["instances"] = s.instances().size();
+    d["lights"] = s.lights().size();
+    d["materials"] = s.materials().size();
+    const Bounds3& b = s.bounds();
+    d["bounds"] = py::make_tuple(py::make_tuple(b.lo.x, b.lo.y, b.lo.z), py::make_tuple(b.hi.x, b.hi.y, b.hi.z));
+    d["memory_bytes"] = s.memory_bytes();
+    const SceneFeatures& f = s.features();
+    py::list features;
+    auto add = [&](bool on, const char* name) {
+        if (on) features.append(name);
+    };
+    add(f.area_lights, "area_lights");
+    add(f.instancing, "instancing");
+    add(f.transforms, "transforms");
+    add(f.vertex_normals, "vertex_normals");
+    add(f.uvs, "uvs");
+    add(f.delta_bsdfs, "delta_bsdfs");
+    add(f.environment, "environment");
+    d["features"] = features;
+    return d;
+}
+
+Ray make_ray(const Vec3& o, const Vec3& d, float tmax) { return {o, d, tmax}; }
+bool ray_is_valid(const Vec3& o, const Vec3& d) { return is_finite(o) && is_finite(d) && length_squared(d) > 0; }
+
+py::tuple intersect(const Scene& s, const FloatArray& origins, const FloatArray& directions, int threads) {
+    const Vec3* o = vec3_rows(origins, "origins", -1);
+    ssize_t n = origins.shape(0);
+    const Vec3* d = vec3_rows(directions, "directions", n);
+    py::array_t<float> t(n);
+    py::array_t<int32_t> prim(n), inst(n);
+    float* tp = t.mutable_data();
+    int32_t* pp = prim.mutable_data();
+    int32_t* ip = inst.mutable_data();
+    parallel_for(n, threads, [&](ssize_t i) {
+        Hit hit;
+        if (ray_is_valid(o[i], d[i]) && s.intersect(make_ray(o[i], d[i], kInf), hit)) {
+            tp[i] = hit.t;
+            pp[i] = static_cast<int32_t>(hit.prim);
+            ip[i] = static_cast<int32_t>(hit.instance);
+        } else {
+            tp[i] = kInf;
+            pp[i] = ip[i] = -1;
+        }
+    });
+    return py::make_tuple(t, prim, inst);
+}
+
+py::array_t<bool> occluded(const Scene& s, const FloatArray& origins, const FloatArray& directions, float tmax, int threads) {
+    const Vec3* o = vec3_rows(origins, "origins", -1);
+    ssize_t n = origins.shape(0);
+    const Vec3* d = vec3_rows(directions, "directions", n);
+    py::array_t<bool> out(n);
+    bool* op = out.mutable_data();
+    parallel_for(n, threads, [&](ssize_t i) { op[i] = ray_is_valid(o[i], d[i]) && s.occluded(make_ray(o[i], d[i], tmax)); });
+    return out;
+}
+
+py::tuple sample_light(const Scene& s, const FloatArray& refs, const FloatArray& u) {
+    if (s.lights().empty()) throw std::invalid_argument("the scene has no lights");
+    const Vec3* r = vec3_rows(refs, "ref", -1);
+    ssize_t n = refs.shape(0);
+    const Vec3* uu = vec3_rows(u, "u", n);
+    py::array_t<float> dirs({n, ssize_t(3)}), dist(n), pdf(n), rad({n, ssize_t(3)});
+    auto dp = dirs.mutable_unchecked<2>();
+    auto rp = rad.mutable_unchecked<2>();
+    for (ssize_t i = 0; i < n; ++i) {
+        LightSample ls = s.lights().sample(uu[i].x, {uu[i].y, uu[i].z});
+        Vec3 dv = ls.p - r[i];
+        float dd = length(dv);
+        Vec3 w = dv / dd;
+        float cos_l = std::fabs(dot(ls.n, w));
+        Spectrum le = LightSampler::emitted(s.lights().light(ls.light), ls.n, -w);
+        for (int c = 0; c < 3; ++c) {
+            dp(i, c) = w[c];
+            rp(i, c) = le[c];
+        }
+        dist.mutable_at(i) = dd;
+        pdf.mutable_at(i) = cos_l > 0 ? ls.pdf_area * dd * dd / cos_l : 0.0f;
+    }
+    return py::make_tuple(dirs, dist, pdf, rad);
+}
+
+py::array_t<float> light_pdf(const Scene& s, const FloatArray& refs, const FloatArray& dirs) {
+    const Vec3* r = vec3_rows(refs, "ref", -1);
+    ssize_t n = refs.shape(0);
+    const Vec3* d = vec3_rows(dirs, "dirs", n);
+    py::array_t<float> out(n);
+    for (ssize_t i = 0; i < n; ++i) {
+        Hit hit;
+        float p = 0;
+        Vec3 w = normalize(d[i]);
+        if (s.intersect({r[i], w, kInf}, hit)) {
+            int light = s.instances()[hit.instance].light;
+            if (light >= 0) {
+                SurfaceInteraction si = s.interaction({r[i], w, kInf}, hit);
+                float cos_l = std::fabs(dot(si.ng, w));
+                if (cos_l > 0) p = s.lights().light(light).pdf_area * hit.t * hit.t / cos_l;
+            }
+        }
+        out.mutable_at(i) = p;
+    }
+    return out;
+}
+
+py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tuple<int, int, int, int> rect,
+                         std::tuple<uint64_t, uint64_t> samples, uint64_t seed, int threads, CancelToken* cancel,
+                         py::object progress) {
+    RenderSettings rs;
+    ParamMap p("render settings");
+    for (auto [key, value] : settings) {
+        std::string name = py::str(key);
+        if (name == "integrator") rs.integrator = value.cast<std::string>();
+        else if (name == "filter") rs.filter = value.cast<std::string>();
+        else if (value.is_none()) continue;
+        else p.set(name, value.cast<double>());
+    }
+    rs.width = static_cast<int>(p.number("width", rs.width, 1, 65536));
+    rs.height = static_cast<int>(p.number("height", rs.height, 1, 65536));
+    rs.max_depth = static_cast<int>(p.number("max_depth", rs.max_depth, -1, 1e6));
+    rs.filter_radius = static_cast<float>(p.number("filter_radius", 0, 0, 16));
+    p.reject_unknown();
+    auto [x0, y0, x1, y1] = rect;
+    auto [first, count] = samples;
+
+    std::optional<py::error_already_set> callback_error;
+    ProgressFn fn;
+    if (!progress.is_none()) {
+        fn = [&](double fraction) {
+            py::gil_scoped_acquire gil;
+            try {
+                py::object r = progress(fraction);
+                return r.is_none() || r.cast<bool>();
+            } catch (py::error_already_set& e) {
+                callback_error = std::move(e);
+                return false;
+            }
+        };
+    }
+    ChunkBuffers b;
+    try {
+        py::gil_scoped_release release;
+        b = render_chunk(scene, rs, {x0, y0, x1, y1}, first, count, seed, threads, cancel ? &cancel->flag : nullptr, fn);
+    } catch (const RenderCancelled&) {
+        if (callback_error) throw std::move(*callback_error);
+        throw;
+    }
+    auto to_array = [](std::vector<double>& v, std::vector<ssize_t> shape) {
+        auto* heap = new std::vector<double>(std::move(v));
+        py::capsule owner(heap, [](void* p) { delete static_cast<std::vector<double>*>(p); });
+        return py::array_t<double>(shape, heap->data(), owner);
+    };
+    py::dict out;
+    out["radiance"] = to_array(b.radiance, {b.height, b.width, 3});
+    out["weight"] = to_array(b.weight, {b.height, b.width});
+    out["radiance_sq"] = to_array(b.radiance_sq, {b.height, b.width, 3});
+    out["nonfinite_samples"] = b.nonfinite_samples;
+    return out;
+}
+
+BSDFPtr make_bsdf_py(const std::string& type, const py::dict& params) {
+    if (type == "mix" || type == "fresnelMix" || type == "emitter")
+        throw std::invalid_argument("make_bsdf does not build '" + type + "'; build it through a scene");
+    return make_material(type, to_params("material '" + type + "'", params), {}).bsdf;
+}
+
+BSDFContext bsdf_context(const std::string& mode) {
+    if (mode != "radiance" && mode != "importance") throw std::invalid_argument("mode must be 'radiance' or 'importance'");
+    return {mode == "radiance" ? TransportMode::Radiance : TransportMode::Importance, {}};
+}
+
+Vec3 vec3_of(const FloatArray& a) {
+    if (a.size() != 3) throw std::invalid_argument("wo must have 3 components");
+    return {a.data()[0], a.data()[1], a.data()[2]};
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_native, m) {
+    m.doc() = "fiiRay native core";
+    static py::exception<RenderCancelled> cancelled(m, "RenderCancelled", PyExc_RuntimeError);
+    py::register_exception_translator([](std::exception_ptr p) {
+        try {
+            if (p) std::rethrow_exception(p);
+        } catch (const RenderCancelled& e) {
+            py::set_error(cancelled, e.what());
+        } catch (const std::out_of_range& e) {
+            py::set_error(PyExc_ValueError, e.what());
+        }
+    });
+
+    py::class_<CancelToken>(m, "CancelToken")
+        .def(py::init<>())
+        .def("cancel", [](CancelToken& t) { t.flag = true; })
+        .def_property_readonly("cancelled", [](const CancelToken& t) { return t.flag.load(); });
+
+    py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene")
+        .def("info", &scene_info)
+        .def("intersect", &intersect, py::arg("origins"), py::arg("directions"), py::arg("threads") = 0)
+        .def("occluded", &occluded, py::arg("origins"), py::arg("directions"), py::arg("tmax") = kInf,
+             py::arg("threads") = 0)
+        .def("sample_light", &sample_light, py::arg("ref"), py::arg("u"))
+        .def("light_pdf", &light_pdf, py::arg("ref"), py::arg("dirs"));
+
+    py::class_<SceneBuilder>(m, "SceneBuilder")
+        .def(py::init<>())
+        .def(
+            "add_mesh",
+            [](SceneBuilder& b, const FloatArray& positions, const IndexArray& indices, std::optional<FloatArray> normals,
+               std::optional<FloatArray> uvs, int threads) {
+                auto pos = rows<Vec3, 3>(positions, "positions");
+                if (indices.ndim() != 2 || indices.shape(1) != 3)
+                    throw std::invalid_argument("indices must have shape (m, 3)");
+                std::vector<uint32_t> idx(indices.data(), indices.data() + indices.size());
+                std::vector<Vec3> nrm = normals ? rows<Vec3, 3>(*normals, "normals") : std::vector<Vec3>();
+                std::vector<Vec2> uv = uvs ? rows<Vec2, 2>(*uvs, "uvs") : std::vector<Vec2>();
+                py::gil_scoped_release release;
+                return b.add_mesh(std::move(pos), std::move(idx), std::move(nrm), std::move(uv), threads);
+            },
+            py::arg("positions"), py::arg("indices"), py::arg("normals") = py::none(), py::arg("uvs") = py::none(),
+            py::arg("threads") = 0)
+        .def("mesh_dropped", &SceneBuilder::mesh_dropped)
+        .def(
+            "add_material",
+            [](SceneBuilder& b, const std::string& type, const py::dict& params) {
+                return b.add_material(type, to_params("material '" + type + "'", params));
+            },
+            py::arg("type"), py::arg("params") = py::dict())
+        .def(
+            "add_instance",
+            [](SceneBuilder& b, uint32_t mesh, const DoubleArray& transform, uint32_t material) {
+                if (transform.size() != 16) throw std::invalid_argument("transform must be a 4x4 matrix");
+                return b.add_instance(mesh, transform.data(), material);
+            },
+            py::arg("mesh"), py::arg("transform"), py::arg("material"))
+        .def(
+            "set_camera",
+            [](SceneBuilder& b, const std::string& type, const py::dict& params) {
+                b.set_camera(type, to_params("camera", params));
+            },
+            py::arg("type"), py::arg("params") = py::dict())
+        .def("set_environment", [](SceneBuilder& b, std::tuple<float, float, float> c) {
+            b.set_environment({std::get<0>(c), std::get<1>(c), std::get<2>(c)});
+        })
+        .def(
+            "build",
+            [](SceneBuilder& b, int threads) {
+                py::gil_scoped_release release;
+                return std::const_pointer_cast<Scene>(b.build(threads));
+            },
+            py::arg("threads") = 0);
+
+    m.def("render_chunk", &render_chunk_py, py::arg("scene"), py::arg("settings"), py::arg("rect"), py::arg("samples"),
+          py::arg("seed") = 0, py::arg("threads") = 0, py::arg("cancel") = nullptr, py::arg("progress") = py::none());
+
+    py::class_<BSDF, std::shared_ptr<BSDF>>(m, "BSDF")
+        .def("eval",
+             [](const BSDF& f, const FloatArray& wo, const FloatArray& wi, const std::string& mode) {
+                 Vec3 o = vec3_of(wo);
+                 const Vec3* w = vec3_rows(wi, "wi", -1);
+                 ssize_t n = wi.shape(0);
+                 BSDFContext ctx = bsdf_context(mode);
+                 py::array_t<float> out({n, ssize_t(3)});
+                 auto op = out.mutable_unchecked<2>();
+                 for (ssize_t i = 0; i < n; ++i) {
+                     Spectrum v = f.eval(ctx, o, w[i]);
+                     for (int c = 0; c < 3; ++c) op(i, c) = v[c];
+                 }
+                 return out;
+             },
+             py::arg("wo"), py::arg("wi"), py::arg("mode") = "radiance")
+        .def("pdf",
+             [](const BSDF& f, const FloatArray& wo, const FloatArray& wi, const std::string& mode) {
+                 Vec3 o = vec3_of(wo);
+                 const Vec3* w = vec3_rows(wi, "wi", -1);
+                 ssize_t n = wi.shape(0);
+                 BSDFContext ctx = bsdf_context(mode);
+                 py::array_t<float> out(n);
+                 for (ssize_t i = 0; i < n; ++i) out.mutable_at(i) = f.pdf(ctx, o, w[i]);
+                 return out;
+             },
+             py::arg("wo"), py::arg("wi"), py::arg("mode") = "radiance")
+        .def("sample",
+             [](const BSDF& f, const FloatArray& wo, const FloatArray& u, const std::string& mode) {
+                 Vec3 o = vec3_of(wo);
+                 const Vec3* uu = vec3_rows(u, "u", -1);
+                 ssize_t n = u.shape(0);
+                 BSDFContext ctx = bsdf_context(mode);
+                 py::array_t<float> wi({n, ssize_t(3)}), weight({n, ssize_t(3)}), pdf(n);
+                 py::array_t<bool> delta(n), valid(n);
+                 auto wp = wi.mutable_unchecked<2>();
+                 auto gp = weight.mutable_unchecked<2>();
+                 for (ssize_t i = 0; i < n; ++i) {
+                     std::optional<BSDFSample> s = f.sample(ctx, o, uu[i].x, {uu[i].y, uu[i].z});
+                     valid.mutable_at(i) = s.has_value();
+                     BSDFSample v = s.value_or(BSDFSample{});
+                     for (int c = 0; c < 3; ++c) {
+                         wp(i, c) = v.wi[c];
+                         gp(i, c) = v.weight[c];
+                     }
+                     pdf.mutable_at(i) = v.pdf;
+                     delta.mutable_at(i) = v.delta;
+                 }
+                 return py::make_tuple(wi, weight, pdf, delta, valid);
+             },
+             py::arg("wo"), py::arg("u"), py::arg("mode") = "radiance")
+        .def_property_readonly("is_delta", &BSDF::is_delta)
+        .def_property_readonly("has_delta", &BSDF::has_delta);
+    m.def("make_bsdf", &make_bsdf_py, py::arg("type"), py::arg("params") = py::dict());
+}

@@ -1,0 +1,92 @@
+// Energy-bounded Blinn-Phong. The lobe is a normalised half-vector distribution
+// D(h) = (n+1)/(2 pi) cos^n(theta_h) over solid angle, and the BRDF follows Ashikhmin & Shirley
+// (2000): f = D(h) F / (4 (h.wi) max(cos_i, cos_o)). It is reciprocal, and sampling h from D gives
+// the weight F cos_i / max(cos_i, cos_o) <= F, so the lobe never creates energy for any exponent.
+// Plastic adds a diffuse base rho/pi (1 - F(cos_i)) (1 - F(cos_o)) under the Fresnel-weighted lobe.
+#include "fiiray/bsdfs.h"
+#include "fiiray/sampling.h"
+#include "two_sided.h"
+
+namespace fiiray {
+namespace {
+
+class BlinnPhong final : public BSDF {
+public:
+    BlinnPhong(const Spectrum& diffuse, const Spectrum& specular, float exponent, float ior, bool metal)
+        : diffuse_(metal ? Spectrum() : diffuse), specular_(specular), n_(exponent), ior_(ior), metal_(metal) {}
+
+    Spectrum eval(const BSDFContext&, const Vec3& wo_in, const Vec3& wi_in) const override {
+        Vec3 wo = wo_in, wi = wi_in;
+        flip_to_upper(wo, wi);
+        if (wi.z <= 0 || wo.z <= 0) return {};
+        Vec3 h = normalize(wo + wi);
+        float hw = dot(h, wi);
+        Spectrum f = specular_ * (lobe_fresnel(hw) * distribution(h.z) * wi.z /
+                                  (4 * hw * std::max(wi.z, wo.z)));
+        if (!metal_)
+            f += diffuse_ * (kInvPi * (1 - fresnel_dielectric(wi.z, ior_)) *
+                             (1 - fresnel_dielectric(wo.z, ior_)) * wi.z);
+        return f;
+    }
+
+    float pdf(const BSDFContext&, const Vec3& wo_in, const Vec3& wi_in) const override {
+        Vec3 wo = wo_in, wi = wi_in;
+        flip_to_upper(wo, wi);
+        if (wo.z <= 0 || wi.z <= 0) return 0;
+        float ps = lobe_probability(wo.z);
+        Vec3 h = normalize(wo + wi);
+        float p = ps * distribution(h.z) / (4 * dot(wo, h));
+        if (ps < 1) p += (1 - ps) * cosine_hemisphere_pdf(wi.z);
+        return p;
+    }
+
+    std::optional<BSDFSample> sample(const BSDFContext& ctx, const Vec3& wo_in, float uc, Vec2 u) const override {
+        if (wo_in.z == 0) return std::nullopt;
+        bool flipped = wo_in.z < 0;
+        Vec3 wo = {wo_in.x, wo_in.y, std::fabs(wo_in.z)};
+        Vec3 wi;
+        if (uc < lobe_probability(wo.z)) {
+            // cos(theta_h) = u^(1/(n+1)), in double so huge exponents keep their resolution.
+            double cos_h = std::pow(double(u.x), 1.0 / (double(n_) + 1.0));
+            double sin_h = std::sqrt(std::max(0.0, 1.0 - cos_h * cos_h));
+            float phi = 2 * kPi * u.y;
+            Vec3 h(float(sin_h * std::cos(phi)), float(sin_h * std::sin(phi)), float(cos_h));
+            wi = reflect(wo, h);
+        } else {
+            wi = sample_cosine_hemisphere(u);
+        }
+        if (wi.z <= 0) return std::nullopt;
+        Vec3 wi_out = flipped ? Vec3(wi.x, wi.y, -wi.z) : wi;
+        float p = pdf(ctx, wo_in, wi_out);
+        if (!(p > 0)) return std::nullopt;
+        return BSDFSample{wi_out, eval(ctx, wo_in, wi_out) / p, p, false};
+    }
+
+    Spectrum albedo_hint() const override { return vmax(diffuse_, specular_); }
+
+private:
+    float distribution(float cos_h) const {
+        return (n_ + 1) * (0.5f * kInvPi) * static_cast<float>(std::pow(double(cos_h), double(n_)));
+    }
+    float lobe_fresnel(float cos_hw) const { return metal_ ? 1.0f : fresnel_dielectric(cos_hw, ior_); }
+    // Chance of sampling the lobe rather than the diffuse base, from the lobes' rough weights.
+    float lobe_probability(float cos_o) const {
+        if (metal_) return 1;
+        float s = luminance(specular_) * fresnel_dielectric(cos_o, ior_);
+        float d = luminance(diffuse_) * (1 - fresnel_dielectric(cos_o, ior_));
+        if (s + d <= 0) return 0.5f;
+        return std::clamp(s / (s + d), 0.1f, 0.9f);
+    }
+    Spectrum diffuse_, specular_;
+    float n_, ior_;
+    bool metal_;
+};
+
+}  // namespace
+
+BSDFPtr make_blinn_phong(const Spectrum& diffuse, const Spectrum& specular, float exponent, float ior,
+                         bool metal) {
+    return std::make_shared<BlinnPhong>(diffuse, specular, exponent, ior, metal);
+}
+
+}  // namespace fiiray

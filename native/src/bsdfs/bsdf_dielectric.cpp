@@ -1,0 +1,42 @@
+// Smooth dielectric (glass): Fresnel-weighted choice between specular reflection and refraction,
+// with total internal reflection. Radiance is scaled by 1/eta^2 across the interface when
+// transporting radiance (camera paths); importance is not.
+#include "fiiray/bsdfs.h"
+#include "fiiray/sampling.h"
+
+namespace fiiray {
+namespace {
+
+class Dielectric final : public BSDF {
+public:
+    Dielectric(const Spectrum& tint, float ior) : tint_(tint), eta_(ior) {}
+    Spectrum eval(const BSDFContext&, const Vec3&, const Vec3&) const override { return {}; }
+    float pdf(const BSDFContext&, const Vec3&, const Vec3&) const override { return 0; }
+    std::optional<BSDFSample> sample(const BSDFContext& ctx, const Vec3& wo, float uc, Vec2) const override {
+        if (wo.z == 0) return std::nullopt;
+        float f = fresnel_dielectric(wo.z, eta_);
+        if (uc < f) return BSDFSample{{-wo.x, -wo.y, wo.z}, Spectrum(1.0f), f, true};
+        // Refraction: eta is the ratio of the ior on the transmitted side to the incident side.
+        bool entering = wo.z > 0;
+        float eta = entering ? eta_ : 1 / eta_;
+        float cos_o = std::fabs(wo.z);
+        float sin2_t = (1 - cos_o * cos_o) / (eta * eta);
+        float cos_t = std::sqrt(std::max(0.0f, 1 - sin2_t));
+        Vec3 wi = Vec3(-wo.x / eta, -wo.y / eta, entering ? -cos_t : cos_t);
+        Spectrum w = tint_;
+        if (ctx.mode == TransportMode::Radiance) w *= 1 / (eta * eta);
+        return BSDFSample{wi, w, 1 - f, true};
+    }
+    bool is_delta() const override { return true; }
+    Spectrum albedo_hint() const override { return tint_; }
+
+private:
+    Spectrum tint_;
+    float eta_;
+};
+
+}  // namespace
+
+BSDFPtr make_dielectric(const Spectrum& tint, float ior) { return std::make_shared<Dielectric>(tint, ior); }
+
+}  // namespace fiiray

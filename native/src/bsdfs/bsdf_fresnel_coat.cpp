@@ -1,0 +1,53 @@
+// Diffuse base under a smooth Fresnel mirror coat (the original fiiRay's SpecularBRDF).
+// Mirror lobe: F(cos_o) * specular. Diffuse lobe: rho/pi (1 - F(cos_i)) (1 - F(cos_o)), which is
+// reciprocal and keeps the total albedo at most F + (1 - F) rho <= 1.
+#include "fiiray/bsdfs.h"
+#include "fiiray/sampling.h"
+#include "two_sided.h"
+
+namespace fiiray {
+namespace {
+
+class FresnelCoat final : public BSDF {
+public:
+    FresnelCoat(const Spectrum& diffuse, const Spectrum& specular, float ior)
+        : diffuse_(diffuse), specular_(specular), ior_(ior) {}
+    Spectrum eval(const BSDFContext&, const Vec3& wo_in, const Vec3& wi_in) const override {
+        Vec3 wo = wo_in, wi = wi_in;
+        flip_to_upper(wo, wi);
+        if (wi.z <= 0 || wo.z <= 0) return {};
+        float fo = fresnel_dielectric(wo.z, ior_), fi = fresnel_dielectric(wi.z, ior_);
+        return diffuse_ * (kInvPi * (1 - fi) * (1 - fo) * wi.z);
+    }
+    float pdf(const BSDFContext&, const Vec3& wo_in, const Vec3& wi_in) const override {
+        Vec3 wo = wo_in, wi = wi_in;
+        flip_to_upper(wo, wi);
+        if (wo.z <= 0) return 0;
+        return (1 - fresnel_dielectric(wo.z, ior_)) * cosine_hemisphere_pdf(wi.z);
+    }
+    std::optional<BSDFSample> sample(const BSDFContext&, const Vec3& wo, float uc, Vec2 u) const override {
+        if (wo.z == 0) return std::nullopt;
+        float fo = fresnel_dielectric(std::fabs(wo.z), ior_);
+        if (uc < fo) return BSDFSample{{-wo.x, -wo.y, wo.z}, specular_, fo, true};
+        Vec3 wi = sample_cosine_hemisphere(u);
+        if (wi.z <= 0) return std::nullopt;
+        float fi = fresnel_dielectric(wi.z, ior_);
+        float pdf = (1 - fo) * cosine_hemisphere_pdf(wi.z);
+        if (wo.z < 0) wi.z = -wi.z;
+        return BSDFSample{wi, diffuse_ * (1 - fi), pdf, false};
+    }
+    bool has_delta() const override { return true; }
+    Spectrum albedo_hint() const override { return vmax(diffuse_, specular_); }
+
+private:
+    Spectrum diffuse_, specular_;
+    float ior_;
+};
+
+}  // namespace
+
+BSDFPtr make_fresnel_coat(const Spectrum& diffuse, const Spectrum& specular, float ior) {
+    return std::make_shared<FresnelCoat>(diffuse, specular, ior);
+}
+
+}  // namespace fiiray

@@ -1,0 +1,107 @@
+#include <chrono>
+#include <future>
+#include <thread>
+#include "fiiray/filter.h"
+#include "fiiray/integrator.h"
+#include "fiiray/render.h"
+
+namespace fiiray {
+namespace {
+
+constexpr int kBlock = 8;  // pixels per side of the unit of work handed to a thread
+constexpr int kMaxResolution = 65536;
+
+void validate(const RenderSettings& s, const PixelRect& r) {
+    if (s.width < 1 || s.height < 1 || s.width > kMaxResolution || s.height > kMaxResolution)
+        throw std::invalid_argument("resolution " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                                    " is out of range; width and height must lie in [1, 65536]");
+    if (r.x0 < 0 || r.y0 < 0 || r.x1 > s.width || r.y1 > s.height || r.x0 >= r.x1 || r.y0 >= r.y1)
+        throw std::invalid_argument("rectangle (" + std::to_string(r.x0) + ", " + std::to_string(r.y0) + ", " +
+                                    std::to_string(r.x1) + ", " + std::to_string(r.y1) +
+                                    ") is empty or outside the frame");
+}
+
+}  // namespace
+
+ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, PixelRect rect, uint64_t first_sample,
+                          uint64_t sample_count, uint64_t seed, int threads, const std::atomic<bool>* cancel,
+                          const ProgressFn& progress) {
+    validate(settings, rect);
+    Filter filter(settings.filter, settings.filter_radius);
+    std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator);
+    std::unique_ptr<Camera> camera = make_camera(scene.camera(), settings.width, settings.height);
+    RenderContext ctx{scene, *camera, settings.width, settings.height, settings.max_depth};
+
+    ChunkBuffers out;
+    out.width = rect.width();
+    out.height = rect.height();
+    size_t pixels = static_cast<size_t>(out.width) * out.height;
+    out.radiance.assign(pixels * 3, 0.0);
+    out.weight.assign(pixels, 0.0);
+    out.radiance_sq.assign(pixels * 3, 0.0);
+
+    int blocks_x = (out.width + kBlock - 1) / kBlock, blocks_y = (out.height + kBlock - 1) / kBlock;
+    int blocks = blocks_x * blocks_y;
+    std::atomic<int> next_block{0};
+    std::atomic<uint64_t> done_pixels{0}, nonfinite{0};
+    std::atomic<bool> stop{false};
+    auto stopped = [&] { return stop.load(std::memory_order_relaxed) || (cancel && cancel->load(std::memory_order_relaxed)); };
+    const double inv_w = 1.0 / settings.width, inv_h = 1.0 / settings.height;
+
+    auto work = [&] {
+        HashSampler sampler(seed);
+        uint64_t local_nonfinite = 0;
+        for (int b; (b = next_block.fetch_add(1)) < blocks && !stopped();) {
+            int bx0 = rect.x0 + (b % blocks_x) * kBlock, by0 = rect.y0 + (b / blocks_x) * kBlock;
+            for (int py = by0; py < std::min(by0 + kBlock, rect.y1); ++py) {
+                for (int px = bx0; px < std::min(bx0 + kBlock, rect.x1); ++px) {
+                    size_t index = static_cast<size_t>(py - rect.y0) * out.width + (px - rect.x0);
+                    double sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0}, wsum = 0;
+                    for (uint64_t s = first_sample; s < first_sample + sample_count; ++s) {
+                        if (stopped()) break;
+                        sampler.start_sample(static_cast<uint32_t>(px), static_cast<uint32_t>(py), s);
+                        Filter::Sample fs = filter.sample(sampler.next_2d());
+                        Vec2 ndc(static_cast<float>((px + 0.5 + fs.offset.x) * inv_w),
+                                 static_cast<float>((py + 0.5 + fs.offset.y) * inv_h));
+                        Vec2 lens = sampler.next_2d();
+                        Spectrum l = integrator->li(ctx, camera->generate_ray(ndc, lens), sampler, nullptr);
+                        if (!is_finite(l)) {
+                            ++local_nonfinite;
+                            l = Spectrum();
+                        }
+                        for (int c = 0; c < 3; ++c) {
+                            sum[c] += fs.weight * double(l[c]);
+                            sum_sq[c] += fs.weight * double(l[c]) * double(l[c]);
+                        }
+                        wsum += fs.weight;
+                    }
+                    for (int c = 0; c < 3; ++c) {
+                        out.radiance[index * 3 + c] = sum[c];
+                        out.radiance_sq[index * 3 + c] = sum_sq[c];
+                    }
+                    out.weight[index] = wsum;
+                    done_pixels.fetch_add(1, std::memory_order_relaxed);
+                }
+            }
+        }
+        nonfinite.fetch_add(local_nonfinite);
+    };
+
+    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    threads = std::min(threads, blocks);
+    std::vector<std::future<void>> workers;
+    for (int t = 0; t < threads; ++t) workers.push_back(std::async(std::launch::async, work));
+    // The calling thread reports progress and relays cancellation while the workers run.
+    for (auto& w : workers) {
+        while (w.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready) {
+            if (progress && !stopped() && !progress(static_cast<double>(done_pixels.load()) / pixels)) stop = true;
+        }
+    }
+    for (auto& w : workers) w.get();
+    if (stopped()) throw RenderCancelled();
+    if (progress) progress(1.0);
+    out.nonfinite_samples = nonfinite.load();
+    return out;
+}
+
+}  // namespace fiiray

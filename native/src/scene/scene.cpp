@@ -1,0 +1,141 @@
+#include "fiiray/scene.h"
+#include "fiiray/bvh_traverse.h"
+#include "fiiray/triangle_intersect.h"
+
+namespace fiiray {
+namespace {
+
+Bounds3 world_bounds(const Bounds3& b, const Transform& xf) {
+    Bounds3 out;
+    for (int corner = 0; corner < 8; ++corner) {
+        Vec3 p((corner & 1) ? b.hi.x : b.lo.x, (corner & 2) ? b.hi.y : b.lo.y, (corner & 4) ? b.hi.z : b.lo.z);
+        out.extend(xf.point(p));
+    }
+    return out;
+}
+
+}  // namespace
+
+Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instance> instances,
+             std::vector<Material> materials, CameraDesc camera, Spectrum environment, int threads)
+    : meshes_(std::move(meshes)),
+      instances_(std::move(instances)),
+      materials_(std::move(materials)),
+      camera_(camera),
+      environment_(environment) {
+    std::vector<Bounds3> bounds(instances_.size());
+    std::vector<AreaLight> lights;
+    std::vector<LightSampler::Triangle> light_tris;
+    std::vector<int> mesh_uses(meshes_.size(), 0);
+    for (size_t i = 0; i < instances_.size(); ++i) {
+        Instance& inst = instances_[i];
+        const Mesh& mesh = *meshes_[inst.mesh];
+        inst.identity = inst.transform.is_identity();
+        bounds[i] = inst.identity ? mesh.bounds() : world_bounds(mesh.bounds(), inst.transform);
+        features_.transforms |= !inst.identity;
+        features_.vertex_normals |= mesh.has_normals();
+        features_.uvs |= mesh.has_uvs();
+        features_.delta_bsdfs |= materials_[inst.material].bsdf->has_delta();
+        mesh_uses[inst.mesh]++;
+        const Material& mat = materials_[inst.material];
+        if (!mat.is_emitter() || mesh.triangle_count() == 0) continue;
+        inst.light = static_cast<int>(lights.size());
+        float area = 0;
+        for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
+            Vec3 a, b, c;
+            mesh.triangle(t, a, b, c);
+            LightSampler::Triangle lt{inst.transform.point(a), inst.transform.point(b), inst.transform.point(c), inst.light};
+            area += 0.5f * length(cross(lt.v1 - lt.v0, lt.v2 - lt.v0));
+            light_tris.push_back(lt);
+        }
+        lights.push_back({mat.emission, mat.two_sided, area, 0.0f});
+    }
+    for (int uses : mesh_uses) features_.instancing |= uses > 1;
+    features_.area_lights = !lights.empty();
+    features_.environment = !is_black(environment_);
+    if (!lights.empty()) lights_ = LightSampler(std::move(lights), std::move(light_tris));
+    tlas_ = build_bvh4(bounds, threads);
+}
+
+template <bool AnyHit>
+bool Scene::trace(const Ray& world_ray, Hit& hit) const {
+    float tmax = world_ray.tmax;
+    auto leaf = [&](uint32_t first, uint32_t count, float& t_limit) {
+        bool found = false;
+        for (uint32_t k = first; k < first + count; ++k) {
+            uint32_t inst_index = tlas_.prim_order[k];
+            const Instance& inst = instances_[inst_index];
+            const Mesh& mesh = *meshes_[inst.mesh];
+            // The direction is transformed unnormalised, so t means the same in both spaces.
+            Ray r = inst.identity ? world_ray
+                                  : Ray{inst.transform.inv_point(world_ray.o), inst.transform.inv_vector(world_ray.d), t_limit};
+            WatertightRay wr(r);
+            TriangleHit best{t_limit, 0, 0, 0};
+            auto mesh_leaf = [&](uint32_t packet, uint32_t n, float& t_mesh) {
+                if (!intersect_packet(wr, mesh.packets()[packet], n, best)) return false;
+                t_mesh = best.t;
+                return true;
+            };
+            float t_mesh = t_limit;
+            if (traverse_bvh4<AnyHit>(mesh.bvh(), r, t_mesh, mesh_leaf)) {
+                t_limit = best.t;
+                hit = {best.t, best.b1, best.b2, best.prim, inst_index};
+                found = true;
+                if constexpr (AnyHit) return true;
+            }
+        }
+        return found;
+    };
+    return traverse_bvh4<AnyHit>(tlas_, world_ray, tmax, leaf);
+}
+
+bool Scene::intersect(const Ray& ray, Hit& hit) const { return trace<false>(ray, hit); }
+
+bool Scene::occluded(const Ray& ray) const {
+    Hit hit;
+    return trace<true>(ray, hit);
+}
+
+SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
+    const Instance& inst = instances_[hit.instance];
+    const Mesh& mesh = *meshes_[inst.mesh];
+    Vec3 a, b, c;
+    mesh.triangle(hit.prim, a, b, c);
+    if (!inst.identity) {
+        a = inst.transform.point(a);
+        b = inst.transform.point(b);
+        c = inst.transform.point(c);
+    }
+    SurfaceInteraction si;
+    // Barycentric interpolation is far more accurate than o + t d far from the origin.
+    si.p = a * (1 - hit.b1 - hit.b2) + b * hit.b1 + c * hit.b2;
+    si.ng = normalize(cross(b - a, c - a));
+    Vec3 ns = si.ng;
+    if (mesh.has_normals()) {
+        Vec3 n = mesh.shading_normal(hit.prim, hit.b1, hit.b2);
+        if (!inst.identity) n = inst.transform.normal(n);
+        float len = length(n);
+        if (len > 0 && std::isfinite(len)) ns = n / len;
+    }
+    // Shading and geometric normals always point into the same hemisphere.
+    if (dot(ns, si.ng) < 0) ns = -ns;
+    si.shading = Frame(ns);
+    si.uv = mesh.uv(hit.prim, hit.b1, hit.b2);
+    si.material = &materials_[inst.material];
+    si.light = inst.light;
+    return si;
+}
+
+size_t Scene::triangle_count() const {
+    size_t n = 0;
+    for (const Instance& i : instances_) n += meshes_[i.mesh]->triangle_count();
+    return n;
+}
+
+size_t Scene::memory_bytes() const {
+    size_t bytes = tlas_.memory_bytes() + instances_.size() * sizeof(Instance);
+    for (const auto& m : meshes_) bytes += m->memory_bytes();
+    return bytes;
+}
+
+}  // namespace fiiray

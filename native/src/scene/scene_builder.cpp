@@ -1,0 +1,67 @@
+#include "fiiray/scene_builder.h"
+#include <cmath>
+#include <stdexcept>
+
+namespace fiiray {
+
+uint32_t SceneBuilder::add_mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
+                                std::vector<Vec2> uvs, int threads) {
+    meshes_.push_back(
+        std::make_shared<const Mesh>(std::move(positions), std::move(indices), std::move(normals), std::move(uvs), threads));
+    return static_cast<uint32_t>(meshes_.size() - 1);
+}
+
+size_t SceneBuilder::mesh_dropped(uint32_t mesh) const {
+    if (mesh >= meshes_.size()) throw std::out_of_range("no mesh " + std::to_string(mesh));
+    return meshes_[mesh]->dropped_triangles();
+}
+
+uint32_t SceneBuilder::add_material(const std::string& type, const ParamMap& params) {
+    materials_.push_back(make_material(type, params, materials_));
+    return static_cast<uint32_t>(materials_.size() - 1);
+}
+
+uint32_t SceneBuilder::add_instance(uint32_t mesh, const double m[16], uint32_t material) {
+    if (mesh >= meshes_.size()) throw std::out_of_range("instance refers to mesh " + std::to_string(mesh) + ", which does not exist");
+    if (material >= materials_.size())
+        throw std::out_of_range("instance refers to material " + std::to_string(material) + ", which does not exist");
+    for (int i = 0; i < 16; ++i)
+        if (!std::isfinite(m[i])) throw std::invalid_argument("transform matrix has a NaN or infinite entry");
+    if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1)
+        throw std::invalid_argument("transform matrix must be affine: its last row must be 0 0 0 1");
+    // Invert the 3x3 part in double; a singular matrix would flatten the mesh to nothing.
+    double a = m[0], b = m[1], c = m[2], d = m[4], e = m[5], f = m[6], g = m[8], h = m[9], k = m[10];
+    double det = a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g);
+    double scale = std::cbrt(std::fabs(det));
+    if (!(std::fabs(det) > 0) || !std::isfinite(1 / det) || scale < 1e-12)
+        throw std::invalid_argument("transform matrix is singular (it flattens the mesh); give it a non-zero scale");
+    double inv3[9] = {(e * k - f * h) / det, (c * h - b * k) / det, (b * f - c * e) / det,
+                      (f * g - d * k) / det, (a * k - c * g) / det, (c * d - a * f) / det,
+                      (d * h - e * g) / det, (b * g - a * h) / det, (a * e - b * d) / det};
+    Instance inst;
+    inst.mesh = mesh;
+    inst.material = material;
+    for (int r = 0; r < 3; ++r) {
+        for (int col = 0; col < 4; ++col) inst.transform.m[r][col] = static_cast<float>(m[r * 4 + col]);
+        double t = 0;
+        for (int col = 0; col < 3; ++col) {
+            inst.transform.inv[r][col] = static_cast<float>(inv3[r * 3 + col]);
+            t -= inv3[r * 3 + col] * m[col * 4 + 3];
+        }
+        inst.transform.inv[r][3] = static_cast<float>(t);
+    }
+    instances_.push_back(inst);
+    return static_cast<uint32_t>(instances_.size() - 1);
+}
+
+void SceneBuilder::set_environment(const Spectrum& radiance) {
+    if (!is_finite(radiance) || radiance.x < 0 || radiance.y < 0 || radiance.z < 0)
+        throw std::invalid_argument("environment radiance must be finite and non-negative");
+    environment_ = radiance;
+}
+
+std::shared_ptr<const Scene> SceneBuilder::build(int threads) {
+    return std::make_shared<const Scene>(meshes_, instances_, materials_, camera_, environment_, threads);
+}
+
+}  // namespace fiiray

@@ -1,0 +1,99 @@
+#include "fiiray/mesh.h"
+#include <stdexcept>
+
+namespace fiiray {
+
+Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
+           std::vector<Vec2> uvs, int threads)
+    : positions_(std::move(positions)), normals_(std::move(normals)), uvs_(std::move(uvs)) {
+    if (indices.size() % 3 != 0) throw std::invalid_argument("index count is not a multiple of 3");
+    if (!normals_.empty() && normals_.size() != positions_.size())
+        throw std::invalid_argument("normals must be given per vertex");
+    if (!uvs_.empty() && uvs_.size() != positions_.size())
+        throw std::invalid_argument("uvs must be given per vertex");
+    for (const Vec3& p : positions_)
+        if (!is_finite(p)) throw std::invalid_argument("vertex position is NaN or infinite");
+    for (Vec3& n : normals_) {
+        float len = length(n);
+        // A zero or broken normal would poison shading; fall back to the geometric normal.
+        n = (std::isfinite(len) && len > 0) ? n / len : Vec3(0.0f);
+    }
+
+    indices_.reserve(indices.size());
+    for (size_t t = 0; t < indices.size(); t += 3) {
+        uint32_t i0 = indices[t], i1 = indices[t + 1], i2 = indices[t + 2];
+        if (i0 >= positions_.size() || i1 >= positions_.size() || i2 >= positions_.size())
+            throw std::out_of_range("triangle " + std::to_string(t / 3) + " indexes vertex " +
+                                    std::to_string(std::max({i0, i1, i2})) + " but the mesh has " +
+                                    std::to_string(positions_.size()) + " vertices");
+        Vec3 e1 = positions_[i1] - positions_[i0], e2 = positions_[i2] - positions_[i0];
+        if (i0 == i1 || i1 == i2 || i0 == i2 || !(length_squared(cross(e1, e2)) > 0)) {
+            ++dropped_;
+            continue;
+        }
+        indices_.insert(indices_.end(), {i0, i1, i2});
+    }
+
+    size_t n = triangle_count();
+    std::vector<Bounds3> bounds(n);
+    for (size_t t = 0; t < n; ++t) {
+        Vec3 a, b, c;
+        triangle(static_cast<uint32_t>(t), a, b, c);
+        bounds[t].extend(a);
+        bounds[t].extend(b);
+        bounds[t].extend(c);
+    }
+    bvh_ = build_bvh4(bounds, threads);
+
+    // One packet per leaf; the leaf code is rewritten to index the packet.
+    packets_.reserve(n / 2 + 1);
+    for (Bvh4Node& node : bvh_.nodes) {
+        for (uint32_t& child : node.child) {
+            if (child == Bvh4Node::kEmpty || !Bvh4Node::is_leaf(child)) continue;
+            uint32_t first = Bvh4Node::leaf_first(child), count = Bvh4Node::leaf_count(child);
+            TrianglePacket p;
+            for (uint32_t lane = 0; lane < 4; ++lane) {
+                uint32_t prim = bvh_.prim_order[first + std::min(lane, count - 1)];
+                Vec3 a, b, c;
+                triangle(prim, a, b, c);
+                for (int k = 0; k < 3; ++k) {
+                    p.v0[k][lane] = a[k];
+                    p.v1[k][lane] = b[k];
+                    p.v2[k][lane] = c[k];
+                }
+                p.prim[lane] = prim;
+            }
+            child = Bvh4Node::make_leaf(static_cast<uint32_t>(packets_.size()), count);
+            packets_.push_back(p);
+        }
+    }
+    packets_.shrink_to_fit();
+    bvh_.prim_order.clear();
+    bvh_.prim_order.shrink_to_fit();
+}
+
+size_t Mesh::memory_bytes() const {
+    return positions_.capacity() * sizeof(Vec3) + indices_.capacity() * 4 +
+           normals_.capacity() * sizeof(Vec3) + uvs_.capacity() * sizeof(Vec2) + bvh_.memory_bytes() +
+           packets_.capacity() * sizeof(TrianglePacket);
+}
+
+float Mesh::triangle_area(uint32_t prim) const {
+    Vec3 a, b, c;
+    triangle(prim, a, b, c);
+    return 0.5f * length(cross(b - a, c - a));
+}
+
+Vec3 Mesh::shading_normal(uint32_t prim, float b1, float b2) const {
+    const uint32_t* i = &indices_[3 * prim];
+    Vec3 n = normals_[i[0]] * (1 - b1 - b2) + normals_[i[1]] * b1 + normals_[i[2]] * b2;
+    return n;
+}
+
+Vec2 Mesh::uv(uint32_t prim, float b1, float b2) const {
+    if (uvs_.empty()) return {b1, b2};
+    const uint32_t* i = &indices_[3 * prim];
+    return uvs_[i[0]] * (1 - b1 - b2) + uvs_[i[1]] * b1 + uvs_[i[2]] * b2;
+}
+
+}  // namespace fiiray

@@ -1,0 +1,1 @@
+"""fiiRay: a physically based path tracer."""
