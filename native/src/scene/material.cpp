@@ -41,7 +41,9 @@ Material make_material(const std::string& type, const ParamMap& p, const std::ve
     } else if (type == "emitter") {
         m.emission = p.color("radiance", Vec3(1.0f), 0.0f, 1e12f);
         m.two_sided = p.flag("twoSided", false);
-        m.bsdf = make_black();
+        // An emitter may also reflect (e.g. the walls of a glowing furnace); by default it is black.
+        Spectrum base = reflectance("color", 0.0f);
+        m.bsdf = is_black(base) ? make_black() : make_lambert(base);
     } else if (type == "mix") {
         m.bsdf = make_mix(component(p, "a", earlier), component(p, "b", earlier),
                           static_cast<float>(p.number("ratio", 0.5, 0.0, 1.0)));

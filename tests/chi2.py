@@ -1,0 +1,98 @@
+"""Chi-square goodness-of-fit of a direction sampler against its density, on the sphere.
+
+Directions are binned on a (theta, phi) grid; each cell's expected count is the density integrated
+over the cell (midpoint rule on a finer sub-grid, in solid angle). Cells expecting fewer than five
+samples are pooled, and the samples the sampler did not return as non-delta directions (delta lobes,
+failures) form one more cell whose expectation is the density's missing mass. A wrong pdf, a
+mis-normalised lobe or a sampler that disagrees with its pdf all fail this test.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+THETA_CELLS = 24
+PHI_CELLS = 48
+SUBDIVISIONS = 24
+MIN_EXPECTED = 5.0
+QUADRATURE_TOLERANCE = 1e-4
+
+
+@dataclass
+class Chi2Result:
+    p_value: float
+    statistic: float
+    dof: int
+    pdf_integral: float
+
+
+def _directions(theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    s = np.sin(theta)
+    return np.stack([s * np.cos(phi), s * np.sin(phi), np.cos(theta)], axis=-1).astype(np.float32)
+
+
+def integrate_cells(
+    pdf: Callable[[np.ndarray], np.ndarray], subdivisions: int = SUBDIVISIONS
+) -> np.ndarray:
+    """Integral of pdf over every (theta, phi) cell, shape (THETA_CELLS, PHI_CELLS)."""
+    nt, nphi = THETA_CELLS * subdivisions, PHI_CELLS * subdivisions
+    theta = (np.arange(nt) + 0.5) * np.pi / nt
+    phi = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
+    tt, pp = np.meshgrid(theta, phi, indexing="ij")
+    values = pdf(_directions(tt.ravel(), pp.ravel())).reshape(nt, nphi).astype(np.float64)
+    # Solid angle of a sub-cell: sin(theta) dtheta dphi, exact in theta.
+    t0 = np.arange(nt) * np.pi / nt
+    t1 = t0 + np.pi / nt
+    area = ((np.cos(t0) - np.cos(t1)) * (2 * np.pi / nphi))[:, None]
+    sub = values * area
+    return sub.reshape(THETA_CELLS, subdivisions, PHI_CELLS, subdivisions).sum(axis=(1, 3))
+
+
+def histogram(directions: np.ndarray) -> np.ndarray:
+    d = directions.astype(np.float64)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    theta = np.arccos(np.clip(d[:, 2], -1, 1))
+    phi = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2 * np.pi)
+    ti = np.clip((theta / np.pi * THETA_CELLS).astype(int), 0, THETA_CELLS - 1)
+    pi = np.clip((phi / (2 * np.pi) * PHI_CELLS).astype(int), 0, PHI_CELLS - 1)
+    counts = np.zeros((THETA_CELLS, PHI_CELLS))
+    np.add.at(counts, (ti, pi), 1)
+    return counts
+
+
+def chi2_test(
+    sampled: np.ndarray,
+    total: int,
+    pdf: Callable[[np.ndarray], np.ndarray],
+    subdivisions: int = SUBDIVISIONS,
+) -> Chi2Result:
+    """sampled: the non-delta directions returned out of `total` attempts. Densities with sharp
+    edges (lights) need more subdivisions for the quadrature to see their corners."""
+    integral = integrate_cells(pdf, subdivisions)
+    missing_expected = total * max(0.0, 1.0 - integral.sum())
+    missing_observed = total - len(sampled)
+    expected, observed = integral.ravel() * total, histogram(sampled).ravel()
+    # A missing mass below the quadrature's resolution is not testable; otherwise it is a cell.
+    if missing_expected >= MIN_EXPECTED or missing_observed > QUADRATURE_TOLERANCE * total:
+        expected = np.append(expected, missing_expected)
+        observed = np.append(observed, missing_observed)
+    order = np.argsort(expected)
+    expected, observed = expected[order], observed[order]
+    # Pool the low-expectation cells into one so the chi-square approximation holds.
+    low = expected < MIN_EXPECTED
+    pooled_e = np.append(expected[~low], expected[low].sum())
+    pooled_o = np.append(observed[~low], observed[low].sum())
+    keep = pooled_e > 0
+    if np.any(pooled_o[~keep] > 0):
+        return Chi2Result(0.0, np.inf, 0, float(integral.sum()))
+    pooled_e, pooled_o = pooled_e[keep], pooled_o[keep]
+    statistic = float(np.sum((pooled_o - pooled_e) ** 2 / pooled_e))
+    dof = len(pooled_e) - 1
+    return Chi2Result(float(stats.chi2.sf(statistic, dof)), statistic, dof, float(integral.sum()))
+
+
+def sidak_alpha(alpha: float, tests: int) -> float:
+    """Per-test significance keeping the family-wise error at alpha."""
+    return 1.0 - (1.0 - alpha) ** (1.0 / tests)
