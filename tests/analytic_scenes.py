@@ -62,8 +62,9 @@ def glowing_box(albedo: float, emission: float) -> _native.Scene:
     mesh = b.add_mesh(*inward_cube())
     wall = b.add_material("emitter", {"radiance": (emission,) * 3, "color": (albedo,) * 3})
     b.add_instance(mesh, np.eye(4), wall)
-    b.set_camera("pinhole", {"pos": (0.1, -0.2, 0.3), "lookAt": (0.5, 0.4, -1), "up": (0, 1, 0),
-                             "fov": 80})
+    b.set_camera(
+        "pinhole", {"pos": (0.1, -0.2, 0.3), "lookAt": (0.5, 0.4, -1), "up": (0, 1, 0), "fov": 80}
+    )
     return b.build()
 
 
@@ -84,18 +85,25 @@ def lit_room(with_glass: bool = False) -> _native.Scene:
         mesh = b.add_mesh(corners, quads_to_triangles([quad]).astype(np.uint32))
         b.add_instance(mesh, np.eye(4), mats[colour])
     light = b.add_material("emitter", {"radiance": (12, 12, 10)})
-    quad = np.array([[-0.3, 0.99, -0.3], [0.3, 0.99, -0.3], [0.3, 0.99, 0.3], [-0.3, 0.99, 0.3]],
-                    np.float32)
+    quad = np.array(
+        [[-0.3, 0.99, -0.3], [0.3, 0.99, -0.3], [0.3, 0.99, 0.3], [-0.3, 0.99, 0.3]], np.float32
+    )
     b.add_instance(b.add_mesh(quad, np.array([[0, 1, 2], [0, 2, 3]], np.uint32)), np.eye(4), light)
-    block, block_tris = _CUBE_CORNERS, quads_to_triangles(
-        [(a, d, c, b) for a, b, c, d in _CUBE_QUADS]).astype(np.uint32)
+    block, block_tris = (
+        _CUBE_CORNERS,
+        quads_to_triangles([(a, d, c, b) for a, b, c, d in _CUBE_QUADS]).astype(np.uint32),
+    )
     block_m = translation(-0.35, -0.6, -0.2, 0.4)
     b.add_instance(b.add_mesh(block, block_tris), block_m, mats["white"])
     if with_glass:
         sphere = b.add_mesh(*uv_sphere(24, 48))
-        b.add_instance(sphere, translation(0.45, -0.7, 0.2, 0.3),
-                       b.add_material("glass", {"ior": 1.5}))
-        b.add_instance(sphere, translation(0.4, 0.3, -0.6, 0.25),
-                       b.add_material("perfectSpecular", {"color": (0.9, 0.9, 0.9)}))
+        b.add_instance(
+            sphere, translation(0.45, -0.7, 0.2, 0.3), b.add_material("glass", {"ior": 1.5})
+        )
+        b.add_instance(
+            sphere,
+            translation(0.4, 0.3, -0.6, 0.25),
+            b.add_material("perfectSpecular", {"color": (0.9, 0.9, 0.9)}),
+        )
     b.set_camera("pinhole", {"pos": (0, 0, 0.99), "lookAt": (0, 0, 0), "up": (0, 1, 0), "fov": 75})
     return b.build()

@@ -11,8 +11,13 @@ RES = 32
 
 def render_mean(scene: _native.Scene, integrator: str, spp: int) -> tuple[float, float]:
     """Image mean and its standard error (from the per-pixel second moments)."""
-    settings = {"width": RES, "height": RES, "max_depth": -1, "integrator": integrator,
-                "filter": "box"}
+    settings = {
+        "width": RES,
+        "height": RES,
+        "max_depth": -1,
+        "integrator": integrator,
+        "filter": "box",
+    }
     b = _native.render_chunk(scene, settings, (0, 0, RES, RES), (0, spp), seed=7)
     assert b["nonfinite_samples"] == 0
     lum = b["radiance"].mean(axis=2)

@@ -76,8 +76,9 @@ def test_max_depth_counts_path_segments() -> None:
     direct_only = _native.render_chunk(scene, {**settings, "max_depth": 1}, rect, samples)
     lit = direct_only["radiance"][..., 0] > 0
     assert lit.any() and not lit.all()
-    np.testing.assert_allclose(direct_only["radiance"][lit][:, 2] / direct_only["radiance"][lit][:, 0],
-                               10 / 12, rtol=1e-5)
+    np.testing.assert_allclose(
+        direct_only["radiance"][lit][:, 2] / direct_only["radiance"][lit][:, 0], 10 / 12, rtol=1e-5
+    )
     two = _native.render_chunk(scene, {**settings, "max_depth": 2}, rect, samples)
     three = _native.render_chunk(scene, {**settings, "max_depth": 3}, rect, samples)
     assert 0 < two["radiance"].sum() < three["radiance"].sum()

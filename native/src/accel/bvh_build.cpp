@@ -15,7 +15,7 @@ constexpr int kMaxSahDepth = 48;
 // Costs relative to one node visit. A leaf is one SIMD packet of up to four primitives, so its
 // cost does not grow with its count; this keeps packets full (less memory, fewer visits).
 constexpr float kTraversalCost = 1.0f;
-constexpr float kPacketCost = 1.5f;
+constexpr float kPacketCost = 1.0f;
 constexpr float kPrimCost = kPacketCost / Bvh4Node::kMaxLeafSize;
 
 struct BinaryNode {
