@@ -16,6 +16,7 @@ struct RenderSettings {
     int max_depth = 8;
     std::string integrator = "path";
     std::string filter = "gaussian";
+    std::string sampler = "sobol";
     float filter_radius = 0;  // 0: the filter's usual radius
 };
 

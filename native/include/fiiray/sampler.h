@@ -6,6 +6,8 @@
 // sampler without touching integrator code.
 #pragma once
 #include <cstdint>
+#include <memory>
+#include <string>
 #include "fiiray/vec.h"
 
 namespace fiiray {
@@ -16,7 +18,8 @@ public:
     // Positions the sampler at the start of one sample.
     virtual void start_sample(uint32_t px, uint32_t py, uint64_t sample_index) = 0;
     virtual float next_1d() = 0;
-    Vec2 next_2d() {
+    // A pair drawn together; stratified samplers keep pairs stratified in 2D.
+    virtual Vec2 next_2d() {
         float a = next_1d();
         return {a, next_1d()};
     }
@@ -38,9 +41,9 @@ inline float u64_to_unit_float(uint64_t v) {
 }
 
 // Independent uniform numbers from a counter-based hash.
-class HashSampler final : public Sampler {
+class IndependentSampler final : public Sampler {
 public:
-    explicit HashSampler(uint64_t seed) : seed_(mix64(seed ^ 0x9E3779B97F4A7C15ULL)) {}
+    explicit IndependentSampler(uint64_t seed) : seed_(mix64(seed ^ 0x9E3779B97F4A7C15ULL)) {}
     void start_sample(uint32_t px, uint32_t py, uint64_t sample_index) override {
         uint64_t pixel = (static_cast<uint64_t>(py) << 32) | px;
         key_ = mix64(seed_ ^ mix64(pixel + mix64(sample_index + 0x632BE59BD9B4E019ULL)));
@@ -53,5 +56,24 @@ private:
     uint64_t key_ = 0;
     uint64_t dim_ = 0;
 };
+
+// Owen-scrambled Sobol points, padded: every 1D or 2D request takes a fresh dimension pair whose
+// sample order is shuffled per pixel and pair (see sampler_sobol.cpp).
+class SobolSampler final : public Sampler {
+public:
+    explicit SobolSampler(uint64_t seed) : seed_(mix64(seed ^ 0xB5297A4D3F84D5B5ULL)) {}
+    void start_sample(uint32_t px, uint32_t py, uint64_t sample_index) override;
+    float next_1d() override { return next_2d().x; }
+    Vec2 next_2d() override;
+
+private:
+    uint64_t seed_;
+    uint64_t pixel_key_ = 0;
+    uint32_t index_ = 0;
+    uint32_t pair_ = 0;
+};
+
+// "sobol" (the default) or "independent".
+std::unique_ptr<Sampler> make_sampler(const std::string& name, uint64_t seed);
 
 }  // namespace fiiray

@@ -6,6 +6,7 @@
 #include <thread>
 #include "fiiray/bsdfs.h"
 #include "fiiray/render.h"
+#include "fiiray/sampler.h"
 #include "fiiray/scene_builder.h"
 
 namespace py = pybind11;
@@ -189,6 +190,7 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
         std::string name = py::str(key);
         if (name == "integrator") rs.integrator = value.cast<std::string>();
         else if (name == "filter") rs.filter = value.cast<std::string>();
+        else if (name == "sampler") rs.sampler = value.cast<std::string>();
         else if (value.is_none()) continue;
         else p.set(name, value.cast<double>());
     }
@@ -383,5 +385,23 @@ PYBIND11_MODULE(_native, m) {
              py::arg("wo"), py::arg("u"), py::arg("mode") = "radiance")
         .def_property_readonly("is_delta", &BSDF::is_delta)
         .def_property_readonly("has_delta", &BSDF::has_delta);
+    m.def(
+        "sample_sequence",
+        [](const std::string& name, uint64_t seed, uint32_t px, uint32_t py, uint64_t first, uint64_t count, int pairs) {
+            std::unique_ptr<Sampler> s = make_sampler(name, seed);
+            py::array_t<float> out({static_cast<ssize_t>(count), static_cast<ssize_t>(pairs), ssize_t(2)});
+            auto o = out.mutable_unchecked<3>();
+            for (uint64_t i = 0; i < count; ++i) {
+                s->start_sample(px, py, first + i);
+                for (int d = 0; d < pairs; ++d) {
+                    Vec2 v = s->next_2d();
+                    o(i, d, 0) = v.x;
+                    o(i, d, 1) = v.y;
+                }
+            }
+            return out;
+        },
+        py::arg("sampler"), py::arg("seed"), py::arg("px"), py::arg("py"), py::arg("first"), py::arg("count"),
+        py::arg("pairs"));
     m.def("make_bsdf", &make_bsdf_py, py::arg("type"), py::arg("params") = py::dict());
 }

@@ -29,6 +29,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     validate(settings, rect);
     Filter filter(settings.filter, settings.filter_radius);
     std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator);
+    make_sampler(settings.sampler, seed);  // rejects an unknown name before any thread starts
     std::unique_ptr<Camera> camera = make_camera(scene.camera(), settings.width, settings.height);
     RenderContext ctx{scene, *camera, settings.width, settings.height, settings.max_depth};
 
@@ -49,7 +50,8 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     const double inv_w = 1.0 / settings.width, inv_h = 1.0 / settings.height;
 
     auto work = [&] {
-        HashSampler sampler(seed);
+        std::unique_ptr<Sampler> sampler_ptr = make_sampler(settings.sampler, seed);
+        Sampler& sampler = *sampler_ptr;
         uint64_t local_nonfinite = 0;
         for (int b; (b = next_block.fetch_add(1)) < blocks && !stopped();) {
             int bx0 = rect.x0 + (b % blocks_x) * kBlock, by0 = rect.y0 + (b / blocks_x) * kBlock;
