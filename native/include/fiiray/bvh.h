@@ -1,5 +1,5 @@
-// Wide bounding volume hierarchy: a binned-SAH binary build collapsed into 4-wide nodes whose
-// child boxes are stored as SIMD lanes.
+// Wide bounding volume hierarchy: a binned-SAH binary build collapsed into 8-wide nodes whose
+// child boxes are stored as AVX lanes. Leaves hold up to four primitives (one SSE packet).
 #pragma once
 #include <cstdint>
 #include <span>
@@ -8,12 +8,14 @@
 
 namespace fiiray {
 
-struct alignas(32) Bvh4Node {
+constexpr int kBvhWidth = 8;
+
+struct alignas(32) BvhNode {
     // Child boxes, one SIMD lane per child; empty lanes have lo = +inf, hi = -inf.
-    float lo[3][4];
-    float hi[3][4];
+    float lo[3][kBvhWidth];
+    float hi[3][kBvhWidth];
     // Inner child: node index. Leaf child: kLeafBit | (first << 3) | count. Empty: kEmpty.
-    uint32_t child[4];
+    uint32_t child[kBvhWidth];
 
     static constexpr uint32_t kLeafBit = 0x80000000u;
     static constexpr uint32_t kEmpty = 0xFFFFFFFFu;
@@ -24,15 +26,15 @@ struct alignas(32) Bvh4Node {
     static uint32_t make_leaf(uint32_t first, uint32_t count) { return kLeafBit | (first << 3) | count; }
 };
 
-struct Bvh4 {
-    std::vector<Bvh4Node> nodes;      // nodes[0] is the root (if any primitive exists)
+struct Bvh {
+    std::vector<BvhNode> nodes;      // nodes[0] is the root (if any primitive exists)
     std::vector<uint32_t> prim_order;  // leaves index ranges of this array
     Bounds3 bounds;
     // When the whole tree is a single leaf the root node holds it in lane 0.
-    size_t memory_bytes() const { return nodes.size() * sizeof(Bvh4Node) + prim_order.size() * 4; }
+    size_t memory_bytes() const { return nodes.size() * sizeof(BvhNode) + prim_order.size() * 4; }
 };
 
 // Builds over primitive bounds; `threads` = 0 uses every core.
-Bvh4 build_bvh4(std::span<const Bounds3> prim_bounds, int threads);
+Bvh build_bvh(std::span<const Bounds3> prim_bounds, int threads);
 
 }  // namespace fiiray

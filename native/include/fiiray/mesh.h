@@ -27,7 +27,7 @@ public:
     bool has_normals() const { return !normals_.empty(); }
     bool has_uvs() const { return !uvs_.empty(); }
     const Bounds3& bounds() const { return bvh_.bounds; }
-    const Bvh4& bvh() const { return bvh_; }
+    const Bvh& bvh() const { return bvh_; }
     const std::vector<TrianglePacket>& packets() const { return packets_; }
     size_t memory_bytes() const;
 
@@ -46,7 +46,7 @@ private:
     std::vector<uint32_t> indices_;
     std::vector<Vec3> normals_;
     std::vector<Vec2> uvs_;
-    Bvh4 bvh_;  // leaf children index packets_
+    Bvh bvh_;  // leaf children index packets_
     std::vector<TrianglePacket> packets_;
     size_t dropped_ = 0;
 };

@@ -70,7 +70,7 @@ private:
     std::vector<Material> materials_;
     CameraDesc camera_;
     Spectrum environment_;
-    Bvh4 tlas_;
+    Bvh tlas_;
     LightSampler lights_;
     SceneFeatures features_;
 };

@@ -1,4 +1,4 @@
-// Binned SAH build of a binary BVH (subtrees built in parallel), then collapsed to 4-wide nodes.
+// Binned SAH build of a binary BVH (subtrees built in parallel), then collapsed to wide nodes.
 #include <algorithm>
 #include <atomic>
 #include <future>
@@ -16,7 +16,7 @@ constexpr int kMaxSahDepth = 48;
 // cost does not grow with its count; this keeps packets full (less memory, fewer visits).
 constexpr float kTraversalCost = 1.0f;
 constexpr float kPacketCost = 1.0f;
-constexpr float kPrimCost = kPacketCost / Bvh4Node::kMaxLeafSize;
+constexpr float kPrimCost = kPacketCost / BvhNode::kMaxLeafSize;
 
 struct BinaryNode {
     Bounds3 bounds;
@@ -58,7 +58,7 @@ private:
         float best_cost = kInf;
         if (depth < kMaxSahDepth) find_split(first, count, bounds, cbounds, axis, mid, best_cost);
         float leaf_cost = kPacketCost * static_cast<float>((count + 3) / 4);
-        if (count <= Bvh4Node::kMaxLeafSize && (axis < 0 || leaf_cost <= best_cost))
+        if (count <= BvhNode::kMaxLeafSize && (axis < 0 || leaf_cost <= best_cost))
             return make_leaf(index, first, count);
         if (axis < 0 || mid == first || mid == first + count) median_split(first, count, cbounds, mid);
 
@@ -157,20 +157,20 @@ private:
 
 class Collapser {
 public:
-    Collapser(const std::vector<BinaryNode>& bin, std::vector<Bvh4Node>& out) : bin_(bin), out_(out) {}
+    Collapser(const std::vector<BinaryNode>& bin, std::vector<BvhNode>& out) : bin_(bin), out_(out) {}
 
     uint32_t collapse(uint32_t b) {
         uint32_t index = static_cast<uint32_t>(out_.size());
         out_.emplace_back();
-        uint32_t kids[4];
+        uint32_t kids[kBvhWidth];
         int n = gather(b, kids);
-        Bvh4Node node;
-        for (int lane = 0; lane < 4; ++lane) {
+        BvhNode node;
+        for (int lane = 0; lane < kBvhWidth; ++lane) {
             for (int a = 0; a < 3; ++a) {
                 node.lo[a][lane] = kInf;
                 node.hi[a][lane] = -kInf;
             }
-            node.child[lane] = Bvh4Node::kEmpty;
+            node.child[lane] = BvhNode::kEmpty;
         }
         for (int lane = 0; lane < n; ++lane) {
             const BinaryNode& k = bin_[kids[lane]];
@@ -178,15 +178,15 @@ public:
                 node.lo[a][lane] = k.bounds.lo[a];
                 node.hi[a][lane] = k.bounds.hi[a];
             }
-            node.child[lane] = k.count > 0 ? Bvh4Node::make_leaf(k.first, k.count) : collapse(kids[lane]);
+            node.child[lane] = k.count > 0 ? BvhNode::make_leaf(k.first, k.count) : collapse(kids[lane]);
         }
         out_[index] = node;
         return index;
     }
 
 private:
-    // Opens the largest inner grandchildren until four children are gathered.
-    int gather(uint32_t b, uint32_t kids[4]) {
+    // Opens the largest inner descendants until the node's lanes are full.
+    int gather(uint32_t b, uint32_t kids[kBvhWidth]) {
         int n = 0;
         if (bin_[b].count > 0) {
             kids[n++] = b;
@@ -194,7 +194,7 @@ private:
         }
         kids[n++] = bin_[b].left;
         kids[n++] = bin_[b].right;
-        while (n < 4) {
+        while (n < kBvhWidth) {
             int best = -1;
             float best_area = -1;
             for (int i = 0; i < n; ++i) {
@@ -213,13 +213,13 @@ private:
     }
 
     const std::vector<BinaryNode>& bin_;
-    std::vector<Bvh4Node>& out_;
+    std::vector<BvhNode>& out_;
 };
 
 }  // namespace
 
-Bvh4 build_bvh4(std::span<const Bounds3> prim_bounds, int threads) {
-    Bvh4 bvh;
+Bvh build_bvh(std::span<const Bounds3> prim_bounds, int threads) {
+    Bvh bvh;
     if (prim_bounds.empty()) return bvh;
     if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     BinaryBuilder builder(prim_bounds, threads);

@@ -54,7 +54,7 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
     features_.area_lights = !lights.empty();
     features_.environment = !is_black(environment_);
     if (!lights.empty()) lights_ = LightSampler(std::move(lights), std::move(light_tris));
-    tlas_ = build_bvh4(bounds, threads);
+    tlas_ = build_bvh(bounds, threads);
 }
 
 template <bool AnyHit>
@@ -77,7 +77,7 @@ bool Scene::trace(const Ray& world_ray, Hit& hit) const {
                 return true;
             };
             float t_mesh = t_limit;
-            if (traverse_bvh4<AnyHit>(mesh.bvh(), r, t_mesh, mesh_leaf)) {
+            if (traverse_bvh<AnyHit>(mesh.bvh(), r, t_mesh, mesh_leaf)) {
                 t_limit = best.t;
                 hit = {best.t, best.b1, best.b2, best.prim, inst_index};
                 found = true;
@@ -86,7 +86,7 @@ bool Scene::trace(const Ray& world_ray, Hit& hit) const {
         }
         return found;
     };
-    return traverse_bvh4<AnyHit>(tlas_, world_ray, tmax, leaf);
+    return traverse_bvh<AnyHit>(tlas_, world_ray, tmax, leaf);
 }
 
 bool Scene::intersect(const Ray& ray, Hit& hit) const { return trace<false>(ray, hit); }

@@ -43,14 +43,14 @@ Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vect
         bounds[t].extend(b);
         bounds[t].extend(c);
     }
-    bvh_ = build_bvh4(bounds, threads);
+    bvh_ = build_bvh(bounds, threads);
 
     // One packet per leaf; the leaf code is rewritten to index the packet.
     packets_.reserve(n / 2 + 1);
-    for (Bvh4Node& node : bvh_.nodes) {
+    for (BvhNode& node : bvh_.nodes) {
         for (uint32_t& child : node.child) {
-            if (child == Bvh4Node::kEmpty || !Bvh4Node::is_leaf(child)) continue;
-            uint32_t first = Bvh4Node::leaf_first(child), count = Bvh4Node::leaf_count(child);
+            if (child == BvhNode::kEmpty || !BvhNode::is_leaf(child)) continue;
+            uint32_t first = BvhNode::leaf_first(child), count = BvhNode::leaf_count(child);
             TrianglePacket p;
             for (uint32_t lane = 0; lane < 4; ++lane) {
                 uint32_t prim = bvh_.prim_order[first + std::min(lane, count - 1)];
@@ -63,7 +63,7 @@ Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vect
                 }
                 p.prim[lane] = prim;
             }
-            child = Bvh4Node::make_leaf(static_cast<uint32_t>(packets_.size()), count);
+            child = BvhNode::make_leaf(static_cast<uint32_t>(packets_.size()), count);
             packets_.push_back(p);
         }
     }
