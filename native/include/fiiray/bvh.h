@@ -15,7 +15,7 @@ struct alignas(32) BvhNode {
     float lo[3][kBvhWidth];
     float hi[3][kBvhWidth];
     // Inner child: node index. Leaf child: kLeafBit | (first << 3) | count. Empty: kEmpty.
-    uint32_t child[kBvhWidth];
+    alignas(32) uint32_t child[kBvhWidth];
 
     static constexpr uint32_t kLeafBit = 0x80000000u;
     static constexpr uint32_t kEmpty = 0xFFFFFFFFu;

@@ -32,7 +32,10 @@ inline int intersect_children(const BvhNode& n, const RayBoxData& r, float tmax,
     // Conservative far bound (Ize 2013) so rounding never culls a box the ray touches.
     tfar = _mm256_mul_ps(tfar, _mm256_set1_ps(1.0f + 4 * 0x1p-24f));
     _mm256_storeu_ps(dist, tnear);
-    return _mm256_movemask_ps(_mm256_cmp_ps(tnear, tfar, _CMP_LE_OQ));
+    int hit = _mm256_movemask_ps(_mm256_cmp_ps(tnear, tfar, _CMP_LE_OQ));
+    __m256i empty = _mm256_cmpeq_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(n.child)),
+                                       _mm256_set1_epi32(static_cast<int>(BvhNode::kEmpty)));
+    return hit & ~_mm256_movemask_ps(_mm256_castsi256_ps(empty));
 }
 
 // Visits leaves front to back. leaf(first, count, tmax&) tests a leaf and may shrink tmax;
@@ -40,6 +43,7 @@ inline int intersect_children(const BvhNode& n, const RayBoxData& r, float tmax,
 template <bool AnyHit, typename LeafFn>
 inline bool traverse_bvh(const Bvh& bvh, const Ray& ray, float& tmax, LeafFn&& leaf) {
     if (bvh.nodes.empty()) return false;
+    const BvhNode* nodes = bvh.nodes.data();
     RayBoxData rb(ray);
     struct Entry {
         uint32_t node;
@@ -47,38 +51,51 @@ inline bool traverse_bvh(const Bvh& bvh, const Ray& ray, float& tmax, LeafFn&& l
     };
     Entry stack[512];  // the builder bounds the depth, see bvh_build.cpp
     int sp = 0;
-    stack[sp++] = {0, 0.0f};
+    uint32_t current = 0;
     bool found = false;
-    while (sp > 0) {
-        Entry e = stack[--sp];
-        if (e.t > tmax) continue;
-        const BvhNode& n = bvh.nodes[e.node];
+    for (;;) {
+        const BvhNode& n = nodes[current];
         alignas(32) float dist[kBvhWidth];
         int mask = intersect_children(n, rb, tmax, dist);
-        // Hit children, sorted far to near, so the nearest is tested or popped first.
+        // Hit children sorted near to far.
         int order[kBvhWidth], k = 0;
         for (; mask; mask &= mask - 1) {
             int lane = __builtin_ctz(mask);
-            if (n.child[lane] == BvhNode::kEmpty) continue;
             int j = k++;
-            for (; j > 0 && dist[order[j - 1]] < dist[lane]; --j) order[j] = order[j - 1];
+            for (; j > 0 && dist[order[j - 1]] > dist[lane]; --j) order[j] = order[j - 1];
             order[j] = lane;
         }
+        // Leaves first, nearest first: a hit shrinks tmax and culls the farther inner children.
+        int inner = 0;
         for (int i = 0; i < k; ++i) {
             uint32_t c = n.child[order[i]];
-            if (!BvhNode::is_leaf(c)) stack[sp++] = {c, dist[order[i]]};
-        }
-        // Leaves are tested at once, nearest first; they may shrink tmax for the rest.
-        for (int i = k - 1; i >= 0; --i) {
-            uint32_t c = n.child[order[i]];
-            if (!BvhNode::is_leaf(c) || dist[order[i]] > tmax) continue;
+            if (!BvhNode::is_leaf(c)) {
+                order[inner++] = order[i];
+                continue;
+            }
+            if (dist[order[i]] > tmax) continue;
             if (leaf(BvhNode::leaf_first(c), BvhNode::leaf_count(c), tmax)) {
                 found = true;
                 if constexpr (AnyHit) return true;
             }
         }
+        // Descend into the nearest inner child directly; push the others far to near.
+        int next = -1;
+        for (int i = inner - 1; i >= 0; --i) {
+            if (dist[order[i]] > tmax) continue;
+            if (next >= 0) stack[sp++] = {n.child[next], dist[next]};
+            next = order[i];
+        }
+        if (next >= 0) {
+            current = n.child[next];
+            continue;
+        }
+        do {
+            if (sp == 0) return found;
+            --sp;
+        } while (stack[sp].t > tmax);
+        current = stack[sp].node;
     }
-    return found;
 }
 
 }  // namespace fiiray
