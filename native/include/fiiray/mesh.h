@@ -21,8 +21,7 @@ public:
     Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
          std::vector<Vec2> uvs, int threads);
 
-    size_t triangle_count() const { return indices_.size() / 3; }
-    size_t vertex_count() const { return positions_.size(); }
+    size_t triangle_count() const { return location_.size(); }
     size_t dropped_triangles() const { return dropped_; }
     bool has_normals() const { return !normals_.empty(); }
     bool has_uvs() const { return !uvs_.empty(); }
@@ -32,9 +31,11 @@ public:
     size_t memory_bytes() const;
 
     void triangle(uint32_t prim, Vec3& a, Vec3& b, Vec3& c) const {
-        a = positions_[indices_[3 * prim]];
-        b = positions_[indices_[3 * prim + 1]];
-        c = positions_[indices_[3 * prim + 2]];
+        const TrianglePacket& p = packets_[location_[prim] >> 2];
+        uint32_t lane = location_[prim] & 3u;
+        a = {p.v0[0][lane], p.v0[1][lane], p.v0[2][lane]};
+        b = {p.v1[0][lane], p.v1[1][lane], p.v1[2][lane]};
+        c = {p.v2[0][lane], p.v2[1][lane], p.v2[2][lane]};
     }
     float triangle_area(uint32_t prim) const;
     // Interpolated shading normal and uv at barycentrics (b1, b2) of vertices 1 and 2.
@@ -42,8 +43,10 @@ public:
     Vec2 uv(uint32_t prim, float b1, float b2) const;
 
 private:
-    std::vector<Vec3> positions_;
-    std::vector<uint32_t> indices_;
+    // Vertex positions live only in the packets; indices are kept only to interpolate normals
+    // and uvs. This keeps a mesh well under 100 bytes per triangle.
+    std::vector<uint32_t> location_;  // per triangle: packet index * 4 + lane
+    std::vector<uint32_t> indices_;   // 3 per triangle, when normals or uvs exist
     std::vector<Vec3> normals_;
     std::vector<Vec2> uvs_;
     Bvh bvh_;  // leaf children index packets_

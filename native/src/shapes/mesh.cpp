@@ -5,13 +5,13 @@ namespace fiiray {
 
 Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
            std::vector<Vec2> uvs, int threads)
-    : positions_(std::move(positions)), normals_(std::move(normals)), uvs_(std::move(uvs)) {
+    : normals_(std::move(normals)), uvs_(std::move(uvs)) {
     if (indices.size() % 3 != 0) throw std::invalid_argument("index count is not a multiple of 3");
-    if (!normals_.empty() && normals_.size() != positions_.size())
+    if (!normals_.empty() && normals_.size() != positions.size())
         throw std::invalid_argument("normals must be given per vertex");
-    if (!uvs_.empty() && uvs_.size() != positions_.size())
+    if (!uvs_.empty() && uvs_.size() != positions.size())
         throw std::invalid_argument("uvs must be given per vertex");
-    for (const Vec3& p : positions_)
+    for (const Vec3& p : positions)
         if (!is_finite(p)) throw std::invalid_argument("vertex position is NaN or infinite");
     for (Vec3& n : normals_) {
         float len = length(n);
@@ -22,11 +22,11 @@ Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vect
     indices_.reserve(indices.size());
     for (size_t t = 0; t < indices.size(); t += 3) {
         uint32_t i0 = indices[t], i1 = indices[t + 1], i2 = indices[t + 2];
-        if (i0 >= positions_.size() || i1 >= positions_.size() || i2 >= positions_.size())
+        if (i0 >= positions.size() || i1 >= positions.size() || i2 >= positions.size())
             throw std::out_of_range("triangle " + std::to_string(t / 3) + " indexes vertex " +
                                     std::to_string(std::max({i0, i1, i2})) + " but the mesh has " +
-                                    std::to_string(positions_.size()) + " vertices");
-        Vec3 e1 = positions_[i1] - positions_[i0], e2 = positions_[i2] - positions_[i0];
+                                    std::to_string(positions.size()) + " vertices");
+        Vec3 e1 = positions[i1] - positions[i0], e2 = positions[i2] - positions[i0];
         if (i0 == i1 || i1 == i2 || i0 == i2 || !(length_squared(cross(e1, e2)) > 0)) {
             ++dropped_;
             continue;
@@ -34,19 +34,16 @@ Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vect
         indices_.insert(indices_.end(), {i0, i1, i2});
     }
 
-    size_t n = triangle_count();
+    size_t n = indices_.size() / 3;
+    auto vertex = [&](uint32_t prim, int k) { return positions[indices_[3 * prim + k]]; };
     std::vector<Bounds3> bounds(n);
-    for (size_t t = 0; t < n; ++t) {
-        Vec3 a, b, c;
-        triangle(static_cast<uint32_t>(t), a, b, c);
-        bounds[t].extend(a);
-        bounds[t].extend(b);
-        bounds[t].extend(c);
-    }
+    for (uint32_t t = 0; t < n; ++t)
+        for (int k = 0; k < 3; ++k) bounds[t].extend(vertex(t, k));
     bvh_ = build_bvh(bounds, threads);
 
     // One packet per leaf; the leaf code is rewritten to index the packet.
     packets_.reserve(n / 2 + 1);
+    location_.resize(n);
     for (BvhNode& node : bvh_.nodes) {
         for (uint32_t& child : node.child) {
             if (child == BvhNode::kEmpty || !BvhNode::is_leaf(child)) continue;
@@ -54,14 +51,14 @@ Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vect
             TrianglePacket p;
             for (uint32_t lane = 0; lane < 4; ++lane) {
                 uint32_t prim = bvh_.prim_order[first + std::min(lane, count - 1)];
-                Vec3 a, b, c;
-                triangle(prim, a, b, c);
+                Vec3 a = vertex(prim, 0), b = vertex(prim, 1), c = vertex(prim, 2);
                 for (int k = 0; k < 3; ++k) {
                     p.v0[k][lane] = a[k];
                     p.v1[k][lane] = b[k];
                     p.v2[k][lane] = c[k];
                 }
                 p.prim[lane] = prim;
+                if (lane < count) location_[prim] = static_cast<uint32_t>(packets_.size() * 4 + lane);
             }
             child = BvhNode::make_leaf(static_cast<uint32_t>(packets_.size()), count);
             packets_.push_back(p);
@@ -70,10 +67,14 @@ Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vect
     packets_.shrink_to_fit();
     bvh_.prim_order.clear();
     bvh_.prim_order.shrink_to_fit();
+    if (normals_.empty() && uvs_.empty()) {
+        indices_.clear();
+        indices_.shrink_to_fit();
+    }
 }
 
 size_t Mesh::memory_bytes() const {
-    return positions_.capacity() * sizeof(Vec3) + indices_.capacity() * 4 +
+    return location_.capacity() * 4 + indices_.capacity() * 4 +
            normals_.capacity() * sizeof(Vec3) + uvs_.capacity() * sizeof(Vec2) + bvh_.memory_bytes() +
            packets_.capacity() * sizeof(TrianglePacket);
 }
