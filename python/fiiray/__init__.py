@@ -1,1 +1,27 @@
-"""fiiRay: a physically based path tracer."""
+"""fiiRay: a physically based path tracer.
+
+    scene = fiiray.load_scene("scenes/cornell-box/cornell-box.xml")
+    image = fiiray.render(scene, spp=64)
+    fiiray.write_image("cornell.png", image)
+"""
+
+from fiiray._native import CancelToken, RenderCancelled
+from fiiray.errors import SceneError
+from fiiray.imageio import read_image, write_image
+from fiiray.render import ChunkBuffers, render, render_chunk
+from fiiray.scene_loader import Scene, load_scene
+from fiiray.settings import RenderSettings
+
+__all__ = [
+    "CancelToken",
+    "ChunkBuffers",
+    "RenderCancelled",
+    "RenderSettings",
+    "Scene",
+    "SceneError",
+    "load_scene",
+    "read_image",
+    "render",
+    "render_chunk",
+    "write_image",
+]

@@ -27,6 +27,9 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                           uint64_t sample_count, uint64_t seed, int threads, const std::atomic<bool>* cancel,
                           const ProgressFn& progress) {
     validate(settings, rect);
+    if (sample_count == 0 || sample_count > (1ull << 40) || first_sample > (1ull << 48))
+        throw std::invalid_argument("sample range (" + std::to_string(first_sample) + ", " + std::to_string(sample_count) +
+                                    ") is out of range; the count must lie in [1, 2^40]");
     Filter filter(settings.filter, settings.filter_radius);
     std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator);
     make_sampler(settings.sampler, seed);  // rejects an unknown name before any thread starts
@@ -44,7 +47,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     int blocks_x = (out.width + kBlock - 1) / kBlock, blocks_y = (out.height + kBlock - 1) / kBlock;
     int blocks = blocks_x * blocks_y;
     std::atomic<int> next_block{0};
-    std::atomic<uint64_t> done_pixels{0}, nonfinite{0};
+    std::atomic<uint64_t> done_samples{0}, nonfinite{0};
     std::atomic<bool> stop{false};
     auto stopped = [&] { return stop.load(std::memory_order_relaxed) || (cancel && cancel->load(std::memory_order_relaxed)); };
     const double inv_w = 1.0 / settings.width, inv_h = 1.0 / settings.height;
@@ -61,6 +64,8 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                     double sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0}, wsum = 0;
                     for (uint64_t s = first_sample; s < first_sample + sample_count; ++s) {
                         if (stopped()) break;
+                        // Progress in samples (flushed in batches to keep the counter cold).
+                        if (((s - first_sample) & 63) == 63) done_samples.fetch_add(64, std::memory_order_relaxed);
                         sampler.start_sample(static_cast<uint32_t>(px), static_cast<uint32_t>(py), s);
                         Filter::Sample fs = filter.sample(sampler.next_2d());
                         Vec2 ndc(static_cast<float>((px + 0.5 + fs.offset.x) * inv_w),
@@ -82,7 +87,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                         out.radiance_sq[index * 3 + c] = sum_sq[c];
                     }
                     out.weight[index] = wsum;
-                    done_pixels.fetch_add(1, std::memory_order_relaxed);
+                    done_samples.fetch_add(sample_count & 63, std::memory_order_relaxed);
                 }
             }
         }
@@ -96,7 +101,8 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     // The calling thread reports progress and relays cancellation while the workers run.
     for (auto& w : workers) {
         while (w.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready) {
-            if (progress && !stopped() && !progress(static_cast<double>(done_pixels.load()) / pixels)) stop = true;
+            double fraction = static_cast<double>(done_samples.load()) / (static_cast<double>(pixels) * sample_count);
+            if (progress && !stopped() && !progress(std::min(fraction, 1.0))) stop = true;
         }
     }
     for (auto& w : workers) w.get();

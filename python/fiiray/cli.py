@@ -1,0 +1,402 @@
+"""The `fiiray` command: `fiiray render SCENE -o OUT ...` and `fiiray info SCENE [--json]`.
+
+Exit codes: 0 success, 1 failure while rendering or writing, 2 bad input (arguments, scene file,
+output path), 130 interrupted by Ctrl-C (the image of the finished passes is still written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import signal
+import sys
+import threading
+from collections.abc import Sequence
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+import numpy as np
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class CliError(Exception):
+    """An error the user can fix; printed as one line without a traceback."""
+
+    def __init__(self, message: str, code: int = EXIT_USAGE) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+def _one_line(error: BaseException) -> str:
+    # Loader messages may span lines (what is wrong, then the fix); the CLI promises one line.
+    return " ".join(str(error).split()) or type(error).__name__
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got '{text}'") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got '{text}'")
+    return value
+
+
+def _resolution(text: str) -> tuple[int, int]:
+    parts = text.lower().split("x")
+    try:
+        width, height = (int(p) for p in parts)
+    except ValueError:
+        message = f"expected WIDTHxHEIGHT like 640x480, got '{text}'"
+        raise argparse.ArgumentTypeError(message) from None
+    if width < 1 or height < 1:
+        raise argparse.ArgumentTypeError(f"width and height must be >= 1, got '{text}'")
+    return width, height
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="fiiray", description="fiiRay physically based renderer")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    r = sub.add_parser("render", help="render a scene to an image file")
+    r.add_argument("scene", type=Path, help="scene file")
+    r.add_argument(
+        "-o", "--output", type=Path, required=True, help="output image (.exr, .hdr or .png)"
+    )
+    r.add_argument("--spp", type=_positive_int, help="samples per pixel (default: the scene's)")
+    r.add_argument(
+        "--time",
+        type=_seconds,
+        metavar="SECONDS",
+        help="render for this long (with --spp: stop at whichever comes first)",
+    )
+    r.add_argument("--threads", type=_non_negative_int, help="worker threads (0 = all cores)")
+    r.add_argument("--integrator", choices=("path", "simple"), help="light transport algorithm")
+    r.add_argument("--resolution", type=_resolution, metavar="WxH", help="image size, e.g. 640x480")
+    r.add_argument("--seed", type=_non_negative_int, help="random seed")
+    r.add_argument(
+        "--exposure", type=float, default=0.0, help="exposure in stops applied when writing"
+    )
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=cmd_render)
+
+    i = sub.add_parser("info", help="print statistics of a scene")
+    i.add_argument("scene", type=Path, help="scene file")
+    i.add_argument("--json", action="store_true", help="machine-readable JSON output")
+    i.set_defaults(func=cmd_info)
+    return parser
+
+
+def _load(path: Path) -> Any:
+    # Checked here, not left to the loader, so a typo in the path always gets this plain message.
+    if not path.exists():
+        raise CliError(f"scene file '{path}' does not exist")
+    if not path.is_file():
+        raise CliError(f"scene path '{path}' is not a file")
+    try:
+        from fiiray.scene_loader import load_scene
+    except ImportError as e:
+        raise CliError(f"fiiRay is not installed correctly: {_one_line(e)}", EXIT_FAILURE) from e
+    try:
+        return load_scene(path)
+    except (ValueError, OSError) as e:  # SceneError is a ValueError
+        raise CliError(_one_line(e)) from e
+
+
+def _check_output(path: Path) -> None:
+    from fiiray.imageio import check_image_path
+
+    try:
+        check_image_path(path)
+    except ValueError as e:
+        raise CliError(str(e)) from e
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise CliError(f"cannot write image '{path}': directory '{parent}' does not exist")
+
+
+class _ProgressBar:
+    """tqdm bar in samples (for an spp target) or seconds (for a time budget), ETA included."""
+
+    def __init__(self, spp: int | None, time_budget: float | None, quiet: bool) -> None:
+        from tqdm import tqdm
+
+        self.by_time = time_budget is not None and spp is None
+        total = time_budget if self.by_time else spp
+        self.bar = tqdm(
+            total=total,
+            unit="s" if self.by_time else "spp",
+            disable=quiet,
+            file=sys.stderr,
+            dynamic_ncols=True,
+            bar_format=(
+                "{l_bar}{bar}| {n:.1f}/{total:.0f} s [{elapsed}<{remaining}{postfix}]"
+                if self.by_time
+                else "{l_bar}{bar}| {n:.1f}/{total_fmt} spp [{elapsed}<{remaining}, {rate_fmt}]"
+            ),
+        )
+        self._lock = threading.Lock()
+
+    def update(self, samples: float, elapsed: float) -> None:
+        with self._lock:
+            if self.by_time:
+                self.bar.n = min(elapsed, float(self.bar.total))
+                self.bar.set_postfix_str(f"{samples:.1f} spp", refresh=False)
+            else:
+                self.bar.n = samples
+            self.bar.refresh()
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _render_interruptibly(run: Any) -> tuple[Any, bool]:
+    """Run `run(token)` in a worker thread; Ctrl-C cancels the token instead of killing the run.
+
+    The render runs outside the main thread because Python handles signals only in the main
+    thread, and only between bytecodes: a main thread blocked in native code would see Ctrl-C
+    late. A second Ctrl-C aborts without waiting.
+    """
+    from fiiray import _native
+
+    token = _native.CancelToken()
+    outcome: dict[str, Any] = {}
+    interrupted = False
+
+    def worker() -> None:
+        try:
+            outcome["result"] = run(token)
+        except BaseException as e:  # handed to the main thread, which re-raises it
+            outcome["error"] = e
+
+    def on_sigint(signum: int, frame: FrameType | None) -> None:
+        nonlocal interrupted
+        if interrupted:
+            raise KeyboardInterrupt
+        interrupted = True
+        token.cancel()
+        print("\nfiiray: cancelling, finishing up (Ctrl-C again to abort)", file=sys.stderr)
+
+    thread = threading.Thread(target=worker, name="fiiray-render", daemon=True)
+    # Signal handlers can only be installed from the main thread (main() called elsewhere, e.g.
+    # from a test thread, keeps Python's default KeyboardInterrupt).
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, on_sigint) if in_main else None
+    try:
+        thread.start()
+        while thread.is_alive():
+            thread.join(0.1)
+    except KeyboardInterrupt:
+        token.cancel()
+        raise
+    finally:
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["result"], interrupted
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    _check_output(args.output)
+    scene = _load(args.scene)
+    from fiiray.imageio import write_image
+    from fiiray.progressive import render_progressive
+    from fiiray.render import resolve_settings
+
+    overrides: dict[str, Any] = {}
+    if args.spp is not None:
+        overrides["spp"] = args.spp
+    if args.integrator is not None:
+        overrides["integrator"] = args.integrator
+    if args.resolution is not None:
+        overrides["width"], overrides["height"] = args.resolution
+    if args.threads is not None:
+        overrides["threads"] = args.threads
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    try:
+        settings = resolve_settings(scene, overrides)
+    except ValueError as e:
+        raise CliError(_one_line(e)) from e
+    # With --time alone the budget decides; --spp (or the scene's spp without --time) caps it.
+    spp = args.spp if args.time is not None else settings.spp
+
+    bar = _ProgressBar(spp, args.time, args.quiet)
+    try:
+        result, interrupted = _render_interruptibly(
+            lambda token: render_progressive(
+                scene,
+                settings,
+                spp=spp,
+                time_budget=args.time,
+                cancel=token,
+                on_progress=bar.update,
+            )
+        )
+    except ValueError as e:
+        raise CliError(_one_line(e)) from e
+    finally:
+        bar.close()
+
+    if result.buffers is None:
+        print("fiiray: stopped before the first pass finished; no image written", file=sys.stderr)
+        return EXIT_INTERRUPTED if interrupted else EXIT_FAILURE
+    done = result.buffers.samples[1]
+    image = result.buffers.image()
+    try:
+        write_image(args.output, image, exposure=args.exposure)
+    except (OSError, ValueError) as e:
+        raise CliError(_one_line(e), EXIT_FAILURE) from e
+    status = "interrupted, wrote" if interrupted else "wrote"
+    print(
+        f"fiiray: {status} {args.output} ({settings.width}x{settings.height}, {done} spp, "
+        f"{result.passes} passes, {result.elapsed:.2f} s)",
+        file=sys.stderr,
+    )
+    return EXIT_INTERRUPTED if interrupted else EXIT_OK
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return dataclasses.asdict(value)
+    if isinstance(value, set | frozenset):
+        return sorted(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def _scene_info(scene: Any) -> dict[str, Any]:
+    info = dict(scene.info())
+    info.setdefault("path", str(scene.path))
+    if getattr(scene, "settings", None) is not None:
+        info.setdefault("settings", dataclasses.asdict(scene.settings))
+    info.setdefault("warnings", list(getattr(scene, "warnings", [])))
+    # Round-trip through JSON so text and JSON output show the same plain values.
+    return json.loads(json.dumps(info, default=_jsonable))
+
+
+def _format_count(value: Any) -> str:
+    return f"{value:,}" if isinstance(value, int) else str(value)
+
+
+def _format_bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if n < 1024 or unit == "GiB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024
+    raise AssertionError("unreachable")
+
+
+def _format_vec(v: Sequence[float]) -> str:
+    return "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
+
+
+def _format_value(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list | tuple):
+        return ", ".join(_format_value(v) for v in value) or "none"
+    return _format_count(value)
+
+
+def format_info(info: dict[str, Any]) -> str:
+    """Human-readable text for `fiiray info`; keys not known here are listed at the end."""
+    rest = dict(info)
+    lines: list[str] = []
+
+    def line(label: str, text: str) -> None:
+        lines.append(f"{label + ':':<12} {text}")
+
+    line("scene", str(rest.pop("path", "?")))
+    if "triangles" in rest:
+        tri = _format_count(rest.pop("triangles"))
+        if "unique_triangles" in rest:
+            tri += f" ({_format_count(rest.pop('unique_triangles'))} unique)"
+        line("triangles", tri)
+    for key in ("meshes", "instances", "lights", "materials"):
+        if key in rest:
+            line(key, _format_count(rest.pop(key)))
+    if "bounds" in rest:
+        lo, hi = rest.pop("bounds")
+        size = [b - a for a, b in zip(lo, hi, strict=True)]
+        line("bounds", f"{_format_vec(lo)} .. {_format_vec(hi)}, size {_format_vec(size)}")
+    if "memory_bytes" in rest:
+        line("memory", _format_bytes(float(rest.pop("memory_bytes"))))
+    if "features" in rest:
+        line("features", ", ".join(rest.pop("features")) or "none")
+    if "load_seconds" in rest:
+        line("load time", f"{float(rest.pop('load_seconds')):.3f} s")
+    settings = rest.pop("settings", None)
+    if isinstance(settings, dict):
+        line("settings", ", ".join(f"{k}={v}" for k, v in settings.items()))
+    warnings = rest.pop("warnings", [])
+    for key, value in rest.items():
+        line(key, _format_value(value))
+    for w in warnings:
+        line("warning", str(w))
+    return "\n".join(lines)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    scene = _load(args.scene)
+    info = _scene_info(scene)
+    if args.json:
+        print(json.dumps(info, indent=2))
+    else:
+        print(format_info(info))
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except CliError as e:
+        print(f"fiiray: error: {e}", file=sys.stderr)
+        return e.code
+    except KeyboardInterrupt:
+        print("fiiray: aborted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # `fiiray info ... | head` closed stdout early: not an error. Point stdout at devnull
+        # so the interpreter's final flush does not raise again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

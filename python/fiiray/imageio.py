@@ -1,0 +1,122 @@
+"""Image files for renders: linear float for .exr/.hdr, tone-mapped 8-bit for .png.
+
+Everything goes through OpenImageIO so that the formats are written by a maintained library; this
+module only decides the pixel encoding per extension.
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+
+# Extension -> whether the format stores linear floats (True) or display-referred 8-bit (False).
+_FORMATS: dict[str, bool] = {".exr": True, ".hdr": True, ".png": False}
+
+
+def supported_extensions() -> list[str]:
+    return sorted(_FORMATS)
+
+
+def check_image_path(path: str | PathLike[str]) -> Path:
+    """Return `path` as a Path, or raise ValueError if its extension is not a supported format.
+
+    Callers that render for a long time check the output path with this first so that a typo in
+    the extension fails before the render, not after it.
+    """
+    p = Path(path)
+    if p.suffix.lower() not in _FORMATS:
+        allowed = ", ".join(supported_extensions())
+        shown = p.suffix or "no extension"
+        raise ValueError(f"image '{p}': unsupported extension ({shown}); use {allowed}")
+    return p
+
+
+def srgb_oetf(linear: np.ndarray) -> np.ndarray:
+    """The sRGB opto-electronic transfer function (IEC 61966-2-1), for values in [0, 1]."""
+    x = np.asarray(linear, dtype=np.float64)
+    curve = 1.055 * np.power(np.maximum(x, 0.0), 1 / 2.4) - 0.055
+    return np.where(x <= 0.0031308, 12.92 * x, curve)
+
+
+def tone_map(rgb: np.ndarray, exposure: float = 0.0) -> np.ndarray:
+    """Linear radiance -> 8-bit display values: scale by 2**exposure, sRGB OETF, clamp, round.
+
+    NaN becomes 0 and +inf becomes 255 so one broken pixel does not poison the conversion.
+    """
+    x = np.asarray(rgb, dtype=np.float64) * (2.0**exposure)
+    x = np.nan_to_num(x, nan=0.0, posinf=1.0, neginf=0.0)
+    x = np.clip(x, 0.0, 1.0)
+    return np.round(srgb_oetf(x) * 255.0).astype(np.uint8)
+
+
+def _as_image_array(rgb: np.ndarray) -> np.ndarray:
+    a = np.asarray(rgb)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    if a.ndim != 3 or a.shape[2] not in (1, 3, 4) or a.shape[0] == 0 or a.shape[1] == 0:
+        raise ValueError(
+            f"image must have shape (H, W), (H, W, 1), (H, W, 3) or (H, W, 4); got {a.shape}"
+        )
+    if not np.issubdtype(a.dtype, np.number) or np.issubdtype(a.dtype, np.complexfloating):
+        raise ValueError(f"image must hold real numbers; got dtype {a.dtype}")
+    return a
+
+
+def write_image(path: str | PathLike[str], rgb: np.ndarray, exposure: float = 0.0) -> None:
+    """Write linear radiance `rgb` (H, W, 3) to `path`; the extension picks the encoding.
+
+    .exr and .hdr store linear float32 (exposure is applied as a 2**exposure scale so that the same
+    flag means the same thing for every format; the default 0 leaves values untouched).
+    .png stores 8-bit sRGB after `tone_map`.
+    """
+    p = check_image_path(path)
+    a = _as_image_array(rgb)
+    h, w, c = a.shape
+    if _FORMATS[p.suffix.lower()]:
+        pixels = a.astype(np.float32)
+        if exposure != 0.0:
+            pixels = (pixels * np.float32(2.0**exposure)).astype(np.float32)
+        spec = oiio.ImageSpec(w, h, c, oiio.FLOAT)
+        if p.suffix.lower() == ".exr":
+            # Lossless and well supported; the default would also be lossless but say it explicitly.
+            spec.attribute("compression", "zip")
+    else:
+        pixels = tone_map(a, exposure)
+        spec = oiio.ImageSpec(w, h, c, oiio.UINT8)
+    out = oiio.ImageOutput.create(str(p))
+    if out is None:
+        raise OSError(f"cannot write image '{p}': {oiio.geterror() or 'no writer for this format'}")
+    try:
+        if not out.open(str(p), spec):
+            raise OSError(f"cannot write image '{p}': {out.geterror() or 'open failed'}")
+        if not out.write_image(np.ascontiguousarray(pixels)):
+            raise OSError(f"cannot write image '{p}': {out.geterror() or 'write failed'}")
+    finally:
+        out.close()
+
+
+def read_image(path: str | PathLike[str]) -> np.ndarray:
+    """Read an image as float32 (H, W, C).
+
+    .exr/.hdr give the stored linear values; 8-bit formats give the stored display values divided
+    by 255 (no inverse OETF: the file holds a tone-mapped picture, not radiance).
+    """
+    p = check_image_path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"cannot read image '{p}': no such file")
+    inp = oiio.ImageInput.open(str(p))
+    if inp is None:
+        raise OSError(f"cannot read image '{p}': {oiio.geterror()}")
+    try:
+        pixels = inp.read_image(oiio.FLOAT)
+        if pixels is None:
+            raise OSError(f"cannot read image '{p}': {inp.geterror()}")
+    finally:
+        inp.close()
+    a = np.asarray(pixels, dtype=np.float32)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    return a

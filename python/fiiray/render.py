@@ -1,0 +1,211 @@
+"""Rendering entry points: `render_chunk` (one rectangle, one sample range) and `render`.
+
+The native renderer is deterministic per (seed, pixel, sample index), so the buffers of disjoint
+sample ranges add up to the buffers of their union (up to the rounding of the float64 sums), and
+a rectangle's buffers equal the same pixels of the whole frame. Progressive and time-budgeted
+rendering (the CLI) and distributed rendering rely on that: they call `render_chunk` for ranges
+and sum the results with `ChunkBuffers.accumulate`.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fiiray import _native
+from fiiray.settings import RenderSettings
+
+Rect = tuple[int, int, int, int]
+SampleRange = tuple[int, int]
+ProgressCallback = Callable[[float], bool | None]
+
+
+@dataclass
+class ChunkBuffers:
+    """Sums over the samples of one rectangle (row 0 is the top row of the rectangle).
+
+    radiance = sum of filter_weight * L, weight = sum of filter weights,
+    radiance_sq = sum of filter_weight * L**2 (for variance estimates).
+    """
+
+    radiance: np.ndarray  # (h, w, 3) float64
+    weight: np.ndarray  # (h, w) float64
+    radiance_sq: np.ndarray  # (h, w, 3) float64
+    rect: Rect  # (x0, y0, x1, y1) in frame pixels, x1/y1 exclusive
+    samples: SampleRange  # (first, count)
+    # Samples whose radiance was NaN/inf and were left out of the sums; > 0 points at a bug.
+    nonfinite_samples: int = 0
+
+    def image(self) -> np.ndarray:
+        """The pixel estimate radiance / weight as float32 (h, w, 3); 0 where no weight landed."""
+        w = self.weight[..., None]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rgb = np.where(w > 0.0, self.radiance / w, 0.0)
+        return rgb.astype(np.float32)
+
+    def accumulate(self, other: ChunkBuffers) -> ChunkBuffers:
+        """Buffers of this range followed by `other`'s range (same rectangle, next samples)."""
+        if other.rect != self.rect:
+            raise ValueError(f"cannot accumulate buffers of rect {other.rect} into {self.rect}")
+        first, count = self.samples
+        if other.samples[0] != first + count:
+            # Sums of non-adjacent ranges are still valid sums, but `samples` could not describe
+            # them, and a gap or an overlap is almost always a caller bug.
+            raise ValueError(
+                f"cannot accumulate samples {other.samples} after {self.samples}: "
+                f"the next range must start at sample {first + count}"
+            )
+        return ChunkBuffers(
+            radiance=self.radiance + other.radiance,
+            weight=self.weight + other.weight,
+            radiance_sq=self.radiance_sq + other.radiance_sq,
+            rect=self.rect,
+            samples=(first, count + other.samples[1]),
+            nonfinite_samples=self.nonfinite_samples + other.nonfinite_samples,
+        )
+
+
+def resolve_settings(
+    scene: Any, settings: RenderSettings | Mapping[str, Any] | None = None
+) -> RenderSettings:
+    """The scene's RenderSettings with the fields given in `settings` replaced.
+
+    A RenderSettings instance replaces the scene's settings as a whole; a mapping replaces only the
+    fields it names with a value other than None (unknown names are a ValueError). A bare native
+    Scene has no settings, so the mapping must then give at least width and height: silently
+    rendering at the default 640x480 would hide a forgotten argument.
+    """
+    base = getattr(scene, "settings", None)
+    if isinstance(base, RenderSettings):
+        return base.merge(settings)
+    if isinstance(settings, RenderSettings):
+        return settings
+    overrides = dict(settings or {})
+    missing = [k for k in ("width", "height") if overrides.get(k) is None]
+    if missing:
+        raise ValueError(
+            f"a native Scene carries no render settings: pass {' and '.join(missing)} in settings"
+        )
+    return RenderSettings().merge(overrides)
+
+
+def _int(value: Any, what: str) -> int:
+    # operator.index accepts int and numpy integers but not floats; bool is an int subclass but
+    # passing True as a coordinate is a bug, so it is refused too.
+    if isinstance(value, bool):
+        raise ValueError(f"{what} must be an integer, got {value!r}")
+    try:
+        return operator.index(value)
+    except TypeError:
+        raise ValueError(f"{what} must be an integer, got {value!r}") from None
+
+
+def validate_rect(rect: Any, width: int, height: int) -> Rect:
+    """Check `rect` = (x0, y0, x1, y1) lies in a width x height frame and is not empty."""
+    try:
+        items = tuple(rect)
+    except TypeError:
+        raise ValueError(f"rect must be a tuple (x0, y0, x1, y1), got {rect!r}") from None
+    if len(items) != 4:
+        raise ValueError(f"rect must be a tuple (x0, y0, x1, y1), got {rect!r}")
+    names = ("x0", "y0", "x1", "y1")
+    x0, y0, x1, y1 = (_int(v, f"rect {n}") for v, n in zip(items, names, strict=True))
+    if not (0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height):
+        raise ValueError(
+            f"rect (x0, y0, x1, y1) = {(x0, y0, x1, y1)} is empty or outside the "
+            f"{width}x{height} frame: need 0 <= x0 < x1 <= {width} and 0 <= y0 < y1 <= {height}"
+        )
+    return (x0, y0, x1, y1)
+
+
+def validate_samples(samples: Any) -> SampleRange:
+    """Check `samples` = (first, count) with first >= 0 and count >= 1."""
+    try:
+        items = tuple(samples)
+    except TypeError:
+        raise ValueError(f"samples must be a tuple (first, count), got {samples!r}") from None
+    if len(items) != 2:
+        raise ValueError(f"samples must be a tuple (first, count), got {samples!r}")
+    first, count = _int(items[0], "samples first"), _int(items[1], "samples count")
+    if first < 0 or count < 1:
+        raise ValueError(
+            f"samples (first, count) = {(first, count)} is invalid: need first >= 0 and count >= 1"
+        )
+    return (first, count)
+
+
+def _native_scene(scene: Any) -> Any:
+    return getattr(scene, "native", scene)
+
+
+def render_chunk(
+    scene: Any,
+    settings: RenderSettings | Mapping[str, Any] | None = None,
+    rect: Rect | None = None,
+    samples: SampleRange | None = None,
+    seed: int | None = None,
+    threads: int | None = None,
+    cancel: _native.CancelToken | None = None,
+    progress: ProgressCallback | None = None,
+) -> ChunkBuffers:
+    """Render samples [first, first + count) of the pixels in `rect`.
+
+    scene: a fiiray.Scene (or a bare native Scene, with width/height given in `settings`).
+    settings: overrides of the scene's RenderSettings (see `resolve_settings`).
+    rect: (x0, y0, x1, y1), default the whole frame. samples: default (0, settings.spp).
+    seed, threads: default the settings' values (threads 0 = all cores).
+    cancel: a CancelToken; progress(fraction) is called about every 100 ms from this thread and
+    may return False to cancel. A cancelled render raises fiiray._native.RenderCancelled.
+    """
+    s = resolve_settings(scene, settings)
+    r = validate_rect((0, 0, s.width, s.height) if rect is None else rect, s.width, s.height)
+    smp = validate_samples((0, s.spp) if samples is None else samples)
+    seed_value = _int(s.seed if seed is None else seed, "seed")
+    if not 0 <= seed_value < 2**64:
+        raise ValueError(f"seed must be in [0, 2^64), got {seed_value}")
+    thread_count = _int(s.threads if threads is None else threads, "threads")
+    if thread_count < 0:
+        raise ValueError(f"threads must be >= 0 (0 = all cores), got {thread_count}")
+    if progress is not None and not callable(progress):
+        raise ValueError(f"progress must be callable or None, got {progress!r}")
+    out = _native.render_chunk(
+        _native_scene(scene),
+        s.to_native(),
+        rect=r,
+        samples=smp,
+        seed=seed_value,
+        threads=thread_count,
+        cancel=cancel,
+        progress=progress,
+    )
+    return ChunkBuffers(
+        radiance=np.asarray(out["radiance"], dtype=np.float64),
+        weight=np.asarray(out["weight"], dtype=np.float64),
+        radiance_sq=np.asarray(out["radiance_sq"], dtype=np.float64),
+        rect=r,
+        samples=smp,
+        nonfinite_samples=int(out.get("nonfinite_samples", 0)),
+    )
+
+
+def render(
+    scene: Any,
+    spp: int | None = None,
+    *,
+    cancel: _native.CancelToken | None = None,
+    progress: ProgressCallback | None = None,
+    **overrides: Any,
+) -> np.ndarray:
+    """Render the whole frame; returns linear radiance float32 (H, W, 3), row 0 at the top.
+
+    `spp` and the keyword overrides (any RenderSettings field, e.g. width=64, integrator="simple")
+    replace the scene's settings for this call.
+    """
+    if spp is not None:
+        overrides["spp"] = spp
+    s = resolve_settings(scene, overrides)
+    return render_chunk(scene, s, cancel=cancel, progress=progress).image()

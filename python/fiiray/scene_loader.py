@@ -1,0 +1,1149 @@
+"""Load fiiRay XML scenes: version 2, and version 1 files as the original fiiRay wrote them.
+
+Loading has two stages. :func:`parse_scene` reads and checks everything (XML, mesh files,
+names, references, values) into a :class:`SceneDescription` without touching the renderer, so
+every mistake in the input is reported before any work is done. :func:`build_scene` hands the
+description to ``fiiray._native.SceneBuilder``. :func:`load_scene` does both.
+
+docs/scene-format.md is the reference for the format; this module follows it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import importlib
+import logging
+import math
+import os
+import time
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath, PureWindowsPath
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from fiiray.errors import SceneError
+from fiiray.meshio import MeshData, read_meshes
+from fiiray.meshio.msh import read_msh_located
+from fiiray.safe_xml import XmlElement, parse_xml_file
+from fiiray.settings import (
+    INTEGRATORS,
+    MAX_IMAGE_SIDE,
+    MAX_SAMPLES,
+    MAX_THREADS,
+    RENDERING_TYPES,
+    RenderSettings,
+    resolution_problem,
+)
+
+__all__ = [
+    "CAMERA_TYPES",
+    "FILTER_NAMES",
+    "MATERIAL_TYPES",
+    "SCENE_VERSIONS",
+    "Scene",
+    "SceneDescription",
+    "build_scene",
+    "load_scene",
+    "parse_scene",
+]
+
+logger = logging.getLogger(__name__)
+
+SCENE_VERSIONS = ("1", "2")
+_CURRENT_VERSION = "2"
+
+# Material type -> the parameters it takes (all optional except the references of the mixes).
+MATERIAL_TYPES: dict[str, tuple[str, ...]] = {
+    "diffuse": ("color",),
+    "orenNayar": ("color", "sigma"),
+    "perfectSpecular": ("color",),
+    "glass": ("color", "ior"),
+    "specular": ("color", "specularColor", "ior"),
+    "phong": ("color", "specularColor", "exponent", "ior", "specularReflection"),
+    "emitter": ("radiance", "twoSided"),
+    "mix": ("a", "b", "ratio"),
+    "fresnelMix": ("a", "b", "ior"),
+}
+_MIX_TYPES = ("mix", "fresnelMix")
+
+
+@dataclass(frozen=True)
+class _Param:
+    kind: str  # "rgb", "float", "bool" or "material"
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False  # True: the value must be > low rather than >= low
+
+
+# Ranges mirror the native builder's (which checks again): checking here lets the message point
+# at the parameter's own line. tests/test_scene_loader.py compares both when the module exists.
+_POSITIVE = _Param("float", 0.0, low_open=True)
+_REFLECTANCE = _Param("rgb", 0.0, 1.0)
+_RADIANCE = _Param("rgb", 0.0, 1e12)
+_PARAMETERS: dict[str, _Param] = {
+    "color": _REFLECTANCE,
+    "specularColor": _REFLECTANCE,
+    "radiance": _RADIANCE,
+    "sigma": _Param("float", 0.0, 10.0),
+    "ior": _Param("float", 1.0, 10.0),
+    "exponent": _Param("float", 0.0, 1e7),
+    "ratio": _Param("float", 0.0, 1.0),
+    "specularReflection": _Param("bool"),
+    "twoSided": _Param("bool"),
+    "a": _Param("material"),
+    "b": _Param("material"),
+}
+
+# Camera type -> the optional elements it takes besides type, pos, lookAt and up.
+CAMERA_TYPES: dict[str, tuple[str, ...]] = {
+    "pinhole": ("angle",),
+    "thinlens": ("angle", "focusDistance", "fstop", "focalLength"),
+    "orthographic": ("scale",),
+}
+# XML element -> native parameter name.
+_CAMERA_PARAMS = {
+    "angle": "fov",
+    "focusDistance": "focusDistance",
+    "fstop": "fstop",
+    "focalLength": "focalLength",
+    "scale": "scale",
+}
+
+_CAMERA_RANGES = {
+    "angle": _Param("float", 0.001, 179.0),
+    "focusDistance": _Param("float", 1e-6, 1e30),
+    "fstop": _POSITIVE,
+    "focalLength": _POSITIVE,
+    "scale": _POSITIVE,
+}
+
+# Filter names in the file -> native names ("gauss" is the original's spelling).
+FILTER_NAMES = {
+    "gauss": "gaussian",
+    "gaussian": "gaussian",
+    "box": "box",
+    "tent": "tent",
+    "mitchell": "mitchell",
+    "blackman-harris": "blackman-harris",
+}
+# Integrators of the original that this renderer does not have; version 1 files fall back.
+_RETIRED_INTEGRATORS = ("bidir", "mlt")
+
+_SETTINGS_ELEMENTS = (
+    "imageWidth",
+    "imageHeight",
+    "resolutionPercentage",
+    "spp",
+    "sspp",
+    "threads",
+    "maxDepth",
+    "renderingType",
+    "integrator",
+    "filter",
+    "seed",
+)
+_TRANSFORMS = ("translate", "rotate", "scale", "matrix")
+_SINGLE_MESH_EXTENSIONS = (".ply", ".obj", ".bmsh")
+
+
+# --------------------------------------------------------------------------- description
+
+
+@dataclass(frozen=True)
+class Origin:
+    """Where something was declared, for messages: a file and a place in it."""
+
+    file: str
+    location: str | None = None
+
+    def error(self, message: str) -> SceneError:
+        return SceneError(message, file=self.file, location=self.location)
+
+    def __str__(self) -> str:
+        return f"{self.file}, {self.location}" if self.location else self.file
+
+
+@dataclass
+class MaterialSpec:
+    """A material: native type name and parameters; "a"/"b" hold material *names* here."""
+
+    name: str
+    type: str
+    params: dict[str, Any]
+    origin: Origin
+
+
+@dataclass
+class MeshSpec:
+    """A mesh and where it came from; ``key`` identifies the data (file, index in the file),
+    so two names for the same data still become one native mesh."""
+
+    mesh: MeshData
+    origin: Origin
+    key: tuple[str, int]
+    material: str | None = None
+
+
+@dataclass
+class InstanceSpec:
+    """One <prim>: a mesh placed with a 4x4 row-major float64 transform (p' = M p)."""
+
+    mesh: str
+    material: str
+    transform: np.ndarray
+    origin: Origin
+
+
+@dataclass
+class CameraSpec:
+    type: str
+    params: dict[str, Any]
+    origin: Origin
+
+
+@dataclass
+class SceneDescription:
+    """Everything a scene file says, checked, before the renderer sees it."""
+
+    path: Path
+    version: int
+    settings: RenderSettings
+    camera: CameraSpec
+    environment: tuple[float, float, float]
+    environment_origin: Origin
+    materials: dict[str, MaterialSpec]  # a mix after the materials it refers to
+    meshes: dict[str, MeshSpec]
+    instances: list[InstanceSpec]
+    warnings: list[str] = field(default_factory=list)
+    files: list[str] = field(default_factory=list)
+
+
+# --------------------------------------------------------------------------- the scene
+
+
+@dataclass(eq=False)
+class Scene:
+    """A loaded scene: the native scene plus what the file said around it."""
+
+    native: Any
+    settings: RenderSettings
+    path: Path
+    warnings: list[str]
+    version: int = 2
+    files: list[str] = field(default_factory=list)
+    load_seconds: float = 0.0
+
+    def info(self) -> dict[str, Any]:
+        """The native scene's info() plus the file's: path, version, files, settings."""
+        info = dict(self.native.info())
+        info.update(
+            path=str(self.path),
+            version=self.version,
+            files=list(self.files),
+            warnings=list(self.warnings),
+            settings=dataclasses.asdict(self.settings),
+            load_seconds=self.load_seconds,
+        )
+        return info
+
+
+def load_scene(path: str | os.PathLike[str]) -> Scene:
+    """Read, check and build the scene at ``path``; any problem raises SceneError."""
+    started = time.perf_counter()
+    scene = build_scene(parse_scene(path))
+    scene.load_seconds = time.perf_counter() - started
+    return scene
+
+
+def parse_scene(path: str | os.PathLike[str]) -> SceneDescription:
+    """Read and check a scene file and its mesh files, without the native module."""
+    return _SceneParser(Path(path)).parse()
+
+
+# --------------------------------------------------------------------------- parsing
+
+
+def _suggest(value: str, choices: Iterable[str], *, element: bool = False) -> str:
+    """``"did you mean 'diffuse'? "`` (``<imageWidth>`` for elements) or nothing."""
+    match = difflib.get_close_matches(value, list(choices), n=1, cutoff=0.6)
+    if not match:
+        return ""
+    return f"did you mean <{match[0]}>? " if element else f"did you mean '{match[0]}'? "
+
+
+def _one_of(choices: Iterable[str]) -> str:
+    return ", ".join(choices)
+
+
+class _SceneParser:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.file = os.fspath(path)
+        self.folder = path.parent
+        self.root_folder = path.parent.resolve()
+        self.version = 2
+        self.warnings: list[str] = []
+        self.files: list[str] = []
+        self.meshes: dict[str, MeshSpec] = {}
+        self._read_files: dict[Path, list[tuple[MeshData, str | None]]] = {}
+
+    # ---- helpers -----------------------------------------------------------------------
+
+    def origin(self, element: XmlElement) -> Origin:
+        return Origin(self.file, element.where())
+
+    def error(self, element: XmlElement, message: str) -> SceneError:
+        return SceneError(message, file=self.file, location=element.where())
+
+    def warn(self, origin: Origin | None, message: str) -> None:
+        text = f"{origin}: {message}" if origin else f"{self.file}: {message}"
+        self.warnings.append(text)
+        logger.warning("%s", text)
+
+    def check(
+        self,
+        element: XmlElement,
+        *,
+        attributes: Iterable[str] = (),
+        required: Iterable[str] = (),
+        children: Iterable[str] = (),
+        repeated: Iterable[str] = (),
+        text: bool = False,
+    ) -> None:
+        """Refuse what ``element`` may not hold: a typo anywhere must not pass silently."""
+        attributes = tuple(attributes)
+        for name in element.attrib:
+            if name not in attributes:
+                allowed = _one_of(attributes) if attributes else "none"
+                raise self.error(
+                    element,
+                    f"unknown attribute '{name}' on <{element.tag}>; "
+                    f"{_suggest(name, attributes)}allowed attributes: {allowed}",
+                )
+        for name in required:
+            if name not in element.attrib:
+                raise self.error(
+                    element, f'<{element.tag}> needs the attribute {name}="..."; add it'
+                )
+        children = tuple(children)
+        seen: dict[str, XmlElement] = {}
+        for child in element.children:
+            if child.tag not in children:
+                raise self.error(child, self.unknown_element(child, element, children))
+            if child.tag in seen and child.tag not in repeated:
+                raise self.error(
+                    child,
+                    f"<{child.tag}> is given twice in {element.describe()} (first on line "
+                    f"{seen[child.tag].line}); keep one",
+                )
+            seen[child.tag] = child
+        if not text and element.text.strip():
+            if attributes:
+                holds = "its values go in attributes"
+            else:
+                holds = "it holds only child elements" if children else "it takes no text"
+            raise self.error(
+                element,
+                f"unexpected text {element.text.strip()[:40]!r} in <{element.tag}>; {holds}",
+            )
+
+    def unknown_element(
+        self, child: XmlElement, parent: XmlElement, allowed: tuple[str, ...]
+    ) -> str:
+        if child.tag == "binaryFile":
+            return (
+                "<binaryFile> (the original's binary geometry cache) is not part of version "
+                f"{self.version}; declare binary meshes with "
+                '<mesh name="..." path="file.bmsh"/>'
+            )
+        listed = ", ".join(f"<{name}>" for name in allowed) if allowed else "no child elements"
+        hint = _suggest(child.tag, allowed, element=True)
+        return f"unknown element <{child.tag}> in <{parent.tag}>; {hint}allowed here: {listed}"
+
+    def text_of(self, element: XmlElement) -> str:
+        self.check(element, text=True)
+        value = element.text.strip()
+        if not value:
+            raise self.error(element, f"<{element.tag}> is empty; write its value inside")
+        return value
+
+    def integer(self, element: XmlElement, low: int, high: int | None = None) -> int:
+        text = self.text_of(element)
+        try:
+            value = int(text)
+        except ValueError:
+            raise self.error(
+                element,
+                f"<{element.tag}> is '{text}', not a whole number; write e.g. "
+                f"<{element.tag}>{max(low, 1)}</{element.tag}>",
+            ) from None
+        if value < low or (high is not None and value > high):
+            bound = f"between {low} and {high}" if high is not None else f"at least {low}"
+            raise self.error(element, f"<{element.tag}> is {value}; it must be {bound}")
+        return value
+
+    def number(self, element: XmlElement, text: str, what: str, param: _Param) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise self.error(element, f"{what} is '{text}', not a number") from None
+        if not math.isfinite(value):
+            raise self.error(element, f"{what} is {text}; it must be a finite number")
+        too_low = value <= param.low if param.low_open else value < param.low
+        if too_low or value > param.high:
+            bound = f"{'>' if param.low_open else '>='} {param.low:g}"
+            if param.high < math.inf:
+                bound += f" and <= {param.high:g}"
+            raise self.error(element, f"{what} is {value:g}; it must be {bound}")
+        return value
+
+    def real(self, element: XmlElement, param: _Param = _Param("float")) -> float:
+        return self.number(element, self.text_of(element), f"<{element.tag}>", param)
+
+    def boolean(self, element: XmlElement) -> bool:
+        text = self.text_of(element).lower()
+        if text in ("true", "1"):
+            return True
+        if text in ("false", "0"):
+            return False
+        raise self.error(element, f"<{element.tag}> is '{text}'; write true or false (or 1 or 0)")
+
+    def vector(
+        self, element: XmlElement, names: tuple[str, ...], param: _Param = _Param("float")
+    ) -> tuple[float, ...]:
+        self.check(element, attributes=names, required=names)
+        return tuple(self.number(element, element.attrib[name], f"{name}", param) for name in names)
+
+    def color(self, element: XmlElement, param: _Param = _RADIANCE) -> tuple[float, float, float]:
+        component = dataclasses.replace(param, kind="float")
+        r, g, b = self.vector(element, ("r", "g", "b"), component)
+        return (r, g, b)
+
+    def choice(self, element: XmlElement, value: str, choices: Iterable[str], what: str) -> str:
+        choices = tuple(choices)
+        if value not in choices:
+            raise self.error(
+                element,
+                f"unknown {what} '{value}'; {_suggest(value, choices)}use one of: "
+                f"{_one_of(choices)}",
+            )
+        return value
+
+    def field_of(self, element: XmlElement, key: str) -> str | None:
+        """``key`` given as an attribute or, as version 1 writes it, a child element."""
+        child = element.child(key)
+        if child is not None and key in element.attrib:
+            raise self.error(child, f"{key} is given both as an attribute and as <{key}>; keep one")
+        if child is not None:
+            return self.text_of(child)
+        return element.attrib.get(key)
+
+    # ---- document ----------------------------------------------------------------------
+
+    def parse(self) -> SceneDescription:
+        root = parse_xml_file(self.path)
+        if root.tag != "scene":
+            raise self.error(
+                root,
+                f"the root element is <{root.tag}>; a fiiRay scene starts with "
+                f'<scene version="{_CURRENT_VERSION}">',
+            )
+        version = root.attrib.get("version", "1")
+        if version not in SCENE_VERSIONS:
+            raise self.error(
+                root,
+                f"unsupported scene version '{version}'; this fiiRay reads versions "
+                f"{_one_of(SCENE_VERSIONS)} (a newer file needs a newer fiiRay)",
+            )
+        self.version = int(version)
+        top = ("geometryFile", "mesh", "renderSettings", "environment", "camera")
+        top += ("materials", "objects")
+        self.check(
+            root,
+            attributes=("version",),
+            children=(*top, "binaryFile") if self.version == 1 else top,
+            repeated=("geometryFile", "mesh", "binaryFile"),
+        )
+
+        settings = RenderSettings()
+        environment: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        environment_origin = Origin(self.file, root.where())
+        camera_element = root.child("camera")
+        if camera_element is None:
+            raise self.error(
+                root,
+                "the scene has no <camera>; add one with <type>, <pos>, <lookAt>, <up> "
+                "(see docs/scene-format.md)",
+            )
+        materials: dict[str, MaterialSpec] = {}
+        objects: list[tuple[XmlElement, np.ndarray]] = []
+        for element in root.children:
+            if element.tag == "geometryFile":
+                self.geometry_file(element)
+            elif element.tag == "mesh":
+                self.mesh_element(element)
+            elif element.tag == "binaryFile":
+                self.check(element, attributes=("path",))
+                self.warn(
+                    self.origin(element),
+                    "<binaryFile> is ignored: the original's binary cache format is not "
+                    "supported, geometry is read from <geometryFile> and <mesh> elements",
+                )
+            elif element.tag == "renderSettings":
+                settings = self.render_settings(element)
+            elif element.tag == "environment":
+                environment = self.environment(element)
+                environment_origin = self.origin(element)
+            elif element.tag == "materials":
+                materials = self.materials(element)
+            elif element.tag == "objects":
+                objects = self.objects(element)
+        camera = self.camera(camera_element)
+        instances = self.instances(objects, materials)
+        self.check_usage(instances, materials, environment)
+        return SceneDescription(
+            path=self.path,
+            version=self.version,
+            settings=settings,
+            camera=camera,
+            environment=environment,
+            environment_origin=environment_origin,
+            materials=materials,
+            meshes=self.meshes,
+            instances=instances,
+            warnings=self.warnings,
+            files=self.files,
+        )
+
+    # ---- geometry ----------------------------------------------------------------------
+
+    def mesh_path(self, element: XmlElement) -> tuple[Path, Path]:
+        """(path to open, resolved path) of a path attribute, which must stay in the folder."""
+        raw = element.attrib["path"]
+        if not raw.strip():
+            raise self.error(element, 'path="" is empty; give the mesh file\'s name')
+        # Windows exporters write backslashes; the format's separator is '/'.
+        relative = PurePosixPath(raw.replace("\\", "/"))
+        if relative.is_absolute() or PureWindowsPath(raw).drive:
+            raise self.error(
+                element,
+                f"'{raw}' is an absolute path; mesh paths are relative to the scene file's "
+                f"folder ({self.folder}): move the file there and give its relative path",
+            )
+        candidate = self.folder.joinpath(*relative.parts)
+        try:
+            resolved = candidate.resolve()
+            # Resolving follows symlinks and '..', so both ways out of the folder are caught.
+            if not resolved.is_relative_to(self.root_folder):
+                raise self.error(
+                    element,
+                    f"'{raw}' leads outside the scene's folder (to {resolved}); mesh files "
+                    f"must be inside {self.root_folder}: copy the file there",
+                )
+            if not resolved.exists():
+                raise self.error(
+                    element,
+                    f"mesh file '{raw}' not found (looked for {candidate}); check the name: "
+                    "paths are relative to the scene file's folder",
+                )
+            if not resolved.is_file():
+                raise self.error(element, f"'{raw}' is not a file; point path at a mesh file")
+        except (OSError, RuntimeError) as error:  # RuntimeError: a symlink loop (Python 3.11)
+            raise self.error(element, f"cannot open '{raw}': {error}") from error
+        return candidate, resolved
+
+    def read_file(self, candidate: Path, resolved: Path) -> list[tuple[MeshData, str | None]]:
+        """The meshes of a file with their locations in it, each file read once."""
+        if resolved not in self._read_files:
+            if candidate.suffix.lower() == ".msh":
+                meshes: list[tuple[MeshData, str | None]] = list(read_msh_located(candidate))
+            else:
+                meshes = [(mesh, None) for mesh in read_meshes(candidate)]
+            self._read_files[resolved] = meshes
+            self.files.append(os.fspath(candidate))
+        return self._read_files[resolved]
+
+    def add_mesh(self, name: str, spec: MeshSpec, element: XmlElement) -> None:
+        if name in self.meshes:
+            raise self.error(
+                element,
+                f"mesh name '{name}' is already defined ({self.meshes[name].origin}); "
+                "give each mesh a unique name",
+            )
+        self.meshes[name] = spec
+
+    def geometry_file(self, element: XmlElement) -> None:
+        self.check(element, attributes=("path",), required=("path",))
+        candidate, resolved = self.mesh_path(element)
+        # Formats go by the name written in the scene, not by where a symlink points.
+        if candidate.suffix.lower() != ".msh":
+            raise self.error(
+                element,
+                f"<geometryFile> reads .msh files, not '{candidate.suffix}'; declare a "
+                f'{candidate.suffix} mesh with <mesh name="..." path="{element.attrib["path"]}"/>',
+            )
+        for index, (mesh, location) in enumerate(self.read_file(candidate, resolved)):
+            origin = Origin(os.fspath(candidate), location)
+            spec = MeshSpec(mesh, origin, (os.fspath(resolved), index), mesh.material)
+            self.add_mesh(mesh.name, spec, element)
+
+    def mesh_element(self, element: XmlElement) -> None:
+        self.check(element, attributes=("name", "path", "material"), required=("name", "path"))
+        name = element.attrib["name"]
+        if not name:
+            raise self.error(element, 'name="" is empty; give the mesh a name')
+        candidate, resolved = self.mesh_path(element)
+        extension = candidate.suffix.lower()
+        if extension == ".msh":
+            raise self.error(
+                element,
+                "a .msh file can hold several meshes: read it with "
+                f'<geometryFile path="{element.attrib["path"]}"/> instead',
+            )
+        if extension not in _SINGLE_MESH_EXTENSIONS:
+            raise self.error(
+                element,
+                f"unknown mesh file extension '{candidate.suffix}'; use one of: "
+                f"{_one_of(_SINGLE_MESH_EXTENSIONS)} (or .msh through <geometryFile>)",
+            )
+        mesh = dataclasses.replace(self.read_file(candidate, resolved)[0][0], name=name)
+        spec = MeshSpec(
+            mesh, self.origin(element), (os.fspath(resolved), 0), element.attrib.get("material")
+        )
+        self.add_mesh(name, spec, element)
+
+    # ---- settings, environment, camera -------------------------------------------------
+
+    def render_settings(self, element: XmlElement) -> RenderSettings:
+        self.check(element, children=_SETTINGS_ELEMENTS)
+        values: dict[str, Any] = {}
+        width, height, percentage = 640, 480, 100
+        for child in element.children:
+            tag = child.tag
+            if tag == "imageWidth":
+                width = self.image_side(child)
+            elif tag == "imageHeight":
+                height = self.image_side(child)
+            elif tag == "resolutionPercentage":
+                percentage = self.integer(child, 1, 10000)
+            elif tag == "spp":
+                values["spp"] = self.integer(child, 1, MAX_SAMPLES)
+            elif tag == "sspp":
+                values["sspp"] = self.integer(child, 1, MAX_SAMPLES)
+            elif tag == "threads":
+                values["threads"] = self.integer(child, 0, MAX_THREADS)
+            elif tag == "maxDepth":
+                values["max_depth"] = self.integer(child, 1, 1024)
+            elif tag == "seed":
+                values["seed"] = self.integer(child, 0, 2**64 - 1)
+            elif tag == "renderingType":
+                values["rendering_type"] = self.choice(
+                    child, self.text_of(child), RENDERING_TYPES, "rendering type"
+                )
+            elif tag == "integrator":
+                values["integrator"] = self.integrator(child)
+            elif tag == "filter":
+                values.update(self.filter(child))
+        # Blender's rule: the percentage scales both sides, rounding down.
+        values["width"] = width * percentage // 100
+        values["height"] = height * percentage // 100
+        problem = resolution_problem(values["width"], values["height"])
+        if problem:
+            raise self.error(
+                element,
+                f"{problem} ({width} x {height} at {percentage}%); set <imageWidth>, "
+                "<imageHeight> and <resolutionPercentage> to the size wanted",
+            )
+        return RenderSettings(**values)
+
+    def image_side(self, element: XmlElement) -> int:
+        text = self.text_of(element)
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not 1 <= value <= MAX_IMAGE_SIDE:
+            raise self.error(
+                element,
+                f"<{element.tag}> is '{text}'; the image size must be a whole number of "
+                f"pixels from 1 to {MAX_IMAGE_SIDE} (e.g. 1920)",
+            )
+        return value
+
+    def integrator(self, element: XmlElement) -> str:
+        name = self.text_of(element)
+        if self.version == 1 and name in _RETIRED_INTEGRATORS:
+            self.warn(
+                self.origin(element),
+                f"integrator '{name}' of the original fiiRay is not available; using 'path' "
+                "(path tracing with direct light sampling)",
+            )
+            return "path"
+        return self.choice(element, name, INTEGRATORS, "integrator")
+
+    def filter(self, element: XmlElement) -> dict[str, Any]:
+        self.check(element, attributes=("type", "radius"), required=("type",))
+        name = self.choice(element, element.attrib["type"], FILTER_NAMES, "filter type")
+        values: dict[str, Any] = {"filter": FILTER_NAMES[name]}
+        if "radius" in element.attrib:
+            values["filter_radius"] = self.number(
+                element, element.attrib["radius"], "radius", _POSITIVE
+            )
+        return values
+
+    def environment(self, element: XmlElement) -> tuple[float, float, float]:
+        self.check(element, attributes=("type",), children=("type", "color"))
+        kind = self.field_of(element, "type") or "black"
+        self.choice(element, kind, ("black", "constant"), "environment type")
+        color_element = element.child("color")
+        if kind == "black":
+            if color_element is not None:
+                raise self.error(
+                    color_element,
+                    "a black environment takes no <color>; use <type>constant</type> for a "
+                    "coloured one",
+                )
+            return (0.0, 0.0, 0.0)
+        if color_element is None:
+            raise self.error(
+                element, 'a constant environment needs <color r="..." g="..." b="..."/>'
+            )
+        return self.color(color_element)
+
+    def camera(self, element: XmlElement) -> CameraSpec:
+        kind = self.field_of(element, "type") or "pinhole"
+        kind = self.choice(element, kind, CAMERA_TYPES, "camera type")
+        for child in element.children:
+            if child.tag in _CAMERA_PARAMS and child.tag not in CAMERA_TYPES[kind]:
+                owners = [t for t, names in CAMERA_TYPES.items() if child.tag in names]
+                raise self.error(
+                    child,
+                    f"<{child.tag}> does not apply to a {kind} camera (only to "
+                    f"{_one_of(owners)}); remove it or change the camera type",
+                )
+        self.check(
+            element,
+            attributes=("type",),
+            children=("type", "pos", "lookAt", "up", *CAMERA_TYPES[kind]),
+        )
+        params: dict[str, Any] = {}
+        for name in ("pos", "lookAt", "up"):
+            child = element.child(name)
+            if child is None:
+                raise self.error(
+                    element, f'the camera needs <{name} x="..." y="..." z="..."/>; add it'
+                )
+            params[name] = self.vector(child, ("x", "y", "z"))
+        for name in CAMERA_TYPES[kind]:
+            child = element.child(name)
+            if child is not None:
+                params[_CAMERA_PARAMS[name]] = self.real(child, _CAMERA_RANGES[name])
+        direction = np.subtract(params["lookAt"], params["pos"])
+        if not np.linalg.norm(direction) > 0:
+            raise self.error(element, "<pos> and <lookAt> are the same point; move one")
+        up = np.asarray(params["up"])
+        if not np.linalg.norm(np.cross(direction, up)) > 1e-9 * np.linalg.norm(direction):
+            raise self.error(
+                element,
+                "<up> is zero or parallel to the view direction (lookAt - pos); give the "
+                "direction that should point up in the image (0 0 1 for Blender's z up)",
+            )
+        return CameraSpec(kind, params, self.origin(element))
+
+    # ---- materials ---------------------------------------------------------------------
+
+    def materials(self, element: XmlElement) -> dict[str, MaterialSpec]:
+        self.check(element, children=("mat",), repeated=("mat",))
+        materials: dict[str, MaterialSpec] = {}
+        for mat in element.children:
+            spec = self.material(mat)
+            if spec.name in materials:
+                raise self.error(
+                    mat,
+                    f"material name '{spec.name}' is already used "
+                    f"({materials[spec.name].origin}); give each material a unique name",
+                )
+            materials[spec.name] = spec
+        for spec in materials.values():
+            for key in ("a", "b"):
+                if key not in spec.params:
+                    continue
+                name = spec.params[key]
+                if name not in materials:
+                    raise spec.origin.error(
+                        f"<{key}> refers to material '{name}', which is not defined; "
+                        f"{_suggest(name, materials)}define it in <materials>"
+                    )
+                if materials[name].type == "emitter":
+                    # The renderer finds lights by material; a light inside a mix has none.
+                    raise spec.origin.error(
+                        f"<{key}> refers to the emitter '{name}'; a {spec.type} cannot hold an "
+                        "emitter: give the light its own mesh with the emitter material"
+                    )
+        return self.dependency_order(materials)
+
+    def material(self, element: XmlElement) -> MaterialSpec:
+        kind = self.field_of(element, "type")
+        if kind is None:
+            raise self.error(
+                element,
+                f"the material has no type; add <type>...</type> with one of: "
+                f"{_one_of(MATERIAL_TYPES)}",
+            )
+        kind = self.choice(element, kind, MATERIAL_TYPES, "material type")
+        name = self.field_of(element, "name")
+        if not name:
+            raise self.error(element, "the material has no name; add <name>...</name>")
+        allowed = MATERIAL_TYPES[kind]
+        for child in element.children:
+            if child.tag in ("type", "name") or child.tag in allowed:
+                continue
+            takes = f"{kind} takes: {_one_of(allowed)}"
+            if child.tag in _PARAMETERS:
+                owners = [t for t, params in MATERIAL_TYPES.items() if child.tag in params]
+                message = (
+                    f"<{child.tag}> is not a parameter of material type '{kind}' (it belongs "
+                    f"to {_one_of(owners)}); {takes}"
+                )
+            else:
+                message = (
+                    f"unknown parameter <{child.tag}> for material type '{kind}'; "
+                    f"{_suggest(child.tag, allowed, element=True)}{takes}"
+                )
+            raise self.error(child, message)
+        self.check(element, attributes=("type", "name"), children=("type", "name", *allowed))
+        params: dict[str, Any] = {}
+        for child in element.children:
+            if child.tag in ("type", "name"):
+                continue
+            param = _PARAMETERS[child.tag]
+            if param.kind == "rgb":
+                params[child.tag] = self.color(child, param)
+            elif param.kind == "bool":
+                params[child.tag] = self.boolean(child)
+            elif param.kind == "material":
+                params[child.tag] = self.text_of(child)
+            else:
+                params[child.tag] = self.real(child, param)
+        if kind in _MIX_TYPES:
+            for key in ("a", "b"):
+                if key not in params:
+                    raise self.error(
+                        element,
+                        f"a {kind} material needs <{key}>material name</{key}>; add it",
+                    )
+        return MaterialSpec(name, kind, params, self.origin(element))
+
+    def dependency_order(self, materials: dict[str, MaterialSpec]) -> dict[str, MaterialSpec]:
+        """The materials with every mix after the materials it refers to; a loop is an error.
+
+        A depth-first walk with an explicit stack, so a long chain of mixes cannot overflow
+        Python's recursion limit.
+        """
+
+        def refs(name: str) -> Iterator[str]:
+            return (materials[name].params[k] for k in ("a", "b") if k in materials[name].params)
+
+        ordered: dict[str, MaterialSpec] = {}
+        for start in materials:
+            if start in ordered:
+                continue
+            path, pending = [start], [refs(start)]
+            while path:
+                following = next(pending[-1], None)
+                if following is None:
+                    ordered[path[-1]] = materials[path[-1]]
+                    path.pop()
+                    pending.pop()
+                elif following in path:
+                    loop = " -> ".join([*path[path.index(following) :], following])
+                    raise materials[following].origin.error(
+                        f"mix materials refer to each other in a loop ({loop}); break the loop"
+                    )
+                elif following not in ordered:
+                    path.append(following)
+                    pending.append(refs(following))
+        return ordered
+
+    # ---- objects -----------------------------------------------------------------------
+
+    def objects(self, element: XmlElement) -> list[tuple[XmlElement, np.ndarray]]:
+        self.check(element, children=("obj",), repeated=("obj",))
+        seen: dict[str, XmlElement] = {}
+        placed: list[tuple[XmlElement, np.ndarray]] = []
+        for obj in element.children:
+            self.check(
+                obj,
+                attributes=("name",),
+                required=("name",),
+                children=("prim", *_TRANSFORMS),
+                repeated=("prim", *_TRANSFORMS),
+            )
+            name = obj.attrib["name"]
+            if name in seen:
+                raise self.error(
+                    obj,
+                    f"object name '{name}' is already used on line {seen[name].line}; "
+                    "give each object a unique name",
+                )
+            seen[name] = obj
+            transform = self.object_transform(obj)
+            prims = list(obj.iter_children("prim"))
+            if not prims:
+                raise self.error(
+                    obj, 'the object has no <prim>; add <prim name="mesh name" type="mesh"/>'
+                )
+            placed.extend((prim, transform) for prim in prims)
+        return placed
+
+    def object_transform(self, obj: XmlElement) -> np.ndarray:
+        # Written order is matrix-product order: <translate/><rotate/><scale/> is T @ R @ S,
+        # so the last one listed acts on the mesh first, like Blender's matrix_world.
+        transform = np.eye(4)
+        for child in obj.children:
+            if child.tag in _TRANSFORMS:
+                transform = transform @ self.transform(child)
+        determinant = float(np.linalg.det(transform[:3, :3]))
+        if not np.isfinite(transform).all() or determinant == 0.0:
+            raise self.error(
+                obj,
+                "the object's transform is singular (a zero scale?) or not finite; every "
+                "scale factor must be non-zero",
+            )
+        return transform
+
+    def transform(self, element: XmlElement) -> np.ndarray:
+        number = _Param("float")
+        matrix = np.eye(4)
+        if element.tag == "translate":
+            self.check(element, attributes=("x", "y", "z"))
+            matrix[:3, 3] = [self.optional(element, name, 0.0, number) for name in "xyz"]
+        elif element.tag == "scale":
+            self.check(element, attributes=("x", "y", "z", "value"))
+            if "value" in element.attrib:
+                if set(element.attrib) != {"value"}:
+                    raise self.error(element, "give either value= or x= y= z=, not both")
+                factor = self.optional(element, "value", 1.0, number)
+                matrix[:3, :3] *= factor
+            else:
+                if not element.attrib:
+                    raise self.error(element, '<scale> needs value="..." or x= y= z=')
+                matrix[:3, :3] = np.diag([self.optional(element, n, 1.0, number) for n in "xyz"])
+        elif element.tag == "rotate":
+            matrix[:3, :3] = self.rotation(element)
+        else:
+            self.check(element, attributes=("values",), required=("values",))
+            values = element.attrib["values"].split()
+            if len(values) != 16:
+                raise self.error(
+                    element,
+                    f"values= has {len(values)} numbers; a matrix needs 16 (row-major, "
+                    "translation in the 4th, 8th and 12th)",
+                )
+            matrix = np.array(
+                [self.number(element, v, "a matrix value", number) for v in values]
+            ).reshape(4, 4)
+            if not np.allclose(matrix[3], (0.0, 0.0, 0.0, 1.0), atol=1e-6):
+                raise self.error(
+                    element,
+                    f"the matrix's last row is {' '.join(values[12:])}, not 0 0 0 1; "
+                    "projective matrices are not allowed (is it written column-major? "
+                    "values= is row-major)",
+                )
+            matrix[3] = (0.0, 0.0, 0.0, 1.0)
+        return matrix
+
+    def optional(self, element: XmlElement, name: str, default: float, param: _Param) -> float:
+        if name not in element.attrib:
+            return default
+        return self.number(element, element.attrib[name], name, param)
+
+    def rotation(self, element: XmlElement) -> np.ndarray:
+        self.check(element, attributes=("axis", "x", "y", "z", "angle"), required=("angle",))
+        number = _Param("float")
+        if "axis" in element.attrib:
+            if {"x", "y", "z"} & set(element.attrib):
+                raise self.error(element, "give either axis= or x= y= z=, not both")
+            name = self.choice(element, element.attrib["axis"], ("x", "y", "z"), "axis")
+            axis = np.eye(3)["xyz".index(name)]
+        else:
+            axis = np.array([self.optional(element, n, 0.0, number) for n in "xyz"])
+            if not np.linalg.norm(axis) > 0:
+                raise self.error(element, '<rotate> needs axis="x|y|z" or a non-zero axis x= y= z=')
+            axis = axis / np.linalg.norm(axis)
+        angle = math.radians(self.optional(element, "angle", 0.0, number))
+        # Rodrigues: a right-handed (counter-clockwise looking down the axis) rotation.
+        cross = np.array(
+            [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]]
+        )
+        return (
+            math.cos(angle) * np.eye(3)
+            + math.sin(angle) * cross
+            + (1.0 - math.cos(angle)) * np.outer(axis, axis)
+        )
+
+    def instances(
+        self,
+        placed: list[tuple[XmlElement, np.ndarray]],
+        materials: dict[str, MaterialSpec],
+    ) -> list[InstanceSpec]:
+        instances = []
+        for prim, transform in placed:
+            self.check(
+                prim, attributes=("name", "type", "instance", "material"), required=("name",)
+            )
+            self.choice(prim, prim.attrib.get("type", "mesh"), ("mesh",), "primitive type")
+            if "instance" in prim.attrib and not prim.attrib["instance"].isdigit():
+                # Kept from version 1 (the exporter's instance counter); not used otherwise.
+                raise self.error(
+                    prim, f'instance="{prim.attrib["instance"]}" must be a whole number >= 0'
+                )
+            mesh_name = prim.attrib["name"]
+            spec = self.meshes.get(mesh_name)
+            if spec is None:
+                raise self.error(
+                    prim,
+                    f"mesh '{mesh_name}' is not defined; {_suggest(mesh_name, self.meshes)}"
+                    "define it in a <geometryFile> .msh or with <mesh name=... path=.../>",
+                )
+            material = prim.attrib.get("material") or spec.material
+            if material is None:
+                raise self.error(
+                    prim,
+                    f"mesh '{mesh_name}' has no material; add material=\"...\" to this <prim> "
+                    "or to the mesh's declaration",
+                )
+            if material not in materials:
+                source = "" if "material" in prim.attrib else f" (the default of {spec.origin})"
+                raise self.error(
+                    prim,
+                    f"material '{material}'{source} is not defined; "
+                    f"{_suggest(material, materials)}define it in <materials>",
+                )
+            instances.append(InstanceSpec(mesh_name, material, transform, self.origin(prim)))
+        return instances
+
+    def check_usage(
+        self,
+        instances: list[InstanceSpec],
+        materials: dict[str, MaterialSpec],
+        environment: tuple[float, float, float],
+    ) -> None:
+        used = {instance.mesh for instance in instances}
+        for name, spec in self.meshes.items():
+            if name not in used:
+                self.warn(spec.origin, f"mesh '{name}' is not used by any <obj>")
+
+        lit = any(value > 0 for value in environment)
+        for instance in instances:
+            material = materials[instance.material]
+            if material.type != "emitter":  # mixes cannot hold emitters
+                continue
+            lit = True
+            if np.linalg.det(instance.transform[:3, :3]) < 0 and not material.params.get(
+                "twoSided", False
+            ):
+                self.warn(
+                    instance.origin,
+                    "this mirroring transform (negative scale) turns the one-sided emitter "
+                    f"'{material.name}' to emit from its back; flip the mesh or use "
+                    "<twoSided>true</twoSided>",
+                )
+        if not lit:
+            self.warn(
+                None,
+                "the scene has no light (no object uses an emitter material and the "
+                "environment is black); the image will be black",
+            )
+
+
+# --------------------------------------------------------------------------- building
+
+
+@contextmanager
+def _native_errors(origin: Origin, what: str) -> Iterator[None]:
+    """Re-raise the native builder's ValueErrors as SceneErrors pointing at the element."""
+    try:
+        yield
+    except SceneError:
+        raise
+    except ValueError as error:
+        raise origin.error(f"{what}: {error}") from error
+
+
+def build_scene(description: SceneDescription, native: ModuleType | None = None) -> Scene:
+    """Hand a parsed description to the native SceneBuilder; returns the loaded Scene.
+
+    ``native`` defaults to ``fiiray._native`` (tests pass a stand-in).
+    """
+    if native is None:
+        native = importlib.import_module("fiiray._native")
+    warnings = list(description.warnings)
+
+    def warn(origin: Origin, message: str) -> None:
+        text = f"{origin}: {message}"
+        warnings.append(text)
+        logger.warning("%s", text)
+
+    builder = native.SceneBuilder()
+    mesh_ids: dict[tuple[str, int], int | None] = {}
+    for instance in description.instances:
+        spec = description.meshes[instance.mesh]
+        if spec.key in mesh_ids:
+            continue
+        mesh = spec.mesh
+        if mesh.triangle_count == 0:
+            warn(spec.origin, f"mesh '{instance.mesh}' has no triangles; it is left out")
+            mesh_ids[spec.key] = None
+            continue
+        with _native_errors(spec.origin, f"mesh '{instance.mesh}' was refused"):
+            mesh_id = builder.add_mesh(mesh.positions, mesh.indices, mesh.normals, mesh.uvs)
+        mesh_ids[spec.key] = mesh_id
+        dropped = int(builder.mesh_dropped(mesh_id))
+        if dropped:
+            warn(
+                spec.origin,
+                f"{dropped} of the {mesh.triangle_count} triangles of mesh '{instance.mesh}' "
+                "are degenerate (zero area or repeated vertices) and were dropped",
+            )
+
+    # parse_scene ordered the materials so that a mix comes after the materials it refers to.
+    material_ids: dict[str, int] = {}
+    for name, spec in description.materials.items():
+        params = dict(spec.params)
+        for key in ("a", "b"):
+            if key in params:
+                params[key] = material_ids[params[key]]
+        with _native_errors(spec.origin, f"material '{name}' was refused"):
+            material_ids[name] = builder.add_material(spec.type, params)
+
+    for instance in description.instances:
+        mesh_id = mesh_ids[description.meshes[instance.mesh].key]
+        if mesh_id is None:
+            continue
+        with _native_errors(instance.origin, "the instance was refused"):
+            builder.add_instance(
+                mesh_id,
+                np.ascontiguousarray(instance.transform, dtype=np.float64),
+                material_ids[instance.material],
+            )
+    camera = description.camera
+    with _native_errors(camera.origin, "the camera was refused"):
+        builder.set_camera(camera.type, dict(camera.params))
+    with _native_errors(description.environment_origin, "the environment was refused"):
+        builder.set_environment(description.environment)
+    with _native_errors(Origin(os.fspath(description.path)), "the scene could not be built"):
+        native_scene = builder.build(description.settings.threads)
+    return Scene(
+        native=native_scene,
+        settings=description.settings,
+        path=description.path,
+        warnings=warnings,
+        version=description.version,
+        files=list(description.files),
+    )

@@ -1,0 +1,147 @@
+"""Render settings: what a scene file's <renderSettings> holds, in the form the renderer uses.
+
+RenderSettings is immutable; overrides (command line, render farm job) make a new one through
+:meth:`RenderSettings.replace` or :meth:`RenderSettings.merge`, so a scene's own settings are
+never changed behind its back.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import operator
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = [
+    "FILTERS",
+    "INTEGRATORS",
+    "MAX_IMAGE_PIXELS",
+    "MAX_IMAGE_SIDE",
+    "MAX_SAMPLES",
+    "MAX_THREADS",
+    "RENDERING_TYPES",
+    "RenderSettings",
+    "resolution_problem",
+]
+
+# Larger images are almost always a typo (an extra zero) and would allocate gigabytes of film.
+MAX_IMAGE_SIDE = 65536
+MAX_IMAGE_PIXELS = 2**28
+# Sample counts and thread counts cross into native code as 32-bit integers.
+MAX_SAMPLES = 2**31 - 1
+MAX_THREADS = 65536
+
+INTEGRATORS = ("path", "simple")
+FILTERS = ("gaussian", "box", "tent", "mitchell", "blackman-harris")
+RENDERING_TYPES = ("progressive", "bucket")
+
+
+def resolution_problem(width: int, height: int) -> str | None:
+    """Why ``width`` x ``height`` is not a usable image size, or None if it is."""
+    for label, value in (("width", width), ("height", height)):
+        if value < 1:
+            return f"image {label} {value} must be at least 1 pixel"
+        if value > MAX_IMAGE_SIDE:
+            return f"image {label} {value} is larger than the limit of {MAX_IMAGE_SIDE} pixels"
+    if width * height > MAX_IMAGE_PIXELS:
+        return (
+            f"{width} x {height} = {width * height} pixels is more than the limit of "
+            f"{MAX_IMAGE_PIXELS} (2^28)"
+        )
+    return None
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """How to render a scene.
+
+    width, height: image size in pixels (after the scene's resolution percentage).
+    spp: total samples per pixel; sspp: samples per pixel per pass (progressive rendering
+    refines the whole image by sspp samples at a time; the last pass may be shorter).
+    max_depth: longest path in bounces. integrator: one of INTEGRATORS. filter: one of FILTERS,
+    filter_radius in pixels (None: the filter's default). seed: base of the random sequence.
+    threads: 0 means every core. rendering_type: one of RENDERING_TYPES.
+    """
+
+    width: int = 640
+    height: int = 480
+    spp: int = 64
+    max_depth: int = 8
+    integrator: str = "path"
+    filter: str = "gaussian"
+    filter_radius: float | None = None
+    seed: int = 0
+    threads: int = 0
+    rendering_type: str = "progressive"
+    sspp: int = 1
+
+    def __post_init__(self) -> None:
+        # Overrides arrive from command lines and JSON, so coerce integral numbers (numpy ints
+        # included) and refuse anything else here rather than deep inside the renderer.
+        for name in ("width", "height", "spp", "max_depth", "seed", "threads", "sspp"):
+            value = getattr(self, name)
+            if isinstance(value, bool):
+                raise ValueError(f"{name} must be an integer, not {value!r}")
+            try:
+                object.__setattr__(self, name, operator.index(value))
+            except TypeError:
+                raise ValueError(f"{name} must be an integer, not {value!r}") from None
+        problem = resolution_problem(self.width, self.height)
+        if problem:
+            raise ValueError(problem)
+        for name, low, high in (
+            ("spp", 1, MAX_SAMPLES),
+            ("sspp", 1, MAX_SAMPLES),
+            ("max_depth", 1, 1024),
+            ("threads", 0, MAX_THREADS),
+            ("seed", 0, 2**64 - 1),
+        ):
+            value = getattr(self, name)
+            if not low <= value <= high:
+                raise ValueError(f"{name} must be between {low} and {high}, not {value}")
+        for name, allowed in (
+            ("integrator", INTEGRATORS),
+            ("filter", FILTERS),
+            ("rendering_type", RENDERING_TYPES),
+        ):
+            if getattr(self, name) not in allowed:
+                raise ValueError(
+                    f"{name} {getattr(self, name)!r} is not one of: {', '.join(allowed)}"
+                )
+        if self.filter_radius is not None:
+            radius = float(self.filter_radius)
+            if not (math.isfinite(radius) and radius > 0):
+                raise ValueError(f"filter_radius must be a positive number, not {radius!r}")
+            object.__setattr__(self, "filter_radius", radius)
+
+    def to_native(self) -> dict[str, Any]:
+        """The settings dict ``_native.render_chunk`` takes (filter_radius only when set)."""
+        settings: dict[str, Any] = {
+            "width": self.width,
+            "height": self.height,
+            "max_depth": self.max_depth,
+            "integrator": self.integrator,
+            "filter": self.filter,
+        }
+        if self.filter_radius is not None:
+            settings["filter_radius"] = self.filter_radius
+        return settings
+
+    def replace(self, **overrides: Any) -> RenderSettings:
+        """A copy with the given fields changed; an unknown field name is a TypeError."""
+        return dataclasses.replace(self, **overrides)
+
+    def merge(self, overrides: RenderSettings | Mapping[str, Any] | None) -> RenderSettings:
+        """Apply overrides: None keeps self, a RenderSettings replaces self, a mapping changes
+        only its keys whose value is not None (so unset command-line options change nothing).
+        """
+        if overrides is None:
+            return self
+        if isinstance(overrides, RenderSettings):
+            return overrides
+        unknown = set(overrides) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise ValueError(f"unknown render setting(s): {', '.join(sorted(unknown))}")
+        return self.replace(**{k: v for k, v in overrides.items() if v is not None})
