@@ -1,0 +1,115 @@
+"""(c) Scene load time: a scene file referencing one 1M-triangle .bmsh mesh.
+
+fiiray.load_scene is timed as a whole (target < 1.5 s for 1M triangles) and split into its two
+stages: parse_scene (XML, reading and checking the mesh file) and build_scene (native copy and
+BVH build). The first run is shown separately as it also pays one-time costs.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bench import meshes
+from bench.config import BenchConfig, Section
+from bench.report import table
+
+TARGET_SECONDS = 1.5
+
+_SCENE = """<?xml version="1.0" encoding="utf-8"?>
+<scene version="2">
+  <mesh name="terrain" path="{mesh}" material="grey"/>
+  <renderSettings><imageWidth>64</imageWidth><imageHeight>64</imageHeight></renderSettings>
+  <environment><type>constant</type><color r="1" g="1" b="1"/></environment>
+  <camera>
+    <type>pinhole</type>
+    <pos x="0" y="-3" z="2"/><lookAt x="0" y="0" z="0"/><up x="0" y="0" z="1"/>
+  </camera>
+  <materials><mat><type>diffuse</type><name>grey</name></mat></materials>
+  <objects><obj name="ground"><prim name="terrain" type="mesh"/></obj></objects>
+</scene>
+"""
+
+
+def _vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    p = positions.astype(np.float64)
+    a, b, c = p[indices[:, 0]], p[indices[:, 1]], p[indices[:, 2]]
+    face = np.cross(b - a, c - a)  # area-weighted
+    n = np.zeros_like(p)
+    for k in range(3):
+        np.add.at(n, indices[:, k], face)
+    return (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)).astype(np.float32)
+
+
+def _write_case(folder: Path, name: str, mesh: meshes.Mesh, attributes: bool) -> Path:
+    from fiiray.meshio import MeshData, write_bmsh
+
+    normals = _vertex_normals(mesh.positions, mesh.indices) if attributes else None
+    uvs = (mesh.positions[:, :2] * 0.5 + 0.5).astype(np.float32) if attributes else None
+    write_bmsh(folder / f"{name}.bmsh", MeshData(mesh.positions, mesh.indices, normals, uvs))
+    scene = folder / f"{name}.xml"
+    scene.write_text(_SCENE.format(mesh=f"{name}.bmsh"), encoding="utf-8")
+    return scene
+
+
+def _time_load(scene: Path) -> tuple[float, float, float]:
+    """(load_scene seconds, parse_scene seconds, build_scene seconds), one run each."""
+    from fiiray.scene_loader import build_scene, load_scene, parse_scene
+
+    start = time.perf_counter()
+    loaded = load_scene(scene)
+    total = time.perf_counter() - start
+    del loaded
+    start = time.perf_counter()
+    description = parse_scene(scene)
+    parse = time.perf_counter() - start
+    start = time.perf_counter()
+    built = build_scene(description)
+    build = time.perf_counter() - start
+    del built, description
+    return total, parse, build
+
+
+def run(cfg: BenchConfig) -> Section:
+    triangles = 100_000 if cfg.quick else 1_000_000
+    mesh = meshes.terrain(triangles, cfg.seed)
+    rows: list[list[object]] = []
+    notes: list[str] = []
+    with tempfile.TemporaryDirectory(dir=cfg.tmp_dir) as tmp:
+        folder = Path(tmp)
+        for label, attributes in (("positions", False), ("positions + normals + uvs", True)):
+            name = "with-attributes" if attributes else "plain"
+            scene = _write_case(folder, name, mesh, attributes)
+            size = (folder / f"{name}.bmsh").stat().st_size
+            first = _time_load(scene)
+            runs = [_time_load(scene) for _ in range(cfg.repeats)]
+            best = min(runs)
+            verdict = "yes" if best[0] < TARGET_SECONDS * triangles / 1e6 else "**no**"
+            rows.append(
+                [label, mesh.triangles, size / 2**20, first[0], best[0], best[1], best[2], verdict]
+            )
+            if verdict != "yes":
+                notes.append(f"load time target missed for {label}: {best[0]:.2f} s")
+    headers = [
+        ".bmsh content",
+        "triangles",
+        "file MiB",
+        "load_scene s (first)",
+        "load_scene s (best)",
+        "parse_scene s",
+        "build_scene s",
+        f"< {TARGET_SECONDS} s/Mtri",
+    ]
+    body = [
+        f"One terrain mesh written with fiiray.meshio.write_bmsh to a temporary folder under "
+        f"bench/results/tmp/; best of {cfg.repeats} after a first run (which also pays one-time "
+        "costs: imports, first-touch allocation; the file itself is in the page cache, just "
+        "written). build_scene includes the BVH build on all cores. Target: "
+        f"{TARGET_SECONDS} s per million triangles.",
+        "",
+        table(headers, rows),
+    ]
+    return Section("(c) Scene load time", "\n".join(body), notes=notes)

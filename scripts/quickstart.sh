@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Sets up a virtual environment with fiiRay and renders the Cornell box to cornell-box.png and
+# cornell-box.exr in the current directory.
+# Usage: scripts/quickstart.sh [extra arguments for `fiiray render`]
+set -euo pipefail
+repo="$(cd "$(dirname "$0")/.." && pwd)"
+venv=${FIIRAY_VENV:-$repo/.venv}
+[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+"$venv/bin/python" -m pip install --quiet --upgrade pip
+"$venv/bin/python" -m pip install --quiet "$repo"
+scene="$repo/scenes/cornell-box/cornell-box.xml"
+"$venv/bin/fiiray" info "$scene"
+"$venv/bin/fiiray" render "$scene" -o cornell-box.exr --spp 256 "$@"
+"$venv/bin/fiiray" render "$scene" -o cornell-box.png --spp 256 "$@"
+echo "Wrote cornell-box.png and cornell-box.exr"
