@@ -27,7 +27,9 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     set(FIIRAY_ARCH_FLAGS -march=x86-64-v3)
   endif()
 endif()
-target_compile_options(fiiray_core PUBLIC ${FIIRAY_ARCH_FLAGS} $<$<CONFIG:Release>:-O3> -fno-math-errno)
+# -ffp-contract=off: fused multiply-adds would round the two products of an edge function
+# differently, and neighbouring triangles would no longer agree on their shared edge (leaks).
+target_compile_options(fiiray_core PUBLIC ${FIIRAY_ARCH_FLAGS} $<$<CONFIG:Release>:-O3> -fno-math-errno -ffp-contract=off)
 
 if(FIIRAY_SANITIZE)
   target_compile_options(fiiray_core PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g)

@@ -12,14 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("fiiray._native")
-
-from fiiray.imageio import read_image  # noqa: E402
+from fiiray.imageio import read_image
 
 REPO = Path(__file__).resolve().parents[1]
 CORNELL = REPO / "scenes" / "cornell-box" / "cornell-box.xml"
-
-needs_scene = pytest.mark.skipif(not CORNELL.is_file(), reason="scenes/cornell-box not present")
 
 
 def fiiray(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
@@ -42,7 +38,6 @@ def _assert_clean_error(proc: subprocess.CompletedProcess[str], *fragments: str)
         assert fragment in lines[0]
 
 
-@needs_scene
 def test_render_png(tmp_path: Path) -> None:
     out = tmp_path / "cornell.png"
     proc = fiiray("render", str(CORNELL), "-o", str(out), "--resolution", "16x12", "--spp", "2")
@@ -55,7 +50,6 @@ def test_render_png(tmp_path: Path) -> None:
     assert "2 spp" in proc.stderr
 
 
-@needs_scene
 def test_render_exr_is_linear_and_deterministic(tmp_path: Path) -> None:
     a, b = tmp_path / "a.exr", tmp_path / "b.exr"
     common = ("--resolution", "12x9", "--spp", "3", "--seed", "5", "--integrator", "simple")
@@ -69,7 +63,6 @@ def test_render_exr_is_linear_and_deterministic(tmp_path: Path) -> None:
     np.testing.assert_allclose(img, read_image(b), rtol=1e-5, atol=1e-7)
 
 
-@needs_scene
 def test_render_time_budget(tmp_path: Path) -> None:
     out = tmp_path / "timed.exr"
     start = time.perf_counter()
@@ -82,7 +75,6 @@ def test_render_time_budget(tmp_path: Path) -> None:
     assert took < 15.0, f"--time 1 took {took:.1f} s"
 
 
-@needs_scene
 def test_render_time_budget_capped_by_spp(tmp_path: Path) -> None:
     out = tmp_path / "capped.exr"
     proc = fiiray(
@@ -93,7 +85,6 @@ def test_render_time_budget_capped_by_spp(tmp_path: Path) -> None:
     assert out.is_file()
 
 
-@needs_scene
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_ctrl_c_writes_what_was_rendered(tmp_path: Path) -> None:
     out = tmp_path / "interrupted.exr"
@@ -123,7 +114,6 @@ def test_ctrl_c_writes_what_was_rendered(tmp_path: Path) -> None:
     assert img.shape == (24, 32, 3) and img.max() > 0
 
 
-@needs_scene
 def test_info_json() -> None:
     proc = fiiray("info", str(CORNELL), "--json")
     assert proc.returncode == 0, proc.stderr
@@ -138,7 +128,6 @@ def test_info_json() -> None:
     assert "area_lights" in info["features"]
 
 
-@needs_scene
 def test_info_text() -> None:
     proc = fiiray("info", str(CORNELL))
     assert proc.returncode == 0, proc.stderr
@@ -159,7 +148,6 @@ def test_malformed_scene_is_a_one_line_error(tmp_path: Path) -> None:
     _assert_clean_error(fiiray("info", str(bad)), "broken.xml")
 
 
-@needs_scene
 def test_bad_output_extension_fails_before_rendering(tmp_path: Path) -> None:
     proc = fiiray("render", str(CORNELL), "-o", str(tmp_path / "out.jpg"), "--spp", "100000")
     _assert_clean_error(proc, "unsupported extension")
@@ -176,3 +164,13 @@ def test_help_works_without_a_scene() -> None:
     proc = fiiray("render", "--help")
     assert proc.returncode == 0
     assert "--time" in proc.stdout and "--resolution" in proc.stdout
+
+
+def test_render_writes_every_output_from_one_render(tmp_path: Path) -> None:
+    png, exr = tmp_path / "a.png", tmp_path / "a.exr"
+    proc = fiiray(
+        "render", str(CORNELL), "-o", str(png), "-o", str(exr), "--resolution", "8x8", "--spp", "2"
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert read_image(png).shape == read_image(exr).shape == (8, 8, 3)
+    assert "1 passes" in proc.stderr or "passes" in proc.stderr

@@ -6,10 +6,8 @@ import threading
 import time
 
 import numpy as np
-import pytest
 
-_native = pytest.importorskip("fiiray._native")
-
+from fiiray import _native  # noqa: E402
 from fiiray.progressive import MAX_PASS_SECONDS, plan_next_pass, render_progressive  # noqa: E402
 from fiiray.render import render_chunk, resolve_settings  # noqa: E402
 

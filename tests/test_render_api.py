@@ -10,8 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-_native = pytest.importorskip("fiiray._native")
-
+from fiiray import _native  # noqa: E402
 from fiiray.render import ChunkBuffers, render, render_chunk  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
@@ -233,7 +232,6 @@ def test_progress_reports_increasing_fractions(scene: object) -> None:
     assert {tid for _, tid in calls} == {threading.get_ident()}
 
 
-@pytest.mark.skipif(not CORNELL.is_file(), reason="scenes/cornell-box not present")
 def test_loaded_scene_settings_are_overridden_not_mutated() -> None:
     from fiiray.scene_loader import load_scene
 

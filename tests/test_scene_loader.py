@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from fiiray import _native
 from fiiray.errors import SceneError
 from fiiray.meshio import MeshData, read_meshes, write_bmsh, write_msh
 from fiiray.scene_loader import MATERIAL_TYPES, build_scene, load_scene, parse_scene
@@ -1022,13 +1023,8 @@ def test_instancing_generator_writes_a_loadable_scene(tmp_path: Path) -> None:
     assert d.warnings == []
 
 
-def _native_or_skip() -> Any:
-    return pytest.importorskip("fiiray._native", reason="the native module is not built")
-
-
 @pytest.mark.parametrize("name", COMMITTED)
 def test_example_scene_loads_natively(name: str) -> None:
-    _native_or_skip()
     scene = load_scene(SCENES / name / f"{name}.xml")
     info = scene.info()
     assert scene.warnings == []
@@ -1040,7 +1036,7 @@ def test_example_scene_loads_natively(name: str) -> None:
 def test_parameter_ranges_agree_with_the_native_builder() -> None:
     # The loader checks ranges itself to point at the parameter's line; the native builder is
     # the authority. Values at each bound must pass both, values just outside fail both.
-    native = _native_or_skip()
+    native = _native
     from fiiray.scene_loader import _PARAMETERS
 
     for kind, names in MATERIAL_TYPES.items():
@@ -1067,7 +1063,6 @@ def test_parameter_ranges_agree_with_the_native_builder() -> None:
 
 
 def test_instancing_scene_has_over_ten_million_triangles(tmp_path: Path) -> None:
-    _native_or_skip()
     path = _load_generator().generate(tmp_path, grid=32, segments=100)
     info = load_scene(path).info()
     assert info["triangles"] >= 10_000_000
@@ -1076,7 +1071,6 @@ def test_instancing_scene_has_over_ten_million_triangles(tmp_path: Path) -> None
 
 
 def test_degenerate_triangles_are_reported_by_the_real_builder(tmp_path: Path) -> None:
-    _native_or_skip()
     flat = MeshData(
         [[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0]],
         [[0, 1, 2], [0, 1, 3], [1, 1, 2]],

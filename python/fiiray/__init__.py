@@ -1,8 +1,8 @@
 """fiiRay: a physically based path tracer.
 
-    scene = fiiray.load_scene("scenes/cornell-box/cornell-box.xml")
-    image = fiiray.render(scene, spp=64)
-    fiiray.write_image("cornell.png", image)
+scene = fiiray.load_scene("scenes/cornell-box/cornell-box.xml")
+image = fiiray.render(scene, spp=64)
+fiiray.write_image("cornell.png", image)
 """
 
 from fiiray._native import CancelToken, RenderCancelled

@@ -88,7 +88,12 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("render", help="render a scene to an image file")
     r.add_argument("scene", type=Path, help="scene file")
     r.add_argument(
-        "-o", "--output", type=Path, required=True, help="output image (.exr, .hdr or .png)"
+        "-o",
+        "--output",
+        type=Path,
+        required=True,
+        action="append",
+        help="output image (.exr, .hdr or .png); repeat to write several from one render",
     )
     r.add_argument("--spp", type=_positive_int, help="samples per pixel (default: the scene's)")
     r.add_argument(
@@ -225,7 +230,8 @@ def _render_interruptibly(run: Any) -> tuple[Any, bool]:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    _check_output(args.output)
+    for output in args.output:
+        _check_output(output)
     scene = _load(args.scene)
     from fiiray.imageio import write_image
     from fiiray.progressive import render_progressive
@@ -272,12 +278,14 @@ def cmd_render(args: argparse.Namespace) -> int:
     done = result.buffers.samples[1]
     image = result.buffers.image()
     try:
-        write_image(args.output, image, exposure=args.exposure)
+        for output in args.output:
+            write_image(output, image, exposure=args.exposure)
     except (OSError, ValueError) as e:
         raise CliError(_one_line(e), EXIT_FAILURE) from e
     status = "interrupted, wrote" if interrupted else "wrote"
+    written = ", ".join(str(o) for o in args.output)
     print(
-        f"fiiray: {status} {args.output} ({settings.width}x{settings.height}, {done} spp, "
+        f"fiiray: {status} {written} ({settings.width}x{settings.height}, {done} spp, "
         f"{result.passes} passes, {result.elapsed:.2f} s)",
         file=sys.stderr,
     )

@@ -10,11 +10,14 @@ static_assert(kBvhWidth == 8, "the box test below is written for 8-wide AVX node
 
 struct RayBoxData {
     __m256 o[3], inv_d[3];
+    // A zero direction component makes 1/d infinite, and a ray lying exactly in a box's face
+    // plane then computes 0 * inf = NaN for that slab; such rays take the NaN-aware test.
+    bool has_zero_component = false;
     explicit RayBoxData(const Ray& r) {
         for (int a = 0; a < 3; ++a) {
             o[a] = _mm256_set1_ps(r.o[a]);
-            // A zero component gives +-inf; the min/max order below then drops any NaN.
             inv_d[a] = _mm256_set1_ps(1.0f / r.d[a]);
+            has_zero_component |= r.d[a] == 0;
         }
     }
 };
@@ -26,8 +29,16 @@ inline int intersect_children(const BvhNode& n, const RayBoxData& r, float tmax,
     for (int a = 0; a < 3; ++a) {
         __m256 t0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.lo[a]), r.o[a]), r.inv_d[a]);
         __m256 t1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.hi[a]), r.o[a]), r.inv_d[a]);
-        tnear = _mm256_max_ps(_mm256_min_ps(t0, t1), tnear);
-        tfar = _mm256_min_ps(_mm256_max_ps(t0, t1), tfar);
+        __m256 slab_near = _mm256_min_ps(t0, t1), slab_far = _mm256_max_ps(t0, t1);
+        if (r.has_zero_component) {
+            // A NaN slab (ray in the face plane) constrains nothing, as in pbrt's box test.
+            __m256 nan_slab = _mm256_cmp_ps(t0, t1, _CMP_UNORD_Q);
+            slab_near = _mm256_blendv_ps(slab_near, tnear, nan_slab);
+            slab_far = _mm256_blendv_ps(slab_far, tfar, nan_slab);
+        }
+        // max/min return their second operand when one is NaN: the running bound survives.
+        tnear = _mm256_max_ps(slab_near, tnear);
+        tfar = _mm256_min_ps(slab_far, tfar);
     }
     // Conservative far bound (Ize 2013) so rounding never culls a box the ray touches.
     tfar = _mm256_mul_ps(tfar, _mm256_set1_ps(1.0f + 4 * 0x1p-24f));

@@ -3,6 +3,7 @@
 // all emitting triangles, so the area density of a point depends only on which light it is on.
 #pragma once
 #include <vector>
+#include "fiiray/ray.h"
 #include "fiiray/vec.h"
 
 namespace fiiray {
@@ -15,7 +16,8 @@ struct AreaLight {
 };
 
 struct LightSample {
-    Vec3 p, n;  // point and its (front-side) geometric normal
+    Vec3 p, n;     // point and its (front-side) geometric normal
+    Vec3 p_error;  // absolute error bound of p
     Spectrum radiance;
     float pdf_area;
     int light;
@@ -25,6 +27,7 @@ class LightSampler {
 public:
     struct Triangle {
         Vec3 v0, v1, v2;
+        Vec3 error;  // bound on the vertices' error (from the instance transform)
         int light;
     };
     LightSampler() = default;

@@ -29,6 +29,7 @@ struct Hit {
 // Everything an integrator needs at a surface point, in world space.
 struct SurfaceInteraction {
     Vec3 p;
+    Vec3 p_error;  // absolute error bound of p, for offsetting spawned rays
     Vec3 ng;     // geometric normal (unit; winding order gives the front side)
     Frame shading;  // shading frame around the (interpolated) shading normal, on ng's side
     Vec2 uv;

@@ -14,6 +14,7 @@ struct WatertightRay {
     Vec3 o;
     int kx, ky, kz;
     float sx, sy, sz;
+    float abs_dz;  // |d[kz]|, to bound errors in unscaled z
     explicit WatertightRay(const Ray& r) : o(r.o) {
         kz = max_dimension(vabs(r.d));
         kx = kz == 2 ? 0 : kz + 1;
@@ -22,6 +23,7 @@ struct WatertightRay {
         sx = r.d[kx] / r.d[kz];
         sy = r.d[ky] / r.d[kz];
         sz = 1.0f / r.d[kz];
+        abs_dz = std::fabs(r.d[kz]);
     }
 };
 
@@ -32,21 +34,52 @@ struct TriangleHit {
 };
 
 namespace detail {
-// Double-precision edge functions for one lane whose float edge test hit exactly zero.
+// Sheared 2D coordinates of one lane's vertex, exactly as the SIMD path computes them in float.
+inline void sheared(const WatertightRay& r, const float (*v3)[4], int lane, float& x, float& y) {
+    float az = v3[r.kz][lane] - r.o[r.kz];
+    x = (v3[r.kx][lane] - r.o[r.kx]) - r.sx * az;
+    y = (v3[r.ky][lane] - r.o[r.ky]) - r.sy * az;
+}
+
+// Edge functions of one lane recomputed in double from the float sheared coordinates (whose
+// products are then exact), for lanes whose float edge test gave exactly zero.
 inline void edges_in_double(const WatertightRay& r, const TrianglePacket& p, int lane, float& u, float& v,
                             float& w) {
-    auto sheared = [&](const float (*v3)[4], double& x, double& y) {
-        double ax = v3[r.kx][lane] - r.o[r.kx], ay = v3[r.ky][lane] - r.o[r.ky], az = v3[r.kz][lane] - r.o[r.kz];
-        x = ax - double(r.sx) * az;
-        y = ay - double(r.sy) * az;
-    };
-    double ax, ay, bx, by, cx, cy;
-    sheared(p.v0, ax, ay);
-    sheared(p.v1, bx, by);
-    sheared(p.v2, cx, cy);
-    u = float(cx * by - cy * bx);
-    v = float(ax * cy - ay * cx);
-    w = float(bx * ay - by * ax);
+    float ax, ay, bx, by, cx, cy;
+    sheared(r, p.v0, lane, ax, ay);
+    sheared(r, p.v1, lane, bx, by);
+    sheared(r, p.v2, lane, cx, cy);
+    u = float(double(cx) * by - double(cy) * bx);
+    v = float(double(ax) * cy - double(ay) * cx);
+    w = float(double(bx) * ay - double(by) * ax);
+}
+
+// The hit distance of one lane in double precision with its own (far tighter) error bound, for
+// lanes whose float t is too small to be certainly positive. Returns a negative value when even
+// the double computation cannot tell t from zero.
+inline double refined_t(const WatertightRay& r, const TrianglePacket& p, int lane) {
+    double x[3], y[3], z[3];
+    const float (*verts[3])[4] = {p.v0, p.v1, p.v2};
+    for (int k = 0; k < 3; ++k) {
+        double az = double(verts[k][r.kz][lane]) - r.o[r.kz];
+        x[k] = (double(verts[k][r.kx][lane]) - r.o[r.kx]) - double(r.sx) * az;
+        y[k] = (double(verts[k][r.ky][lane]) - r.o[r.ky]) - double(r.sy) * az;
+        z[k] = double(r.sz) * az;
+    }
+    double e0 = x[2] * y[1] - y[2] * x[1], e1 = x[0] * y[2] - y[0] * x[2], e2 = x[1] * y[0] - y[1] * x[0];
+    double det = e0 + e1 + e2;
+    if (det == 0) return -1;
+    double t = (e0 * z[0] + e1 * z[1] + e2 * z[2]) / det;
+    auto g = [](int n) { return n * 0x1p-53 / (1 - n * 0x1p-53); };
+    auto max3 = [](double a, double b, double c) { return std::max(std::fabs(a), std::max(std::fabs(b), std::fabs(c))); };
+    double max_z = max3(z[0], z[1], z[2]), max_x = max3(x[0], x[1], x[2]), max_y = max3(y[0], y[1], y[2]);
+    double max_zu = max_z * r.abs_dz * (1 + 0x1p-50);
+    double max_e = max3(e0, e1, e2);
+    // The float inputs (vertices, origin, shear) are exact here; only the double operations err.
+    double dx = g(5) * (max_x + max_zu), dy = g(5) * (max_y + max_zu), dz = g(3) * max_z;
+    double de = 2 * (g(2) * max_x * max_y + dy * max_x + dx * max_y);
+    double dt = 3 * (g(3) * max_e * max_z + de * max_z + dz * max_e) / std::fabs(det);
+    return t > dt ? t : -1;
 }
 }  // namespace detail
 
@@ -99,8 +132,40 @@ inline bool intersect_packet(const WatertightRay& r, const TrianglePacket& p, ui
     if (!mask) return false;
 
     __m128 inv_det = _mm_div_ps(_mm_set1_ps(1.0f), det);
+    __m128 t = _mm_mul_ps(t_scaled, inv_det);
+    // Reject hits whose t is not certainly positive given the rounding of the computation above
+    // (pbrt-v4's conservative bound): a ray leaving a surface never hits it again at t ~ 0.
+    auto vmax3 = [](__m128 a, __m128 b, __m128 c) { return _mm_max_ps(a, _mm_max_ps(b, c)); };
+    auto vabs = [&](__m128 x) { return _mm_andnot_ps(sign_bit, x); };
+    __m128 max_z = vmax3(vabs(az), vabs(bz), vabs(cz));
+    __m128 max_x = vmax3(vabs(ax), vabs(bx), vabs(cx));
+    __m128 max_y = vmax3(vabs(ay), vabs(by), vabs(cy));
+    __m128 max_e = vmax3(vabs(u), vabs(v), vabs(w));
+    const __m128 g2 = _mm_set1_ps(gamma_bound(2)), g3 = _mm_set1_ps(gamma_bound(3)), g5 = _mm_set1_ps(gamma_bound(5));
+    __m128 delta_z = _mm_mul_ps(g3, max_z);
+    // The shear adds sx * z with |sx| <= 1, so the unscaled z bounds its error (pbrt uses the scaled
+    // z, which is only an upper bound for unit-length directions: instanced rays are not).
+    __m128 max_z_unscaled = _mm_mul_ps(max_z, _mm_set1_ps(r.abs_dz * (1 + 0x1p-22f)));
+    __m128 delta_x = _mm_mul_ps(g5, _mm_add_ps(max_x, max_z_unscaled));
+    __m128 delta_y = _mm_mul_ps(g5, _mm_add_ps(max_y, max_z_unscaled));
+    __m128 delta_e = _mm_mul_ps(_mm_set1_ps(2.0f), _mm_add_ps(_mm_mul_ps(g2, _mm_mul_ps(max_x, max_y)),
+                                                              _mm_add_ps(_mm_mul_ps(delta_y, max_x), _mm_mul_ps(delta_x, max_y))));
+    __m128 delta_t = _mm_mul_ps(_mm_set1_ps(3.0f),
+                                _mm_mul_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_mul_ps(g3, max_e), max_z), _mm_mul_ps(delta_e, max_z)),
+                                                      _mm_mul_ps(delta_z, max_e)),
+                                           vabs(inv_det)));
     alignas(16) float tt[4], b1[4], b2[4];
-    _mm_store_ps(tt, _mm_mul_ps(t_scaled, inv_det));
+    _mm_store_ps(tt, t);
+    // Lanes whose float t is not certainly positive get one double-precision look (rare: hits
+    // right next to the ray origin, or on slivers whose float edge functions carry large errors).
+    int uncertain = mask & ~_mm_movemask_ps(_mm_cmpgt_ps(t, delta_t));
+    for (; uncertain; uncertain &= uncertain - 1) {
+        int lane = __builtin_ctz(uncertain);
+        double td = detail::refined_t(r, p, lane);
+        if (td > 0 && td < best.t) tt[lane] = static_cast<float>(td);
+        else mask &= ~(1 << lane);
+    }
+    if (!mask) return false;
     _mm_store_ps(b1, _mm_mul_ps(v, inv_det));
     _mm_store_ps(b2, _mm_mul_ps(w, inv_det));
     bool hit = false;

@@ -87,6 +87,13 @@ struct Bounds3 {
     }
 };
 
+// Bound on the relative error of n chained float operations, (n eps) / (1 - n eps), with eps half
+// an ulp of 1 (Higham's gamma_n, as used by pbrt's error analysis).
+constexpr float gamma_bound(int n) {
+    constexpr float eps = 0x1p-24f;
+    return (n * eps) / (1 - n * eps);
+}
+
 // Affine transform stored as a 3x4 row-major matrix plus its inverse.
 struct Transform {
     float m[3][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}};
@@ -95,6 +102,9 @@ struct Transform {
     Vec3 vector(const Vec3& v) const { return apply(m, v, 0.0f); }
     Vec3 inv_point(const Vec3& p) const { return apply(inv, p, 1.0f); }
     Vec3 inv_vector(const Vec3& v) const { return apply(inv, v, 0.0f); }
+    // Absolute error bounds of point() and inv_point() as computed in float.
+    Vec3 point_error(const Vec3& p) const { return apply_abs(m, p) * gamma_bound(3); }
+    Vec3 inv_point_error(const Vec3& p) const { return apply_abs(inv, p) * gamma_bound(3); }
     // Normals transform by the inverse transpose.
     Vec3 normal(const Vec3& n) const {
         return {inv[0][0] * n.x + inv[1][0] * n.y + inv[2][0] * n.z,
@@ -109,6 +119,12 @@ struct Transform {
     }
 
 private:
+    static Vec3 apply_abs(const float a[3][4], const Vec3& v) {
+        Vec3 r;
+        for (int i = 0; i < 3; ++i)
+            r[i] = std::fabs(a[i][0] * v.x) + std::fabs(a[i][1] * v.y) + std::fabs(a[i][2] * v.z) + std::fabs(a[i][3]);
+        return r;
+    }
     static Vec3 apply(const float a[3][4], const Vec3& v, float w) {
         return {a[0][0] * v.x + a[0][1] * v.y + a[0][2] * v.z + a[0][3] * w,
                 a[1][0] * v.x + a[1][1] * v.y + a[1][2] * v.z + a[1][3] * w,

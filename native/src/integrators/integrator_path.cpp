@@ -69,7 +69,7 @@ public:
             after_delta = bs->delta;
             prev_pdf = bs->pdf;
             prev_p = si.p;
-            ray = spawn_ray(si.p, si.ng, wi_world);
+            ray = spawn_ray(si.p, si.p_error, si.ng, wi_world);
 
             if (depth >= kRouletteDepth) {
                 float q = std::min(0.95f, max_component(beta));
@@ -98,7 +98,7 @@ private:
         if (!consistent_side(si, wi_world, wi)) return {};
         Spectrum f = bsdf.eval(bctx, wo, wi);
         if (is_black(f)) return {};
-        if (scene.occluded(spawn_ray_to(si.p, si.ng, ls.p, ls.n))) return {};
+        if (scene.occluded(spawn_ray_to(si.p, si.p_error, si.ng, ls.p, ls.p_error, ls.n))) return {};
         float pdf_light = ls.pdf_area * dist2 / std::fabs(cos_light);
         float w = power_heuristic(pdf_light, bsdf.pdf(bctx, wo, wi));
         return f * le * (w / pdf_light);

@@ -34,6 +34,7 @@ LightSample LightSampler::sample(float u_pick, Vec2 u_point) const {
     Vec2 b = sample_triangle(u_point);
     LightSample s;
     s.p = t.v0 * (1 - b.x - b.y) + t.v1 * b.x + t.v2 * b.y;
+    s.p_error = interpolation_error(t.v0, t.v1, t.v2, b.x, b.y, t.error, t.error, t.error);
     s.n = normalize(cross(t.v1 - t.v0, t.v2 - t.v0));
     s.light = t.light;
     s.radiance = lights_[t.light].radiance;

@@ -44,7 +44,8 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
         for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
             Vec3 a, b, c;
             mesh.triangle(t, a, b, c);
-            LightSampler::Triangle lt{inst.transform.point(a), inst.transform.point(b), inst.transform.point(c), inst.light};
+            Vec3 error = inst.identity ? Vec3() : vmax(inst.transform.point_error(a), vmax(inst.transform.point_error(b), inst.transform.point_error(c)));
+            LightSampler::Triangle lt{inst.transform.point(a), inst.transform.point(b), inst.transform.point(c), error, inst.light};
             area += 0.5f * length(cross(lt.v1 - lt.v0, lt.v2 - lt.v0));
             light_tris.push_back(lt);
         }
@@ -66,20 +67,29 @@ bool Scene::trace(const Ray& world_ray, Hit& hit) const {
             uint32_t inst_index = tlas_.prim_order[k];
             const Instance& inst = instances_[inst_index];
             const Mesh& mesh = *meshes_[inst.mesh];
-            // The direction is transformed unnormalised, so t means the same in both spaces.
-            Ray r = inst.identity ? world_ray
-                                  : Ray{inst.transform.inv_point(world_ray.o), inst.transform.inv_vector(world_ray.d), t_limit};
+            // The direction is transformed unnormalised, so t means the same in both spaces. The
+            // transformed origin is moved forward past its own rounding error (as pbrt does), so a
+            // ray leaving a surface cannot land back behind it; dt keeps t in world terms.
+            Ray r = world_ray;
+            float dt = 0;
+            if (!inst.identity) {
+                r.o = inst.transform.inv_point(world_ray.o);
+                r.d = inst.transform.inv_vector(world_ray.d);
+                float len2 = length_squared(r.d);
+                if (len2 > 0) dt = dot(vabs(r.d), inst.transform.inv_point_error(world_ray.o)) / len2;
+                r.o = r.o + r.d * dt;
+            }
             WatertightRay wr(r);
-            TriangleHit best{t_limit, 0, 0, 0};
+            TriangleHit best{t_limit - dt, 0, 0, 0};
             auto mesh_leaf = [&](uint32_t packet, uint32_t n, float& t_mesh) {
                 if (!intersect_packet(wr, mesh.packets()[packet], n, best)) return false;
                 t_mesh = best.t;
                 return true;
             };
-            float t_mesh = t_limit;
+            float t_mesh = t_limit - dt;
             if (traverse_bvh<AnyHit>(mesh.bvh(), r, t_mesh, mesh_leaf)) {
-                t_limit = best.t;
-                hit = {best.t, best.b1, best.b2, best.prim, inst_index};
+                t_limit = best.t + dt;
+                hit = {t_limit, best.b1, best.b2, best.prim, inst_index};
                 found = true;
                 if constexpr (AnyHit) return true;
             }
@@ -101,7 +111,11 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     const Mesh& mesh = *meshes_[inst.mesh];
     Vec3 a, b, c;
     mesh.triangle(hit.prim, a, b, c);
+    Vec3 ea, eb, ec;
     if (!inst.identity) {
+        ea = inst.transform.point_error(a);
+        eb = inst.transform.point_error(b);
+        ec = inst.transform.point_error(c);
         a = inst.transform.point(a);
         b = inst.transform.point(b);
         c = inst.transform.point(c);
@@ -109,6 +123,7 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     SurfaceInteraction si;
     // Barycentric interpolation is far more accurate than o + t d far from the origin.
     si.p = a * (1 - hit.b1 - hit.b2) + b * hit.b1 + c * hit.b2;
+    si.p_error = interpolation_error(a, b, c, hit.b1, hit.b2, ea, eb, ec);
     si.ng = normalize(cross(b - a, c - a));
     Vec3 ns = si.ng;
     if (mesh.has_normals()) {
