@@ -10,6 +10,5 @@ venv=${FIIRAY_VENV:-$repo/.venv}
 "$venv/bin/python" -m pip install --quiet "$repo"
 scene="$repo/scenes/cornell-box/cornell-box.xml"
 "$venv/bin/fiiray" info "$scene"
-"$venv/bin/fiiray" render "$scene" -o cornell-box.exr --spp 256 "$@"
-"$venv/bin/fiiray" render "$scene" -o cornell-box.png --spp 256 "$@"
+"$venv/bin/fiiray" render "$scene" -o cornell-box.png -o cornell-box.exr "$@"
 echo "Wrote cornell-box.png and cornell-box.exr"
