@@ -25,8 +25,16 @@ ParamMap to_params(const std::string& owner, const py::dict& d) {
         if (py::isinstance<py::bool_>(value)) p.set(name, value.cast<bool>());
         else if (py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value)) p.set(name, value.cast<double>());
         else {
-            auto seq = value.cast<std::vector<double>>();
-            if (seq.size() != 3) throw std::invalid_argument(owner + ": parameter '" + name + "' must have 3 components");
+            std::vector<double> seq;
+            if (!py::isinstance<py::str>(value) && py::isinstance<py::sequence>(value)) {
+                try {
+                    seq = value.cast<std::vector<double>>();
+                } catch (const py::cast_error&) {
+                }
+            }
+            if (seq.size() != 3)
+                throw std::invalid_argument(owner + ": parameter '" + name +
+                                            "' must be a number, true/false or an (r, g, b) triple");
             p.set(name, Vec3(float(seq[0]), float(seq[1]), float(seq[2])));
         }
     }
