@@ -46,11 +46,13 @@ def translation(x: float, y: float, z: float, scale: float = 1.0) -> np.ndarray:
     return m
 
 
-def furnace(material: tuple[str, dict]) -> _native.Scene:
-    """A unit sphere of the given material under a uniform environment of radiance 1."""
+def furnace(*materials: tuple[str, dict]) -> _native.Scene:
+    """A unit sphere of the last material (earlier ones are its mixture components, referred to
+    by index) under a uniform environment of radiance 1."""
     b = _native.SceneBuilder()
     mesh = b.add_mesh(*uv_sphere())
-    b.add_instance(mesh, np.eye(4), b.add_material(*material))
+    ids = [b.add_material(*m) for m in materials]
+    b.add_instance(mesh, np.eye(4), ids[-1])
     b.set_camera("orthographic", {"pos": (0, 0, 5), "lookAt": (0, 0, 0), "up": (0, 1, 0)})
     b.set_environment((1, 1, 1))
     return b.build()

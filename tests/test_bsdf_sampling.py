@@ -64,7 +64,8 @@ def test_sampling_matches_pdf(config: tuple[str, dict], theta: float) -> None:
 def test_albedo_at_most_one(config: tuple[str, dict]) -> None:
     # The mean sampled weight estimates the directional albedo, delta lobes included.
     bsdf = _native.make_bsdf(*config)
-    for theta in np.linspace(0.0, 89.5, 12):
+    # Both sides: opaque BSDFs reflect on whichever side they are seen from.
+    for theta in [*np.linspace(0.0, 89.5, 12), 95.0, 120.0, 150.0, 179.0]:
         wo = wo_from_angle(theta)
         _, weight, _, _, valid = bsdf.sample(wo, uniform(200_000, seed=3))
         w = np.where(valid[:, None], weight, 0.0).max(axis=1)

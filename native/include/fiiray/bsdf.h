@@ -20,10 +20,16 @@ struct BSDFContext {
 
 struct BSDFSample {
     Vec3 wi;
-    Spectrum weight;  // f * |cos| / pdf; for delta lobes the lobe's reflectance or transmittance
-    float pdf = 0;    // solid-angle density; for delta lobes the discrete probability of the lobe
+    // f * |cos| / pdf. For a delta lobe: its reflectance or transmittance divided by the
+    // probability of choosing it (glass reflection returns 1, not F).
+    Spectrum weight;
+    float pdf = 0;  // solid-angle density; for delta lobes the discrete probability of the lobe
     bool delta = false;
+    float eta = 1;  // relative index of refraction crossed (1 unless refracted)
 };
+
+// Mirror reflection about the shading normal, in the local frame.
+inline Vec3 reflect_local(const Vec3& w) { return {-w.x, -w.y, w.z}; }
 
 inline float cos_theta(const Vec3& w) { return w.z; }
 inline float abs_cos_theta(const Vec3& w) { return std::fabs(w.z); }
@@ -42,8 +48,6 @@ public:
     virtual bool is_delta() const { return false; }
     // True when some lobe is a Dirac delta (MIS must treat sampled delta directions specially).
     virtual bool has_delta() const { return is_delta(); }
-    // Directional-hemispherical reflectance estimate used for Russian roulette and albedo tests.
-    virtual Spectrum albedo_hint() const = 0;
 };
 
 using BSDFPtr = std::shared_ptr<const BSDF>;

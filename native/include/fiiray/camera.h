@@ -33,7 +33,6 @@ class Camera {
 public:
     virtual ~Camera() = default;
     virtual Ray generate_ray(Vec2 ndc, Vec2 lens) const = 0;
-    virtual bool uses_lens() const { return false; }
 };
 
 std::unique_ptr<Camera> make_pinhole_camera(const CameraDesc& d, int width, int height);

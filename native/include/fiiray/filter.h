@@ -1,6 +1,8 @@
 // Pixel reconstruction filters, applied by filter importance sampling: each sample's offset from
-// its pixel centre is drawn in proportion to |filter|, and the sample counts only toward its own
-// pixel with weight sign(filter). Tiles are therefore independent and need no overlap.
+// its pixel centre is drawn in proportion to |filter| and the sample counts only toward its own
+// pixel, its radiance weighted by sign(filter). Tiles are therefore independent and need no
+// overlap. The weight sum grows by the constant E[sign] = (integral f / integral |f|)^2 per
+// sample, so a filter with negative lobes (Mitchell) never divides by a small or negative sum.
 #pragma once
 #include <memory>
 #include <string>
@@ -19,6 +21,7 @@ public:
     };
     Sample sample(Vec2 u) const;
     float radius() const { return radius_; }
+    float mean_weight() const { return mean_weight_; }
     // The separable 1D profile, for tests.
     float eval_1d(float x) const;
 
@@ -26,6 +29,7 @@ private:
     float sample_1d(float u, float& sign) const;
     std::string type_;
     float radius_;
+    float mean_weight_ = 1;
     std::vector<float> cdf_;   // of |f| over [-radius, radius], tabulated
     std::vector<float> sign_;  // sign of f in each cell
 };

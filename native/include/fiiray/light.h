@@ -11,7 +11,6 @@ namespace fiiray {
 struct AreaLight {
     Spectrum radiance;
     bool two_sided;
-    float area;      // world-space area of all its triangles
     float pdf_area;  // density per unit area of sampling a point on this light
 };
 
@@ -31,21 +30,35 @@ public:
         int light;
     };
     LightSampler() = default;
-    LightSampler(std::vector<AreaLight> lights, std::vector<Triangle> triangles);
+    LightSampler(std::vector<AreaLight> lights, const std::vector<Triangle>& triangles);
 
     bool empty() const { return lights_.empty(); }
     size_t size() const { return lights_.size(); }
     const AreaLight& light(int i) const { return lights_[i]; }
-    LightSample sample(float u_pick, Vec2 u_point) const;
+    // u_pick in [0, 1) with double resolution, so a million triangles are still picked exactly
+    // in proportion to their power.
+    LightSample sample(double u_pick, Vec2 u_point) const;
     // Radiance leaving a light point toward `w` (zero behind a one-sided emitter).
     static Spectrum emitted(const AreaLight& l, const Vec3& n, const Vec3& w) {
         return (l.two_sided || dot(n, w) > 0) ? l.radiance : Spectrum();
     }
+    // Converts an area density at a point seen at distance^2 `dist2` under |cos| `cos_light`
+    // into a solid-angle density at the viewer.
+    static float solid_angle_pdf(float pdf_area, float dist2, float cos_light) {
+        return cos_light > 0 ? pdf_area * dist2 / cos_light : 0.0f;
+    }
 
 private:
+    struct StoredTriangle {
+        Vec3 v0, v1, v2, n, error;
+        int light;
+    };
     std::vector<AreaLight> lights_;
-    std::vector<Triangle> triangles_;
-    std::vector<float> cdf_;  // over triangles, by power
+    std::vector<StoredTriangle> triangles_;
+    std::vector<double> cdf_;  // over triangles, by power
 };
+
+// Two uniform floats combined into one uniform double with 48 bits of resolution.
+inline double fine_uniform(Vec2 u) { return double(u.x) + double(u.y) * 0x1p-24; }
 
 }  // namespace fiiray

@@ -37,7 +37,6 @@ public:
         b = {p.v1[0][lane], p.v1[1][lane], p.v1[2][lane]};
         c = {p.v2[0][lane], p.v2[1][lane], p.v2[2][lane]};
     }
-    float triangle_area(uint32_t prim) const;
     // Interpolated shading normal and uv at barycentrics (b1, b2) of vertices 1 and 2.
     Vec3 shading_normal(uint32_t prim, float b1, float b2) const;
     Vec2 uv(uint32_t prim, float b1, float b2) const;

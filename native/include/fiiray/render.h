@@ -28,9 +28,11 @@ struct PixelRect {
 
 struct ChunkBuffers {
     int width = 0, height = 0;
-    std::vector<double> radiance;     // width*height*3: sum of w * L
-    std::vector<double> weight;       // width*height: sum of w
-    std::vector<double> radiance_sq;  // width*height*3: sum of w * L^2
+    // Per pixel: the sum of sign(filter) * L, the sum of the filter's mean weight (the sample
+    // count for non-negative filters), and the sum of L^2. Pixel value = radiance / weight.
+    std::vector<double> radiance;     // width*height*3
+    std::vector<double> weight;       // width*height
+    std::vector<double> radiance_sq;  // width*height*3
     uint64_t nonfinite_samples = 0;   // samples discarded because they were NaN or infinite
 };
 

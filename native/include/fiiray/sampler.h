@@ -63,7 +63,7 @@ class SobolSampler final : public Sampler {
 public:
     explicit SobolSampler(uint64_t seed) : seed_(mix64(seed ^ 0xB5297A4D3F84D5B5ULL)) {}
     void start_sample(uint32_t px, uint32_t py, uint64_t sample_index) override;
-    float next_1d() override { return next_2d().x; }
+    float next_1d() override;
     Vec2 next_2d() override;
 
 private:

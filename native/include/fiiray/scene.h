@@ -71,7 +71,8 @@ private:
     std::vector<Material> materials_;
     CameraDesc camera_;
     Spectrum environment_;
-    Bvh tlas_;
+    Bvh tlas_;                     // over traced_
+    std::vector<uint32_t> traced_;  // indices of the instances with geometry
     LightSampler lights_;
     SceneFeatures features_;
 };

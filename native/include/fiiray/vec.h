@@ -51,7 +51,6 @@ inline Vec3 vabs(const Vec3& a) { return {std::fabs(a.x), std::fabs(a.y), std::f
 inline float max_component(const Vec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
 inline int max_dimension(const Vec3& v) { return v.x > v.y ? (v.x > v.z ? 0 : 2) : (v.y > v.z ? 1 : 2); }
 inline bool is_finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-inline Vec3 face_forward(const Vec3& n, const Vec3& v) { return dot(n, v) < 0 ? -n : n; }
 
 // Radiometric quantities are RGB triples; a separate name keeps intent visible.
 using Spectrum = Vec3;

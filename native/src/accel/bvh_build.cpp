@@ -6,6 +6,7 @@
 #include <thread>
 #include <immintrin.h>
 #include "fiiray/bvh.h"
+#include "fiiray/threads.h"
 
 namespace fiiray {
 namespace {
@@ -43,7 +44,7 @@ public:
     }
 
     uint32_t build() {
-        Range all{0, static_cast<uint32_t>(refs_.size())};
+        Range all{0, static_cast<uint32_t>(refs_.size()), {}, {}};
         measure(all);
         return build_range(all, 0);
     }
@@ -305,7 +306,7 @@ Bvh build_bvh(std::span<const Bounds3> prim_bounds, int threads) {
     // Leaf codes hold the first primitive in 28 bits, and the traversal stack assumes this depth.
     if (prim_bounds.size() >= (size_t(1) << 28))
         throw std::length_error("a BVH holds fewer than 2^28 primitives; split the mesh");
-    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    threads = resolve_threads(threads);
     BinaryBuilder builder(prim_bounds, threads);
     uint32_t root = builder.build();
     bvh.bounds = builder.nodes()[root].bounds;

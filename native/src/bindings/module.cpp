@@ -3,11 +3,14 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <cmath>
+#include <map>
 #include <thread>
 #include "fiiray/bsdfs.h"
 #include "fiiray/render.h"
 #include "fiiray/sampler.h"
 #include "fiiray/scene_builder.h"
+#include "fiiray/threads.h"
 
 namespace py = pybind11;
 using namespace fiiray;
@@ -18,12 +21,17 @@ using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 using IndexArray = py::array_t<uint32_t, py::array::c_style | py::array::forcecast>;
 
+// Python numbers, numpy scalars included (anything with __float__ that is not a string or bool).
+bool is_number(const py::handle& v) {
+    return !py::isinstance<py::bool_>(v) && !py::isinstance<py::str>(v) && py::hasattr(v, "__float__");
+}
+
 ParamMap to_params(const std::string& owner, const py::dict& d) {
     ParamMap p(owner);
     for (auto [key, value] : d) {
         std::string name = py::str(key);
         if (py::isinstance<py::bool_>(value)) p.set(name, value.cast<bool>());
-        else if (py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value)) p.set(name, value.cast<double>());
+        else if (is_number(value)) p.set(name, value.cast<double>());
         else {
             std::vector<double> seq;
             if (!py::isinstance<py::str>(value) && py::isinstance<py::sequence>(value)) {
@@ -59,7 +67,7 @@ const Vec3* vec3_rows(const FloatArray& a, const char* what, ssize_t n) {
 // Runs fn(i) for i in [0, n) on `threads` threads (0 = all cores) without the GIL.
 template <typename Fn>
 void parallel_for(ssize_t n, int threads, Fn fn) {
-    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    threads = resolve_threads(threads);
     py::gil_scoped_release release;
     std::vector<std::thread> pool;
     ssize_t per = (n + threads - 1) / threads;
@@ -151,7 +159,7 @@ py::tuple sample_light(const Scene& s, const FloatArray& refs, const FloatArray&
     auto dp = dirs.mutable_unchecked<2>();
     auto rp = rad.mutable_unchecked<2>();
     for (ssize_t i = 0; i < n; ++i) {
-        LightSample ls = s.lights().sample(uu[i].x, {uu[i].y, uu[i].z});
+        LightSample ls = s.lights().sample(uu[i].x, {uu[i].y, uu[i].z});  // 24-bit pick suffices here
         Vec3 dv = ls.p - r[i];
         float dd = length(dv);
         Vec3 w = dv / dd;
@@ -162,7 +170,7 @@ py::tuple sample_light(const Scene& s, const FloatArray& refs, const FloatArray&
             rp(i, c) = le[c];
         }
         dist.mutable_at(i) = dd;
-        pdf.mutable_at(i) = cos_l > 0 ? ls.pdf_area * dd * dd / cos_l : 0.0f;
+        pdf.mutable_at(i) = LightSampler::solid_angle_pdf(ls.pdf_area, dd * dd, cos_l);
     }
     return py::make_tuple(dirs, dist, pdf, rad);
 }
@@ -180,8 +188,8 @@ py::array_t<float> light_pdf(const Scene& s, const FloatArray& refs, const Float
             int light = s.instances()[hit.instance].light;
             if (light >= 0) {
                 SurfaceInteraction si = s.interaction({r[i], w, kInf}, hit);
-                float cos_l = std::fabs(dot(si.ng, w));
-                if (cos_l > 0) p = s.lights().light(light).pdf_area * hit.t * hit.t / cos_l;
+                p = LightSampler::solid_angle_pdf(s.lights().light(light).pdf_area, hit.t * hit.t,
+                                                  std::fabs(dot(si.ng, w)));
             }
         }
         out.mutable_at(i) = p;
@@ -194,18 +202,37 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
                          py::object progress) {
     RenderSettings rs;
     ParamMap p("render settings");
+    std::map<std::string, std::string*> names = {
+        {"integrator", &rs.integrator}, {"filter", &rs.filter}, {"sampler", &rs.sampler}};
     for (auto [key, value] : settings) {
         std::string name = py::str(key);
-        if (name == "integrator") rs.integrator = value.cast<std::string>();
-        else if (name == "filter") rs.filter = value.cast<std::string>();
-        else if (name == "sampler") rs.sampler = value.cast<std::string>();
-        else if (value.is_none()) continue;
-        else p.set(name, value.cast<double>());
+        auto text = names.find(name);
+        if (value.is_none()) {
+            p.set(name, 0.0);  // "not given", but the name must still be known
+            continue;
+        }
+        if (text != names.end()) {
+            if (!py::isinstance<py::str>(value))
+                throw std::invalid_argument("render settings: '" + name + "' must be a string");
+            *text->second = value.cast<std::string>();
+        } else if (is_number(value)) {
+            p.set(name, value.cast<double>());
+        } else {
+            throw std::invalid_argument("render settings: '" + name + "' must be a number");
+        }
     }
-    rs.width = static_cast<int>(p.number("width", rs.width, 1, 65536));
-    rs.height = static_cast<int>(p.number("height", rs.height, 1, 65536));
-    rs.max_depth = static_cast<int>(p.number("max_depth", rs.max_depth, -1, 1e6));
-    rs.filter_radius = static_cast<float>(p.number("filter_radius", 0, 0, 16));
+    auto integer = [&](const char* name, int fallback, double lo, double hi) {
+        if (settings.contains(name) && settings[name].is_none()) return fallback;
+        double v = p.number(name, fallback, lo, hi);
+        if (v != std::floor(v)) throw std::invalid_argument(std::string("render settings: '") + name + "' must be a whole number");
+        return static_cast<int>(v);
+    };
+    rs.width = integer("width", rs.width, 1, 65536);
+    rs.height = integer("height", rs.height, 1, 65536);
+    rs.max_depth = integer("max_depth", rs.max_depth, -1, 1e6);
+    bool radius_given = settings.contains("filter_radius") && !settings["filter_radius"].is_none();
+    rs.filter_radius = radius_given ? static_cast<float>(p.number("filter_radius", 0, 0, 16)) : 0.0f;
+    for (const auto& [name, field] : names) p.number(name, 0, -kInf, kInf);  // known names
     p.reject_unknown();
     auto [x0, y0, x1, y1] = rect;
     auto [first, count] = samples;
@@ -217,7 +244,7 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
             py::gil_scoped_acquire gil;
             try {
                 py::object r = progress(fraction);
-                return r.is_none() || r.cast<bool>();
+                return r.is_none() || static_cast<bool>(py::bool_(r));
             } catch (py::error_already_set& e) {
                 callback_error = std::move(e);
                 return false;
@@ -293,11 +320,15 @@ PYBIND11_MODULE(_native, m) {
         .def(py::init<>())
         .def(
             "add_mesh",
-            [](SceneBuilder& b, const FloatArray& positions, const IndexArray& indices, std::optional<FloatArray> normals,
+            [](SceneBuilder& b, const FloatArray& positions, const py::array& indices_in, std::optional<FloatArray> normals,
                std::optional<FloatArray> uvs, int threads) {
+                IndexArray indices = IndexArray::ensure(indices_in);
+                if (!indices) throw std::invalid_argument("indices must be an integer array of shape (m, 3)");
                 auto pos = rows<Vec3, 3>(positions, "positions");
                 if (indices.ndim() != 2 || indices.shape(1) != 3)
                     throw std::invalid_argument("indices must have shape (m, 3)");
+                char kind = py::array(indices_in).dtype().kind();
+                if (kind != 'i' && kind != 'u') throw std::invalid_argument("indices must be integers");
                 std::vector<uint32_t> idx(indices.data(), indices.data() + indices.size());
                 std::vector<Vec3> nrm = normals ? rows<Vec3, 3>(*normals, "normals") : std::vector<Vec3>();
                 std::vector<Vec2> uv = uvs ? rows<Vec2, 2>(*uvs, "uvs") : std::vector<Vec2>();

@@ -19,10 +19,9 @@ public:
         Vec3 wo = wo_in, wi = wi_in;
         flip_to_upper(wo, wi);
         if (wi.z <= 0 || wo.z <= 0) return {};
-        Vec3 h = normalize(wo + wi);
-        float hw = dot(h, wi);
-        Spectrum f = specular_ * (lobe_fresnel(hw) * distribution(h.z) * wi.z /
-                                  (4 * hw * std::max(wi.z, wo.z)));
+        Vec3 h = wo + wi;
+        float hw = dot(h, wi) / length(h);
+        Spectrum f = specular_ * (lobe_fresnel(hw) * distribution(h) * wi.z / (4 * hw * std::max(wi.z, wo.z)));
         if (!metal_)
             f += diffuse_ * (kInvPi * (1 - fresnel_dielectric(wi.z, ior_)) *
                              (1 - fresnel_dielectric(wo.z, ior_)) * wi.z);
@@ -34,8 +33,8 @@ public:
         flip_to_upper(wo, wi);
         if (wo.z <= 0 || wi.z <= 0) return 0;
         float ps = lobe_probability(wo.z);
-        Vec3 h = normalize(wo + wi);
-        float p = ps * distribution(h.z) / (4 * dot(wo, h));
+        Vec3 h = wo + wi;
+        float p = ps * distribution(h) / (4 * dot(wo, h) / length(h));
         if (ps < 1) p += (1 - ps) * cosine_hemisphere_pdf(wi.z);
         return p;
     }
@@ -62,11 +61,17 @@ public:
         return BSDFSample{wi_out, eval(ctx, wo_in, wi_out) / p, p, false};
     }
 
-    Spectrum albedo_hint() const override { return vmax(diffuse_, specular_); }
 
 private:
-    float distribution(float cos_h) const {
-        return (n_ + 1) * (0.5f * kInvPi) * static_cast<float>(std::pow(double(cos_h), double(n_)));
+    // D of the (unnormalised) half vector h. cos^n is evaluated from sin^2, which keeps its
+    // resolution where a float cosine rounds to 1 (exponents up to 1e7 have lobes that narrow).
+    float distribution(const Vec3& h) const {
+        double len2 = double(h.x) * h.x + double(h.y) * h.y + double(h.z) * h.z;
+        if (!(h.z > 0) || !(len2 > 0)) return 0;
+        if (n_ == 0) return 0.5f * kInvPi;
+        double sin2 = (double(h.x) * h.x + double(h.y) * h.y) / len2;
+        double cos_n = std::exp(0.5 * double(n_) * std::log1p(-std::min(sin2, 1.0)));
+        return static_cast<float>((double(n_) + 1) * (0.5 / 3.14159265358979323846) * cos_n);
     }
     float lobe_fresnel(float cos_hw) const { return metal_ ? 1.0f : fresnel_dielectric(cos_hw, ior_); }
     // Chance of sampling the lobe rather than the diffuse base, from the lobes' rough weights.

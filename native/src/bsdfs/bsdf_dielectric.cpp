@@ -15,7 +15,7 @@ public:
     std::optional<BSDFSample> sample(const BSDFContext& ctx, const Vec3& wo, float uc, Vec2) const override {
         if (wo.z == 0) return std::nullopt;
         float f = fresnel_dielectric(wo.z, eta_);
-        if (uc < f) return BSDFSample{{-wo.x, -wo.y, wo.z}, Spectrum(1.0f), f, true};
+        if (uc < f) return BSDFSample{reflect_local(wo), Spectrum(1.0f), f, true};
         // Refraction: eta is the ratio of the ior on the transmitted side to the incident side.
         bool entering = wo.z > 0;
         float eta = entering ? eta_ : 1 / eta_;
@@ -25,10 +25,9 @@ public:
         Vec3 wi = Vec3(-wo.x / eta, -wo.y / eta, entering ? -cos_t : cos_t);
         Spectrum w = tint_;
         if (ctx.mode == TransportMode::Radiance) w *= 1 / (eta * eta);
-        return BSDFSample{wi, w, 1 - f, true};
+        return BSDFSample{wi, w, 1 - f, true, eta};
     }
     bool is_delta() const override { return true; }
-    Spectrum albedo_hint() const override { return tint_; }
 
 private:
     Spectrum tint_;

@@ -28,7 +28,7 @@ public:
     std::optional<BSDFSample> sample(const BSDFContext&, const Vec3& wo, float uc, Vec2 u) const override {
         if (wo.z == 0) return std::nullopt;
         float fo = fresnel_dielectric(std::fabs(wo.z), ior_);
-        if (uc < fo) return BSDFSample{{-wo.x, -wo.y, wo.z}, specular_, fo, true};
+        if (uc < fo) return BSDFSample{reflect_local(wo), specular_, fo, true};
         Vec3 wi = sample_cosine_hemisphere(u);
         if (wi.z <= 0) return std::nullopt;
         float fi = fresnel_dielectric(wi.z, ior_);
@@ -37,7 +37,6 @@ public:
         return BSDFSample{wi, diffuse_ * (1 - fi), pdf, false};
     }
     bool has_delta() const override { return true; }
-    Spectrum albedo_hint() const override { return vmax(diffuse_, specular_); }
 
 private:
     Spectrum diffuse_, specular_;

@@ -28,7 +28,6 @@ public:
         if (wo.z < 0) wi.z = -wi.z;
         return BSDFSample{wi, r_, pdf, false};
     }
-    Spectrum albedo_hint() const override { return r_; }
 
 private:
     Spectrum r_;
@@ -41,7 +40,6 @@ public:
     std::optional<BSDFSample> sample(const BSDFContext&, const Vec3&, float, Vec2) const override {
         return std::nullopt;
     }
-    Spectrum albedo_hint() const override { return {}; }
 };
 
 }  // namespace

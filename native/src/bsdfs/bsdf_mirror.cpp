@@ -11,10 +11,9 @@ public:
     float pdf(const BSDFContext&, const Vec3&, const Vec3&) const override { return 0; }
     std::optional<BSDFSample> sample(const BSDFContext&, const Vec3& wo, float, Vec2) const override {
         if (wo.z == 0) return std::nullopt;
-        return BSDFSample{{-wo.x, -wo.y, wo.z}, tint_, 1.0f, true};
+        return BSDFSample{reflect_local(wo), tint_, 1.0f, true};
     }
     bool is_delta() const override { return true; }
-    Spectrum albedo_hint() const override { return tint_; }
 
 private:
     Spectrum tint_;

@@ -39,7 +39,6 @@ public:
     }
     bool is_delta() const override { return a_->is_delta() && b_->is_delta(); }
     bool has_delta() const override { return a_->has_delta() || b_->has_delta(); }
-    Spectrum albedo_hint() const override { return vmax(a_->albedo_hint(), b_->albedo_hint()); }
 
 private:
     float weight_a(const Vec3& wo) const {

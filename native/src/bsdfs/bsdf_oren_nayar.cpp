@@ -38,7 +38,6 @@ public:
         Vec3 wi_up = {wi.x, wi.y, std::fabs(wi.z)};
         return BSDFSample{wi, r_ * factor(wo_up, wi_up), pdf, false};
     }
-    Spectrum albedo_hint() const override { return r_; }
 
 private:
     float factor(const Vec3& wo, const Vec3& wi) const {

@@ -22,7 +22,6 @@ public:
         Vec3 origin = b_.pos + b_.right * l.x + b_.up * l.y;
         return {origin, normalize(focus_point - origin), kInf};
     }
-    bool uses_lens() const override { return true; }
 
 private:
     CameraBasis b_;

@@ -32,7 +32,7 @@ Filter::Filter(const std::string& type, float radius) : type_(type) {
     radius_ = radius > 0 ? radius : usual;
     cdf_.resize(kCells + 1);
     sign_.resize(kCells);
-    double acc = 0;
+    double acc = 0, signed_acc = 0;
     cdf_[0] = 0;
     std::vector<double> sums(kCells + 1, 0);
     for (int i = 0; i < kCells; ++i) {
@@ -40,8 +40,10 @@ Filter::Filter(const std::string& type, float radius) : type_(type) {
         float f = eval_1d(x);
         sign_[i] = f < 0 ? -1.0f : 1.0f;
         acc += std::fabs(f);
+        signed_acc += f;
         sums[i + 1] = acc;
     }
+    mean_weight_ = static_cast<float>((signed_acc / acc) * (signed_acc / acc));
     for (int i = 0; i <= kCells; ++i) cdf_[i] = static_cast<float>(sums[i] / acc);
 }
 

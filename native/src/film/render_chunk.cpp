@@ -1,9 +1,12 @@
 #include <chrono>
+#include <exception>
 #include <future>
+#include <mutex>
 #include <thread>
 #include "fiiray/filter.h"
 #include "fiiray/integrator.h"
 #include "fiiray/render.h"
+#include "fiiray/threads.h"
 
 namespace fiiray {
 namespace {
@@ -32,7 +35,6 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                                     ") is out of range; the count must lie in [1, 2^40]");
     Filter filter(settings.filter, settings.filter_radius);
     std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator);
-    make_sampler(settings.sampler, seed);  // rejects an unknown name before any thread starts
     std::unique_ptr<Camera> camera = make_camera(scene.camera(), settings.width, settings.height);
     RenderContext ctx{scene, *camera, settings.width, settings.height, settings.max_depth};
 
@@ -47,14 +49,20 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     int blocks_x = (out.width + kBlock - 1) / kBlock, blocks_y = (out.height + kBlock - 1) / kBlock;
     int blocks = blocks_x * blocks_y;
     std::atomic<int> next_block{0};
-    std::atomic<uint64_t> done_samples{0}, nonfinite{0};
+    std::atomic<uint64_t> done_samples{0}, done_pixels{0}, nonfinite{0};
     std::atomic<bool> stop{false};
+    // The first exception of any thread (or of the progress callback) stops every thread.
+    std::mutex error_mutex;
+    std::exception_ptr error;
+    auto fail = [&](std::exception_ptr e) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = e;
+        stop = true;
+    };
     auto stopped = [&] { return stop.load(std::memory_order_relaxed) || (cancel && cancel->load(std::memory_order_relaxed)); };
     const double inv_w = 1.0 / settings.width, inv_h = 1.0 / settings.height;
 
-    auto work = [&] {
-        std::unique_ptr<Sampler> sampler_ptr = make_sampler(settings.sampler, seed);
-        Sampler& sampler = *sampler_ptr;
+    auto work = [&](Sampler& sampler) {
         uint64_t local_nonfinite = 0;
         for (int b; (b = next_block.fetch_add(1)) < blocks && !stopped();) {
             int bx0 = rect.x0 + (b % blocks_x) * kBlock, by0 = rect.y0 + (b / blocks_x) * kBlock;
@@ -62,7 +70,8 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                 for (int px = bx0; px < std::min(bx0 + kBlock, rect.x1); ++px) {
                     size_t index = static_cast<size_t>(py - rect.y0) * out.width + (px - rect.x0);
                     double sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0}, wsum = 0;
-                    for (uint64_t s = first_sample; s < first_sample + sample_count; ++s) {
+                    uint64_t s = first_sample;
+                    for (; s < first_sample + sample_count; ++s) {
                         if (stopped()) break;
                         // Progress in samples (flushed in batches to keep the counter cold).
                         if (((s - first_sample) & 63) == 63) done_samples.fetch_add(64, std::memory_order_relaxed);
@@ -78,9 +87,9 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                         }
                         for (int c = 0; c < 3; ++c) {
                             sum[c] += fs.weight * double(l[c]);
-                            sum_sq[c] += fs.weight * double(l[c]) * double(l[c]);
+                            sum_sq[c] += double(l[c]) * double(l[c]);
                         }
-                        wsum += fs.weight;
+                        wsum += filter.mean_weight();
                     }
                     for (int c = 0; c < 3; ++c) {
                         out.radiance[index * 3 + c] = sum[c];
@@ -88,25 +97,42 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                     }
                     out.weight[index] = wsum;
                     done_samples.fetch_add(sample_count & 63, std::memory_order_relaxed);
+                    if (s == first_sample + sample_count) done_pixels.fetch_add(1, std::memory_order_relaxed);
                 }
             }
         }
         nonfinite.fetch_add(local_nonfinite);
     };
 
-    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    threads = std::min(threads, blocks);
+    threads = std::min(resolve_threads(threads), blocks);
+    std::vector<std::unique_ptr<Sampler>> samplers;  // made here so a bad name fails before any thread starts
+    for (int t = 0; t < threads; ++t) samplers.push_back(make_sampler(settings.sampler, seed));
     std::vector<std::future<void>> workers;
-    for (int t = 0; t < threads; ++t) workers.push_back(std::async(std::launch::async, work));
+    for (int t = 0; t < threads; ++t) {
+        workers.push_back(std::async(std::launch::async, [&, t] {
+            try {
+                work(*samplers[t]);
+            } catch (...) {
+                fail(std::current_exception());
+            }
+        }));
+    }
     // The calling thread reports progress and relays cancellation while the workers run.
     for (auto& w : workers) {
         while (w.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready) {
+            if (!progress || stopped()) continue;
             double fraction = static_cast<double>(done_samples.load()) / (static_cast<double>(pixels) * sample_count);
-            if (progress && !stopped() && !progress(std::min(fraction, 1.0))) stop = true;
+            try {
+                if (!progress(std::min(fraction, 1.0))) stop = true;
+            } catch (...) {
+                fail(std::current_exception());
+            }
         }
     }
     for (auto& w : workers) w.get();
-    if (stopped()) throw RenderCancelled();
+    if (error) std::rethrow_exception(error);
+    // A cancel that arrives after the last pixel finished cancels nothing.
+    if (done_pixels.load() < pixels) throw RenderCancelled();
     if (progress) progress(1.0);
     out.nonfinite_samples = nonfinite.load();
     return out;

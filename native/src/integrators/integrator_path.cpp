@@ -25,6 +25,7 @@ public:
         const LightSampler& lights = scene.lights();
         const bool use_nee = nee_ && !lights.empty();
         Spectrum radiance, beta(1.0f);
+        float eta_scale = 1;      // radiance compression by refraction, undone for Russian roulette
         bool after_delta = true;  // the previous bounce could not have been found by light sampling
         float prev_pdf = 0;
         Vec3 prev_p;
@@ -38,7 +39,7 @@ public:
                 break;
             }
             SurfaceInteraction si = scene.interaction(ray, hit);
-            Vec3 wo_world = normalize(-ray.d);
+            Vec3 wo_world = -ray.d;  // unit: cameras and BSDF samples give unit directions
             const Material& mat = *si.material;
             if (si.light >= 0) {
                 const AreaLight& light = lights.light(si.light);
@@ -46,7 +47,8 @@ public:
                 if (!is_black(le)) {
                     float w = 1;
                     if (use_nee && !after_delta) {
-                        float pdf_light = light.pdf_area * length_squared(si.p - prev_p) / std::fabs(dot(si.ng, wo_world));
+                        float pdf_light = LightSampler::solid_angle_pdf(light.pdf_area, length_squared(si.p - prev_p),
+                                                                        std::fabs(dot(si.ng, wo_world)));
                         w = power_heuristic(prev_pdf, pdf_light);
                     }
                     radiance += beta * le * w;
@@ -57,6 +59,8 @@ public:
             const BSDF& bsdf = *mat.bsdf;
             BSDFContext bctx{TransportMode::Radiance, si.uv};
             Vec3 wo = si.shading.to_local(wo_world);
+            // Seen from a side the shading normal disagrees with: no consistent reflection exists.
+            if (!consistent_side(si, wo_world, wo)) break;
             if (use_nee && !bsdf.is_delta()) radiance += beta * direct_light(scene, si, bsdf, bctx, wo, sampler);
 
             float uc = sampler.next_1d();
@@ -66,13 +70,14 @@ public:
             Vec3 wi_world = si.shading.to_world(bs->wi);
             if (!consistent_side(si, wi_world, bs->wi)) break;
             beta *= bs->weight;
+            eta_scale *= bs->eta * bs->eta;
             after_delta = bs->delta;
             prev_pdf = bs->pdf;
             prev_p = si.p;
             ray = spawn_ray(si.p, si.p_error, si.ng, wi_world);
 
             if (depth >= kRouletteDepth) {
-                float q = std::min(0.95f, max_component(beta));
+                float q = std::min(0.95f, max_component(beta) * eta_scale);
                 if (!(sampler.next_1d() < q)) break;
                 beta = beta / q;
             }
@@ -84,7 +89,7 @@ public:
 private:
     Spectrum direct_light(const Scene& scene, const SurfaceInteraction& si, const BSDF& bsdf, const BSDFContext& bctx,
                           const Vec3& wo, Sampler& sampler) const {
-        float u_pick = sampler.next_1d();
+        double u_pick = fine_uniform(sampler.next_2d());
         Vec2 u_point = sampler.next_2d();
         LightSample ls = scene.lights().sample(u_pick, u_point);
         Vec3 d = ls.p - si.p;
@@ -99,7 +104,7 @@ private:
         Spectrum f = bsdf.eval(bctx, wo, wi);
         if (is_black(f)) return {};
         if (scene.occluded(spawn_ray_to(si.p, si.p_error, si.ng, ls.p, ls.p_error, ls.n))) return {};
-        float pdf_light = ls.pdf_area * dist2 / std::fabs(cos_light);
+        float pdf_light = LightSampler::solid_angle_pdf(ls.pdf_area, dist2, std::fabs(cos_light));
         float w = power_heuristic(pdf_light, bsdf.pdf(bctx, wo, wi));
         return f * le * (w / pdf_light);
     }

@@ -23,7 +23,7 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
       materials_(std::move(materials)),
       camera_(camera),
       environment_(environment) {
-    std::vector<Bounds3> bounds(instances_.size());
+    std::vector<Bounds3> bounds;
     std::vector<AreaLight> lights;
     std::vector<LightSampler::Triangle> light_tris;
     std::vector<int> mesh_uses(meshes_.size(), 0);
@@ -31,7 +31,11 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
         Instance& inst = instances_[i];
         const Mesh& mesh = *meshes_[inst.mesh];
         inst.identity = inst.transform.is_identity();
-        bounds[i] = inst.identity ? mesh.bounds() : world_bounds(mesh.bounds(), inst.transform);
+        // Instances of empty meshes (every triangle degenerate) have no bounds and stay out of the BVH.
+        if (mesh.triangle_count() > 0) {
+            traced_.push_back(static_cast<uint32_t>(i));
+            bounds.push_back(inst.identity ? mesh.bounds() : world_bounds(mesh.bounds(), inst.transform));
+        }
         features_.transforms |= !inst.identity;
         features_.vertex_normals |= mesh.has_normals();
         features_.uvs |= mesh.has_uvs();
@@ -40,21 +44,19 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
         const Material& mat = materials_[inst.material];
         if (!mat.is_emitter() || mesh.triangle_count() == 0) continue;
         inst.light = static_cast<int>(lights.size());
-        float area = 0;
         for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
             Vec3 a, b, c;
             mesh.triangle(t, a, b, c);
             Vec3 error = inst.identity ? Vec3() : vmax(inst.transform.point_error(a), vmax(inst.transform.point_error(b), inst.transform.point_error(c)));
             LightSampler::Triangle lt{inst.transform.point(a), inst.transform.point(b), inst.transform.point(c), error, inst.light};
-            area += 0.5f * length(cross(lt.v1 - lt.v0, lt.v2 - lt.v0));
             light_tris.push_back(lt);
         }
-        lights.push_back({mat.emission, mat.two_sided, area, 0.0f});
+        lights.push_back({mat.emission, mat.two_sided, 0.0f});
     }
     for (int uses : mesh_uses) features_.instancing |= uses > 1;
     features_.area_lights = !lights.empty();
     features_.environment = !is_black(environment_);
-    if (!lights.empty()) lights_ = LightSampler(std::move(lights), std::move(light_tris));
+    if (!lights.empty()) lights_ = LightSampler(std::move(lights), light_tris);
     tlas_ = build_bvh(bounds, threads);
 }
 
@@ -64,7 +66,7 @@ bool Scene::trace(const Ray& world_ray, Hit& hit) const {
     auto leaf = [&](uint32_t first, uint32_t count, float& t_limit) {
         bool found = false;
         for (uint32_t k = first; k < first + count; ++k) {
-            uint32_t inst_index = tlas_.prim_order[k];
+            uint32_t inst_index = traced_[tlas_.prim_order[k]];
             const Instance& inst = instances_[inst_index];
             const Mesh& mesh = *meshes_[inst.mesh];
             // The direction is transformed unnormalised, so t means the same in both spaces. The
@@ -124,13 +126,21 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     // Barycentric interpolation is far more accurate than o + t d far from the origin.
     si.p = a * (1 - hit.b1 - hit.b2) + b * hit.b1 + c * hit.b2;
     si.p_error = interpolation_error(a, b, c, hit.b1, hit.b2, ea, eb, ec);
-    si.ng = normalize(cross(b - a, c - a));
+    Vec3 n = cross(b - a, c - a);
+    // A tiny triangle under a large transform can lose its world cross product to rounding; the
+    // object-space normal, carried through the transform, is then the reliable one.
+    if (!(length_squared(n) > 0) || !is_finite(n)) {
+        Vec3 oa, ob, oc;
+        mesh.triangle(hit.prim, oa, ob, oc);
+        n = inst.transform.normal(cross(ob - oa, oc - oa));
+    }
+    si.ng = normalize(n);
     Vec3 ns = si.ng;
     if (mesh.has_normals()) {
-        Vec3 n = mesh.shading_normal(hit.prim, hit.b1, hit.b2);
-        if (!inst.identity) n = inst.transform.normal(n);
-        float len = length(n);
-        if (len > 0 && std::isfinite(len)) ns = n / len;
+        Vec3 sn = mesh.shading_normal(hit.prim, hit.b1, hit.b2);
+        if (!inst.identity) sn = inst.transform.normal(sn);
+        float len = length(sn);
+        if (len > 0 && std::isfinite(len)) ns = sn / len;
     }
     // Shading and geometric normals always point into the same hemisphere.
     if (dot(ns, si.ng) < 0) ns = -ns;
@@ -148,7 +158,7 @@ size_t Scene::triangle_count() const {
 }
 
 size_t Scene::memory_bytes() const {
-    size_t bytes = tlas_.memory_bytes() + instances_.size() * sizeof(Instance);
+    size_t bytes = tlas_.memory_bytes() + instances_.size() * sizeof(Instance) + traced_.size() * 4;
     for (const auto& m : meshes_) bytes += m->memory_bytes();
     return bytes;
 }

@@ -79,12 +79,6 @@ size_t Mesh::memory_bytes() const {
            packets_.capacity() * sizeof(TrianglePacket);
 }
 
-float Mesh::triangle_area(uint32_t prim) const {
-    Vec3 a, b, c;
-    triangle(prim, a, b, c);
-    return 0.5f * length(cross(b - a, c - a));
-}
-
 Vec3 Mesh::shading_normal(uint32_t prim, float b1, float b2) const {
     const uint32_t* i = &indices_[3 * prim];
     Vec3 n = normals_[i[0]] * (1 - b1 - b2) + normals_[i[1]] * b1 + normals_[i[2]] * b2;
