@@ -70,9 +70,15 @@ def glowing_box(albedo: float, emission: float) -> _native.Scene:
     return b.build()
 
 
-def lit_room(with_glass: bool = False) -> _native.Scene:
+def lit_room(
+    with_glass: bool = False,
+    camera: str = "pinhole",
+    light_in_view: bool = False,
+    smooth_sphere: bool = False,
+) -> _native.Scene:
     """A Cornell-like room: coloured walls, a small ceiling light, a diffuse block (and a glass
-    and a mirror sphere)."""
+    and a mirror sphere, or a coarse sphere with smooth vertex normals). The camera looks at the
+    back wall, or up at the light."""
     b = _native.SceneBuilder()
     corners, tris = inward_cube()
     walls = {
@@ -107,5 +113,23 @@ def lit_room(with_glass: bool = False) -> _native.Scene:
             translation(0.4, 0.3, -0.6, 0.25),
             b.add_material("perfectSpecular", {"color": (0.9, 0.9, 0.9)}),
         )
-    b.set_camera("pinhole", {"pos": (0, 0, 0.99), "lookAt": (0, 0, 0), "up": (0, 1, 0), "fov": 75})
+    if smooth_sphere:
+        # Coarse, so shading normals differ much from the facets' normals.
+        positions, indices = uv_sphere(5, 8)
+        sphere = b.add_mesh(positions, indices, positions)  # unit sphere: normals = positions
+        b.add_instance(sphere, translation(0.1, -0.25, -0.2, 0.55), mats["white"])
+    if light_in_view:
+        view = {"pos": (0.05, -0.5, 0.02), "lookAt": (0.05, 1, 0.02), "up": (0, 0, -1)}
+    else:
+        view = {"pos": (0, 0, 0.99), "lookAt": (0, 0, 0), "up": (0, 1, 0)}
+    lens = {
+        "pinhole": {"fov": 75.0},
+        "thinlens": {"fov": 75.0, "focalLength": 0.1, "fstop": 1.0, "focusDistance": 1.2},
+        "orthographic": {"scale": 0.6},
+    }[camera]
+    b.set_camera(camera, {**view, **lens})
     return b.build()
+
+
+def smooth_room() -> _native.Scene:
+    return lit_room(smooth_sphere=True)

@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from fiiray.settings import INTEGRATORS
+
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_USAGE = 2
@@ -103,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="render for this long (with --spp: stop at whichever comes first)",
     )
     r.add_argument("--threads", type=_non_negative_int, help="worker threads (0 = all cores)")
-    r.add_argument("--integrator", choices=("path", "simple"), help="light transport algorithm")
+    r.add_argument("--integrator", choices=INTEGRATORS, help="light transport algorithm")
     r.add_argument("--resolution", type=_resolution, metavar="WxH", help="image size, e.g. 640x480")
     r.add_argument("--seed", type=_non_negative_int, help="random seed")
     r.add_argument(

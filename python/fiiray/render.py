@@ -39,12 +39,19 @@ class ChunkBuffers:
     samples: SampleRange  # (first, count)
     # Samples whose radiance was NaN/inf and were left out of the sums; > 0 points at a bug.
     nonfinite_samples: int = 0
+    # Whole-frame sums of splatted contributions (light tracing), (H, W, 3) float64, else None.
+    # The frame's image is radiance / weight + splat / samples per pixel.
+    splat: np.ndarray | None = None
 
     def image(self) -> np.ndarray:
-        """The pixel estimate radiance / weight as float32 (h, w, 3); 0 where no weight landed."""
+        """The pixel estimate as float32 (h, w, 3): radiance / weight (0 where no weight landed),
+        plus this rectangle's part of the splats divided by the samples per pixel."""
         w = self.weight[..., None]
         with np.errstate(invalid="ignore", divide="ignore"):
             rgb = np.where(w > 0.0, self.radiance / w, 0.0)
+        if self.splat is not None:
+            x0, y0, x1, y1 = self.rect
+            rgb = rgb + self.splat[y0:y1, x0:x1] / self.samples[1]
         return rgb.astype(np.float32)
 
     def accumulate(self, other: ChunkBuffers) -> ChunkBuffers:
@@ -66,6 +73,7 @@ class ChunkBuffers:
             rect=self.rect,
             samples=(first, count + other.samples[1]),
             nonfinite_samples=self.nonfinite_samples + other.nonfinite_samples,
+            splat=None if self.splat is None or other.splat is None else self.splat + other.splat,
         )
 
 
@@ -189,6 +197,7 @@ def render_chunk(
         rect=r,
         samples=smp,
         nonfinite_samples=int(out.get("nonfinite_samples", 0)),
+        splat=np.asarray(out["splat"], dtype=np.float64) if "splat" in out else None,
     )
 
 

@@ -33,7 +33,7 @@ MAX_IMAGE_PIXELS = 2**28
 MAX_SAMPLES = 2**31 - 1
 MAX_THREADS = 65536
 
-INTEGRATORS = ("path", "simple")
+INTEGRATORS = ("path", "simple", "light")
 FILTERS = ("gaussian", "box", "tent", "mitchell", "blackman-harris")
 RENDERING_TYPES = ("progressive", "bucket")
 
@@ -60,7 +60,8 @@ class RenderSettings:
     width, height: image size in pixels (after the scene's resolution percentage).
     spp: total samples per pixel; sspp: samples per pixel per pass (progressive rendering
     refines the whole image by sspp samples at a time; the last pass may be shorter).
-    max_depth: longest path in bounces. integrator: one of INTEGRATORS. filter: one of FILTERS,
+    max_depth: longest path in segments (1: emitters only; -1: unbounded).
+    integrator: one of INTEGRATORS. filter: one of FILTERS,
     filter_radius in pixels (None: the filter's default). seed: base of the random sequence.
     threads: 0 means every core. rendering_type: one of RENDERING_TYPES.
     """

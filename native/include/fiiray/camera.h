@@ -1,6 +1,7 @@
 // Cameras map a film position and a lens sample to a primary ray.
 #pragma once
 #include <memory>
+#include <optional>
 #include <string>
 #include "fiiray/params.h"
 #include "fiiray/ray.h"
@@ -27,12 +28,32 @@ struct CameraBasis {
     CameraBasis(const CameraDesc& d, int width, int height);
     // ndc in [0,1]^2 with (0,0) the top-left corner of the image; returns the image-plane offset.
     Vec2 screen(Vec2 ndc) const { return {(2 * ndc.x - 1) * aspect, 1 - 2 * ndc.y}; }
+    // The inverse of screen(); nothing outside the film.
+    std::optional<Vec2> ndc(Vec2 screen_pos) const {
+        Vec2 n{(screen_pos.x / aspect + 1) * 0.5f, (1 - screen_pos.y) * 0.5f};
+        if (!(n.x >= 0 && n.x < 1 && n.y >= 0 && n.y < 1)) return std::nullopt;
+        return n;
+    }
+};
+
+// A connection from a scene point to the camera, for light tracing and bidirectional methods.
+struct CameraConnection {
+    Vec3 p_lens;         // point on the lens (the camera position for a pinhole)
+    Vec3 wi;             // unit direction from the scene point toward p_lens
+    float dist = 0;      // distance to p_lens (infinite for orthographic)
+    Spectrum importance; // We / pdf, with pdf the solid-angle (or delta) density of wi
+    Vec2 ndc;            // where the connection lands on the film
 };
 
 class Camera {
 public:
     virtual ~Camera() = default;
     virtual Ray generate_ray(Vec2 ndc, Vec2 lens) const = 0;
+    // Samples a point on the lens as seen from `p` and returns the connection, or nothing when
+    // `p` projects outside the film or lies behind the camera. The importance is normalised so
+    // that splatting it for every light path, and dividing the film by the samples per pixel,
+    // gives the same pixel values as the camera's own rays (pbrt-v4's convention).
+    virtual std::optional<CameraConnection> connect(const Vec3& p, Vec2 u_lens) const = 0;
 };
 
 std::unique_ptr<Camera> make_pinhole_camera(const CameraDesc& d, int width, int height);

@@ -12,6 +12,14 @@
 #include "fiiray/scene.h"
 
 namespace fiiray {
+// A direction leaves through the side of the surface that the shading frame says it does.
+// Directions the two normals disagree about would leak light through the surface.
+inline bool consistent_side(const SurfaceInteraction& si, const Vec3& w_world, const Vec3& w_local) {
+    return dot(si.ng, w_world) * w_local.z > 0;
+}
+}  // namespace fiiray
+
+namespace fiiray {
 
 struct RenderContext {
     const Scene& scene;
@@ -30,10 +38,15 @@ class Integrator {
 public:
     virtual ~Integrator() = default;
     virtual Spectrum li(const RenderContext& ctx, const Ray& primary, Sampler& sampler, SplatSink* splats) const = 0;
+    // Whether li() deposits contributions through the SplatSink (they are then divided by the
+    // samples per pixel, where li()'s return value is divided by the filter weight).
+    virtual bool splats() const { return false; }
 };
 
 // "path": next-event estimation with MIS. "simple": the original's pure path tracer.
 std::unique_ptr<Integrator> make_path_integrator(bool next_event_estimation);
+// "light": paths start on lights and every vertex connects to the camera.
+std::unique_ptr<Integrator> make_light_integrator();
 std::unique_ptr<Integrator> make_integrator(const std::string& name);
 
 }  // namespace fiiray

@@ -22,6 +22,15 @@ struct LightSample {
     int light;
 };
 
+// A ray leaving a light, for paths that start on lights.
+struct EmissionSample {
+    Ray ray;
+    Vec3 p, n, p_error;  // n: the normal on the side the ray leaves through
+    Spectrum radiance;
+    float pdf_area;  // of the point
+    float pdf_dir;   // solid-angle density of the direction
+};
+
 class LightSampler {
 public:
     struct Triangle {
@@ -38,6 +47,9 @@ public:
     // u_pick in [0, 1) with double resolution, so a million triangles are still picked exactly
     // in proportion to their power.
     LightSample sample(double u_pick, Vec2 u_point) const;
+    // A point as sample() picks it and a cosine-distributed direction from it (u_side picks the
+    // side of a two-sided emitter).
+    EmissionSample sample_emission(double u_pick, Vec2 u_point, Vec2 u_dir, float u_side) const;
     // Radiance leaving a light point toward `w` (zero behind a one-sided emitter).
     static Spectrum emitted(const AreaLight& l, const Vec3& n, const Vec3& w) {
         return (l.two_sided || dot(n, w) > 0) ? l.radiance : Spectrum();

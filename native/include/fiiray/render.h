@@ -33,6 +33,10 @@ struct ChunkBuffers {
     std::vector<double> radiance;     // width*height*3
     std::vector<double> weight;       // width*height
     std::vector<double> radiance_sq;  // width*height*3
+    // Integrators that splat (light tracing) also return the sum of their splats over the whole
+    // frame (settings.width x settings.height x 3; empty otherwise). The frame's image is then
+    // radiance / weight + splat / (samples per pixel): chunks' splats add like their other sums.
+    std::vector<double> splat;
     uint64_t nonfinite_samples = 0;   // samples discarded because they were NaN or infinite
 };
 

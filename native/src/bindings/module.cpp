@@ -269,6 +269,7 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     out["weight"] = to_array(b.weight, {b.height, b.width});
     out["radiance_sq"] = to_array(b.radiance_sq, {b.height, b.width, 3});
     out["nonfinite_samples"] = b.nonfinite_samples;
+    if (!b.splat.empty()) out["splat"] = to_array(b.splat, {rs.height, rs.width, 3});
     return out;
 }
 

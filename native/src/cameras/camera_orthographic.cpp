@@ -12,6 +12,19 @@ public:
         return {b_.pos + b_.right * s.x + b_.up * s.y, b_.forward, kInf};
     }
 
+    std::optional<CameraConnection> connect(const Vec3& p, Vec2) const override {
+        Vec3 d = p - b_.pos;
+        float depth = dot(d, b_.forward);
+        if (!(depth > 0)) return std::nullopt;
+        std::optional<Vec2> ndc = b_.ndc({dot(d, b_.right) / scale_, dot(d, b_.up) / scale_});
+        if (!ndc) return std::nullopt;
+        // Parallel rays: a delta in direction, so the importance is 1 / film area, with no
+        // distance falloff.
+        float area = 4 * scale_ * scale_ * b_.aspect;
+        Vec3 p_film = p - b_.forward * depth;
+        return CameraConnection{p_film, -b_.forward, depth, Spectrum(1 / area), *ndc};
+    }
+
 private:
     CameraBasis b_;
     float scale_;

@@ -13,6 +13,20 @@ public:
         return {b_.pos, normalize(b_.forward + b_.right * s.x + b_.up * s.y), kInf};
     }
 
+    std::optional<CameraConnection> connect(const Vec3& p, Vec2) const override {
+        Vec3 d = p - b_.pos;
+        float dist = length(d);
+        float cos_theta = dot(d, b_.forward) / dist;
+        if (!(cos_theta > 0)) return std::nullopt;
+        Vec3 on_plane = d / dot(d, b_.forward);  // the image plane at distance 1
+        std::optional<Vec2> ndc = b_.ndc({dot(on_plane, b_.right) / tan_half_, dot(on_plane, b_.up) / tan_half_});
+        if (!ndc) return std::nullopt;
+        // We = 1 / (A cos^4), pdf = dist^2 / cos (a point lens): We / pdf = 1 / (A cos^3 dist^2).
+        float area = 4 * tan_half_ * tan_half_ * b_.aspect;
+        float c3 = cos_theta * cos_theta * cos_theta;
+        return CameraConnection{b_.pos, -d / dist, dist, Spectrum(1 / (area * c3 * dist * dist)), *ndc};
+    }
+
 private:
     CameraBasis b_;
     float tan_half_;

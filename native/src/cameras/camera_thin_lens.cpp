@@ -23,6 +23,25 @@ public:
         return {origin, normalize(focus_point - origin), kInf};
     }
 
+    std::optional<CameraConnection> connect(const Vec3& p, Vec2 u_lens) const override {
+        Vec2 l = sample_concentric_disk(u_lens) * lens_radius_;
+        Vec3 p_lens = b_.pos + b_.right * l.x + b_.up * l.y;
+        Vec3 d = p - p_lens;
+        float dist = length(d);
+        float cos_theta = dot(d, b_.forward) / dist;
+        if (!(cos_theta > 0)) return std::nullopt;
+        // The ray from the lens point through p meets the plane of focus where the pixel's
+        // pinhole ray would: that point names the pixel.
+        Vec3 focus_point = p_lens + d * (focus_ / dot(d, b_.forward));
+        Vec3 rel = (focus_point - b_.pos) / focus_;
+        std::optional<Vec2> ndc = b_.ndc({dot(rel, b_.right) / tan_half_, dot(rel, b_.up) / tan_half_});
+        if (!ndc) return std::nullopt;
+        // We = 1 / (A_film A_lens cos^4), pdf = dist^2 / (cos A_lens).
+        float area = 4 * tan_half_ * tan_half_ * b_.aspect;
+        float c3 = cos_theta * cos_theta * cos_theta;
+        return CameraConnection{p_lens, -d / dist, dist, Spectrum(1 / (area * c3 * dist * dist)), *ndc};
+    }
+
 private:
     CameraBasis b_;
     float tan_half_, lens_radius_, focus_;

@@ -12,6 +12,29 @@ namespace fiiray {
 namespace {
 
 constexpr int kBlock = 8;  // pixels per side of the unit of work handed to a thread
+
+// A whole-frame buffer that one thread splats into; the pixel is the one the point lands in.
+class FrameSplats final : public SplatSink {
+public:
+    FrameSplats(int width, int height) : width_(width), height_(height), sums_(size_t(width) * height * 3, 0.0) {}
+    void splat(Vec2 ndc, const Spectrum& v) override {
+        if (!is_finite(v)) {
+            ++nonfinite_;
+            return;
+        }
+        int x = std::min(static_cast<int>(ndc.x * width_), width_ - 1);
+        int y = std::min(static_cast<int>(ndc.y * height_), height_ - 1);
+        double* p = &sums_[(size_t(y) * width_ + x) * 3];
+        for (int c = 0; c < 3; ++c) p[c] += v[c];
+    }
+    const std::vector<double>& sums() const { return sums_; }
+    uint64_t nonfinite() const { return nonfinite_; }
+
+private:
+    int width_, height_;
+    std::vector<double> sums_;
+    uint64_t nonfinite_ = 0;
+};
 constexpr int kMaxResolution = 65536;
 
 void validate(const RenderSettings& s, const PixelRect& r) {
@@ -62,7 +85,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     auto stopped = [&] { return stop.load(std::memory_order_relaxed) || (cancel && cancel->load(std::memory_order_relaxed)); };
     const double inv_w = 1.0 / settings.width, inv_h = 1.0 / settings.height;
 
-    auto work = [&](Sampler& sampler) {
+    auto work = [&](Sampler& sampler, SplatSink* splats) {
         uint64_t local_nonfinite = 0;
         for (int b; (b = next_block.fetch_add(1)) < blocks && !stopped();) {
             int bx0 = rect.x0 + (b % blocks_x) * kBlock, by0 = rect.y0 + (b / blocks_x) * kBlock;
@@ -80,7 +103,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                         Vec2 ndc(static_cast<float>((px + 0.5 + fs.offset.x) * inv_w),
                                  static_cast<float>((py + 0.5 + fs.offset.y) * inv_h));
                         Vec2 lens = sampler.next_2d();
-                        Spectrum l = integrator->li(ctx, camera->generate_ray(ndc, lens), sampler, nullptr);
+                        Spectrum l = integrator->li(ctx, camera->generate_ray(ndc, lens), sampler, splats);
                         if (!is_finite(l)) {
                             ++local_nonfinite;
                             l = Spectrum();
@@ -107,11 +130,14 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     threads = std::min(resolve_threads(threads), blocks);
     std::vector<std::unique_ptr<Sampler>> samplers;  // made here so a bad name fails before any thread starts
     for (int t = 0; t < threads; ++t) samplers.push_back(make_sampler(settings.sampler, seed));
+    std::vector<std::unique_ptr<FrameSplats>> splats;
+    if (integrator->splats())
+        for (int t = 0; t < threads; ++t) splats.push_back(std::make_unique<FrameSplats>(settings.width, settings.height));
     std::vector<std::future<void>> workers;
     for (int t = 0; t < threads; ++t) {
         workers.push_back(std::async(std::launch::async, [&, t] {
             try {
-                work(*samplers[t]);
+                work(*samplers[t], splats.empty() ? nullptr : splats[t].get());
             } catch (...) {
                 fail(std::current_exception());
             }
@@ -135,6 +161,13 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     if (done_pixels.load() < pixels) throw RenderCancelled();
     if (progress) progress(1.0);
     out.nonfinite_samples = nonfinite.load();
+    if (!splats.empty()) {
+        out.splat.assign(splats[0]->sums().size(), 0.0);
+        for (const auto& s : splats) {
+            for (size_t i = 0; i < out.splat.size(); ++i) out.splat[i] += s->sums()[i];
+            out.nonfinite_samples += s->nonfinite();
+        }
+    }
     return out;
 }
 

@@ -10,12 +10,6 @@ namespace {
 
 constexpr int kRouletteDepth = 3;
 
-// A direction leaves through the side of the surface that the shading frame says it does.
-// Directions the two normals disagree about would leak light through the surface.
-inline bool consistent_side(const SurfaceInteraction& si, const Vec3& w_world, const Vec3& w_local) {
-    return dot(si.ng, w_world) * w_local.z > 0;
-}
-
 class PathIntegrator final : public Integrator {
 public:
     explicit PathIntegrator(bool nee) : nee_(nee) {}
@@ -121,7 +115,8 @@ std::unique_ptr<Integrator> make_path_integrator(bool next_event_estimation) {
 std::unique_ptr<Integrator> make_integrator(const std::string& name) {
     if (name == "path") return make_path_integrator(true);
     if (name == "simple") return make_path_integrator(false);
-    throw std::invalid_argument("unknown integrator '" + name + "'; use one of: path, simple");
+    if (name == "light") return make_light_integrator();
+    throw std::invalid_argument("unknown integrator '" + name + "'; use one of: path, simple, light");
 }
 
 }  // namespace fiiray

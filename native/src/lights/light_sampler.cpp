@@ -37,4 +37,20 @@ LightSample LightSampler::sample(double u_pick, Vec2 u_point) const {
     return s;
 }
 
+EmissionSample LightSampler::sample_emission(double u_pick, Vec2 u_point, Vec2 u_dir, float u_side) const {
+    LightSample s = sample(u_pick, u_point);
+    const AreaLight& light = lights_[s.light];
+    EmissionSample e;
+    e.p = s.p;
+    e.p_error = s.p_error;
+    e.n = (light.two_sided && u_side < 0.5f) ? -s.n : s.n;
+    Vec3 local = sample_cosine_hemisphere(u_dir);
+    Vec3 dir = Frame(e.n).to_world(local);
+    e.ray = spawn_ray(e.p, e.p_error, e.n, dir);
+    e.radiance = light.radiance;
+    e.pdf_area = s.pdf_area;
+    e.pdf_dir = cosine_hemisphere_pdf(local.z) * (light.two_sided ? 0.5f : 1.0f);
+    return e;
+}
+
 }  // namespace fiiray

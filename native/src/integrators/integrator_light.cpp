@@ -1,0 +1,103 @@
+// Light tracing (particle tracing): paths start on lights, and every vertex is connected to the
+// camera, splatting its contribution on whatever pixel it lands. Good for caustics seen on
+// diffuse surfaces. Area lights only: a constant environment reaches the image only where camera
+// rays escape directly.
+//
+// Shading normals are made adjoint-consistent with Veach's correction (thesis, section 5.3):
+// importance transport through a vertex is scaled by |wo.ns| |wi.ng| / (|wo.ng| |wi.ns|).
+#include "fiiray/integrator.h"
+#include "fiiray/sampling.h"
+
+namespace fiiray {
+namespace {
+
+constexpr int kRouletteDepth = 3;
+
+float adjoint_correction(const SurfaceInteraction& si, const Vec3& wo, const Vec3& wi) {
+    const Vec3& ns = si.shading.n;
+    float denom = std::fabs(dot(wo, si.ng)) * std::fabs(dot(wi, ns));
+    return denom > 0 ? std::fabs(dot(wo, ns)) * std::fabs(dot(wi, si.ng)) / denom : 0.0f;
+}
+
+// An unoccluded segment from a surface point to the camera's lens point.
+bool sees_camera(const Scene& scene, const Vec3& p, const Vec3& p_error, const Vec3& ng, const CameraConnection& c) {
+    Vec3 o = offset_ray_origin(p, p_error, ng, c.wi);
+    return !scene.occluded({o, c.p_lens - o, 1.0f - 1e-4f});
+}
+
+class LightIntegrator final : public Integrator {
+public:
+    bool splats() const override { return true; }
+
+    Spectrum li(const RenderContext& ctx, const Ray& primary, Sampler& sampler, SplatSink* splats) const override {
+        const Scene& scene = ctx.scene;
+        // Camera rays see the environment directly; everything else arrives as splats.
+        Spectrum direct;
+        if (!is_black(scene.environment()) && ctx.max_depth != 0) {
+            Hit hit;
+            if (!scene.intersect(primary, hit)) direct = scene.environment();
+        }
+        if (!splats || scene.lights().empty() || ctx.max_depth == 0) return direct;
+
+        double u_pick = fine_uniform(sampler.next_2d());
+        Vec2 u_point = sampler.next_2d(), u_dir = sampler.next_2d();
+        EmissionSample e = scene.lights().sample_emission(u_pick, u_point, u_dir, sampler.next_1d());
+        float cos_dir = dot(e.n, e.ray.d);
+        if (!(e.pdf_dir > 0) || !(cos_dir > 0)) return direct;
+
+        // The light point itself, seen by the camera (a path of one segment).
+        if (auto c = ctx.camera.connect(e.p, sampler.next_2d())) {
+            float cos_light = dot(e.n, c->wi);
+            if (cos_light > 0 && sees_camera(scene, e.p, e.p_error, e.n, *c))
+                splats->splat(c->ndc, e.radiance * c->importance * (cos_light / e.pdf_area));
+        }
+
+        // Importance transport does not compress at refraction, so beta needs no eta scale.
+        Spectrum beta = e.radiance * (cos_dir / (e.pdf_area * e.pdf_dir));
+        Ray ray = e.ray;
+        for (int depth = 1; ctx.max_depth < 0 || depth < ctx.max_depth; ++depth) {
+            Hit hit;
+            if (!scene.intersect(ray, hit)) break;
+            SurfaceInteraction si = scene.interaction(ray, hit);
+            const BSDF& bsdf = *si.material->bsdf;
+            BSDFContext bctx{TransportMode::Importance, si.uv};
+            Vec3 wo_world = -ray.d / length(ray.d);
+            Vec3 wo = si.shading.to_local(wo_world);
+            if (!consistent_side(si, wo_world, wo)) break;
+
+            // Connect this vertex to the camera: a path of depth + 1 segments.
+            if (!bsdf.is_delta()) {
+                if (auto c = ctx.camera.connect(si.p, sampler.next_2d())) {
+                    Vec3 wi = si.shading.to_local(c->wi);
+                    if (consistent_side(si, c->wi, wi)) {
+                        Spectrum f = bsdf.eval(bctx, wo, wi) * adjoint_correction(si, wo_world, c->wi);
+                        if (!is_black(f) && sees_camera(scene, si.p, si.p_error, si.ng, *c))
+                            splats->splat(c->ndc, beta * f * c->importance);
+                    }
+                }
+            }
+
+            float uc = sampler.next_1d();
+            Vec2 u = sampler.next_2d();
+            std::optional<BSDFSample> bs = bsdf.sample(bctx, wo, uc, u);
+            if (!bs) break;
+            Vec3 wi_world = si.shading.to_world(bs->wi);
+            if (!consistent_side(si, wi_world, bs->wi)) break;
+            beta *= bs->weight * adjoint_correction(si, wo_world, wi_world);
+            ray = spawn_ray(si.p, si.p_error, si.ng, wi_world);
+            if (depth >= kRouletteDepth) {
+                float q = std::min(0.95f, max_component(beta));
+                if (!(sampler.next_1d() < q)) break;
+                beta = beta / q;
+            }
+            if (is_black(beta)) break;
+        }
+        return direct;
+    }
+};
+
+}  // namespace
+
+std::unique_ptr<Integrator> make_light_integrator() { return std::make_unique<LightIntegrator>(); }
+
+}  // namespace fiiray
