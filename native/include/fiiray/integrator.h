@@ -17,6 +17,35 @@ namespace fiiray {
 inline bool consistent_side(const SurfaceInteraction& si, const Vec3& w_world, const Vec3& w_local) {
     return dot(si.ng, w_world) * w_local.z > 0;
 }
+
+// One BSDF-sampled continuation of a path, in world space; nothing if the BSDF absorbs or the
+// sampled direction leaves through the wrong side.
+struct Bounce {
+    BSDFSample sample;
+    Vec3 wi_world;
+};
+inline std::optional<Bounce> sample_bounce(const SurfaceInteraction& si, const BSDF& bsdf, const BSDFContext& ctx,
+                                           const Vec3& wo, Sampler& sampler) {
+    float uc = sampler.next_1d();
+    Vec2 u = sampler.next_2d();
+    std::optional<BSDFSample> bs = bsdf.sample(ctx, wo, uc, u);
+    if (!bs) return std::nullopt;
+    Vec3 wi_world = si.shading.to_world(bs->wi);
+    if (!consistent_side(si, wi_world, bs->wi)) return std::nullopt;
+    return Bounce{*bs, wi_world};
+}
+
+// Paths are subject to Russian roulette from this many segments on.
+constexpr int kRouletteDepth = 3;
+
+// Russian roulette on a path of throughput `beta` (its largest channel times `scale` estimates
+// what the path still carries): false ends the path, true divides beta by the survival chance.
+inline bool survives_roulette(Spectrum& beta, float scale, Sampler& sampler) {
+    float q = std::min(0.95f, max_component(beta) * scale);
+    if (!(sampler.next_1d() < q)) return false;
+    beta = beta / q;
+    return true;
+}
 }  // namespace fiiray
 
 namespace fiiray {

@@ -11,8 +11,6 @@
 namespace fiiray {
 namespace {
 
-constexpr int kRouletteDepth = 3;
-
 float adjoint_correction(const SurfaceInteraction& si, const Vec3& wo, const Vec3& wi) {
     const Vec3& ns = si.shading.n;
     float denom = std::fabs(dot(wo, si.ng)) * std::fabs(dot(wi, ns));
@@ -77,19 +75,11 @@ public:
                 }
             }
 
-            float uc = sampler.next_1d();
-            Vec2 u = sampler.next_2d();
-            std::optional<BSDFSample> bs = bsdf.sample(bctx, wo, uc, u);
-            if (!bs) break;
-            Vec3 wi_world = si.shading.to_world(bs->wi);
-            if (!consistent_side(si, wi_world, bs->wi)) break;
-            beta *= bs->weight * adjoint_correction(si, wo_world, wi_world);
-            ray = spawn_ray(si.p, si.p_error, si.ng, wi_world);
-            if (depth >= kRouletteDepth) {
-                float q = std::min(0.95f, max_component(beta));
-                if (!(sampler.next_1d() < q)) break;
-                beta = beta / q;
-            }
+            std::optional<Bounce> bounce = sample_bounce(si, bsdf, bctx, wo, sampler);
+            if (!bounce) break;
+            beta *= bounce->sample.weight * adjoint_correction(si, wo_world, bounce->wi_world);
+            ray = spawn_ray(si.p, si.p_error, si.ng, bounce->wi_world);
+            if (depth >= kRouletteDepth && !survives_roulette(beta, 1.0f, sampler)) break;
             if (is_black(beta)) break;
         }
         return direct;

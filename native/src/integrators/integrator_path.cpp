@@ -8,8 +8,6 @@
 namespace fiiray {
 namespace {
 
-constexpr int kRouletteDepth = 3;
-
 class PathIntegrator final : public Integrator {
 public:
     explicit PathIntegrator(bool nee) : nee_(nee) {}
@@ -57,24 +55,16 @@ public:
             if (!consistent_side(si, wo_world, wo)) break;
             if (use_nee && !bsdf.is_delta()) radiance += beta * direct_light(scene, si, bsdf, bctx, wo, sampler);
 
-            float uc = sampler.next_1d();
-            Vec2 u = sampler.next_2d();
-            std::optional<BSDFSample> bs = bsdf.sample(bctx, wo, uc, u);
-            if (!bs) break;
-            Vec3 wi_world = si.shading.to_world(bs->wi);
-            if (!consistent_side(si, wi_world, bs->wi)) break;
-            beta *= bs->weight;
-            eta_scale *= bs->eta * bs->eta;
-            after_delta = bs->delta;
-            prev_pdf = bs->pdf;
+            std::optional<Bounce> bounce = sample_bounce(si, bsdf, bctx, wo, sampler);
+            if (!bounce) break;
+            const BSDFSample& bs = bounce->sample;
+            beta *= bs.weight;
+            eta_scale *= bs.eta * bs.eta;
+            after_delta = bs.delta;
+            prev_pdf = bs.pdf;
             prev_p = si.p;
-            ray = spawn_ray(si.p, si.p_error, si.ng, wi_world);
-
-            if (depth >= kRouletteDepth) {
-                float q = std::min(0.95f, max_component(beta) * eta_scale);
-                if (!(sampler.next_1d() < q)) break;
-                beta = beta / q;
-            }
+            ray = spawn_ray(si.p, si.p_error, si.ng, bounce->wi_world);
+            if (depth >= kRouletteDepth && !survives_roulette(beta, eta_scale, sampler)) break;
             if (is_black(beta)) break;
         }
         return radiance;
