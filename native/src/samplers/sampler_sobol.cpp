@@ -37,11 +37,20 @@ constexpr auto kSobol1Directions = [] {
     for (int k = 1; k < 32; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
     return v;
 }();
+// The XOR of the direction numbers selected by each byte of the index, one table per byte, so
+// a point costs four lookups instead of a loop over 32 bits (the index is a shuffled, full-width
+// number).
+constexpr auto kSobol1ByteTables = [] {
+    std::array<std::array<uint32_t, 256>, 4> t{};
+    for (int b = 0; b < 4; ++b)
+        for (int byte = 0; byte < 256; ++byte)
+            for (int k = 0; k < 8; ++k)
+                if (byte & (1 << k)) t[b][byte] ^= kSobol1Directions[8 * b + k];
+    return t;
+}();
 uint32_t sobol1(uint32_t i) {
-    uint32_t x = 0;
-    for (int k = 0; i; i >>= 1, ++k)
-        if (i & 1) x ^= kSobol1Directions[k];
-    return x;
+    const auto& t = kSobol1ByteTables;
+    return t[0][i & 0xFF] ^ t[1][(i >> 8) & 0xFF] ^ t[2][(i >> 16) & 0xFF] ^ t[3][i >> 24];
 }
 
 float to_unit(uint32_t x) { return static_cast<float>(x >> 8) * 0x1p-24f; }
