@@ -28,8 +28,8 @@ ProgressCallback = Callable[[float], bool | None]
 class ChunkBuffers:
     """Sums over the samples of one rectangle (row 0 is the top row of the rectangle).
 
-    radiance = sum of filter_weight * L, weight = sum of filter weights,
-    radiance_sq = sum of filter_weight * L**2 (for variance estimates).
+    radiance = sum of sign(filter) * L, weight = samples * the filter's mean sign (the sample
+    count for non-negative filters), radiance_sq = sum of L**2 (for variance estimates).
     """
 
     radiance: np.ndarray  # (h, w, 3) float64

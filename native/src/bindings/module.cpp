@@ -317,6 +317,8 @@ PYBIND11_MODULE(_native, m) {
         .def("sample_light", &sample_light, py::arg("ref"), py::arg("u"))
         .def("light_pdf", &light_pdf, py::arg("ref"), py::arg("dirs"));
 
+    // Not thread-safe: add_mesh releases the GIL while it builds, so one builder must not be
+    // shared between Python threads.
     py::class_<SceneBuilder>(m, "SceneBuilder")
         .def(py::init<>())
         .def(
