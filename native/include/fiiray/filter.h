@@ -32,6 +32,7 @@ private:
     float mean_weight_ = 1;
     std::vector<float> cdf_;   // of |f| over [-radius, radius], tabulated
     std::vector<float> sign_;  // sign of f in each cell
+    std::vector<uint32_t> guide_;  // for each of 256 equal steps of u, the cell its start falls in
 };
 
 }  // namespace fiiray

@@ -7,6 +7,7 @@ namespace fiiray {
 namespace {
 
 constexpr int kCells = 1024;
+constexpr size_t kGuideCells = 256;
 
 float mitchell(float x) {
     // Mitchell & Netravali with B = C = 1/3, on [-2, 2].
@@ -45,6 +46,12 @@ Filter::Filter(const std::string& type, float radius) : type_(type) {
     }
     mean_weight_ = static_cast<float>((signed_acc / acc) * (signed_acc / acc));
     for (int i = 0; i <= kCells; ++i) cdf_[i] = static_cast<float>(sums[i] / acc);
+    guide_.resize(kGuideCells);
+    for (size_t g = 0, i = 0; g < kGuideCells; ++g) {
+        float u = static_cast<float>(g) / kGuideCells;
+        while (i + 1 < kCells && cdf_[i + 1] <= u) ++i;
+        guide_[g] = static_cast<uint32_t>(i);
+    }
 }
 
 float Filter::eval_1d(float x) const {
@@ -66,8 +73,9 @@ float Filter::eval_1d(float x) const {
 }
 
 float Filter::sample_1d(float u, float& sign) const {
-    size_t i = std::upper_bound(cdf_.begin(), cdf_.end(), u) - cdf_.begin();
-    i = std::clamp<size_t>(i, 1, kCells) - 1;
+    // The guide table says where the search for u can start; a few steps finish it.
+    size_t i = guide_[std::min(static_cast<size_t>(u * kGuideCells), kGuideCells - 1)];
+    while (i + 1 < kCells && cdf_[i + 1] <= u) ++i;
     float width = cdf_[i + 1] - cdf_[i];
     float frac = width > 0 ? (u - cdf_[i]) / width : 0.5f;
     sign = sign_[i];
