@@ -315,8 +315,15 @@ def test_render_settings_native_dict_and_overrides() -> None:
         "max_depth": 8,
         "integrator": "path",
         "filter": "gaussian",
+        "sampler": "sobol",
     }
     assert base.replace(filter="box", filter_radius=0.5).to_native()["filter_radius"] == 0.5
+    assert base.replace(sampler="independent").to_native()["sampler"] == "independent"
+    with pytest.raises(ValueError, match="sampler"):
+        base.replace(sampler="halton")
+    with pytest.raises(ValueError, match="filter_radius"):
+        base.replace(filter_radius=20.0)
+    assert base.replace(max_depth=-1).max_depth == -1
     assert base.merge(None) is base
     other = RenderSettings(width=10, height=10)
     assert base.merge(other) is other

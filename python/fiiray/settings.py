@@ -17,12 +17,14 @@ from typing import Any
 __all__ = [
     "FILTERS",
     "INTEGRATORS",
+    "MAX_FILTER_RADIUS",
     "MAX_IMAGE_PIXELS",
     "MAX_IMAGE_SIDE",
     "MAX_SAMPLES",
     "MAX_THREADS",
     "RENDERING_TYPES",
     "RenderSettings",
+    "SAMPLERS",
     "resolution_problem",
 ]
 
@@ -35,6 +37,8 @@ MAX_THREADS = 65536
 
 INTEGRATORS = ("path", "simple", "light")
 FILTERS = ("gaussian", "box", "tent", "mitchell", "blackman-harris")
+SAMPLERS = ("sobol", "independent")
+MAX_FILTER_RADIUS = 16.0  # pixels; the native filter tables stop there
 RENDERING_TYPES = ("progressive", "bucket")
 
 
@@ -64,6 +68,7 @@ class RenderSettings:
     integrator: one of INTEGRATORS. filter: one of FILTERS,
     filter_radius in pixels (None: the filter's default). seed: base of the random sequence.
     threads: 0 means every core. rendering_type: one of RENDERING_TYPES.
+    sampler: one of SAMPLERS (sobol: stratified, the default; independent: plain random).
     """
 
     width: int = 640
@@ -77,6 +82,7 @@ class RenderSettings:
     threads: int = 0
     rendering_type: str = "progressive"
     sspp: int = 1
+    sampler: str = "sobol"
 
     def __post_init__(self) -> None:
         # Overrides arrive from command lines and JSON, so coerce integral numbers (numpy ints
@@ -95,7 +101,7 @@ class RenderSettings:
         for name, low, high in (
             ("spp", 1, MAX_SAMPLES),
             ("sspp", 1, MAX_SAMPLES),
-            ("max_depth", 1, 1024),
+            ("max_depth", -1, 1024),
             ("threads", 0, MAX_THREADS),
             ("seed", 0, 2**64 - 1),
         ):
@@ -106,15 +112,20 @@ class RenderSettings:
             ("integrator", INTEGRATORS),
             ("filter", FILTERS),
             ("rendering_type", RENDERING_TYPES),
+            ("sampler", SAMPLERS),
         ):
             if getattr(self, name) not in allowed:
                 raise ValueError(
                     f"{name} {getattr(self, name)!r} is not one of: {', '.join(allowed)}"
                 )
+        if self.max_depth == 0:
+            raise ValueError("max_depth must be -1 (unbounded) or at least 1, not 0")
         if self.filter_radius is not None:
             radius = float(self.filter_radius)
-            if not (math.isfinite(radius) and radius > 0):
-                raise ValueError(f"filter_radius must be a positive number, not {radius!r}")
+            if not (math.isfinite(radius) and 0 < radius <= MAX_FILTER_RADIUS):
+                raise ValueError(
+                    f"filter_radius must be a number in (0, {MAX_FILTER_RADIUS:g}], not {radius!r}"
+                )
             object.__setattr__(self, "filter_radius", radius)
 
     def to_native(self) -> dict[str, Any]:
@@ -125,6 +136,7 @@ class RenderSettings:
             "max_depth": self.max_depth,
             "integrator": self.integrator,
             "filter": self.filter,
+            "sampler": self.sampler,
         }
         if self.filter_radius is not None:
             settings["filter_radius"] = self.filter_radius

@@ -20,7 +20,7 @@ public:
         flip_to_upper(wo, wi);
         if (wi.z <= 0 || wo.z <= 0) return {};
         Vec3 h = wo + wi;
-        float hw = dot(h, wi) / length(h);
+        float hw = half_vector_cosine(wo, wi);
         Spectrum f = specular_ * (lobe_fresnel(hw) * distribution(h) * wi.z / (4 * hw * std::max(wi.z, wo.z)));
         if (!metal_)
             f += diffuse_ * (kInvPi * (1 - fresnel_dielectric(wi.z, ior_)) *
@@ -34,7 +34,7 @@ public:
         if (wo.z <= 0 || wi.z <= 0) return 0;
         float ps = lobe_probability(wo.z);
         Vec3 h = wo + wi;
-        float p = ps * distribution(h) / (4 * dot(wo, h) / length(h));
+        float p = ps * distribution(h) / (4 * half_vector_cosine(wo, wi));
         if (ps < 1) p += (1 - ps) * cosine_hemisphere_pdf(wi.z);
         return p;
     }
@@ -63,6 +63,13 @@ public:
 
 
 private:
+    // h.wi = h.wo = |wo + wi| / 2 for unit wo, wi; computed so, in double, it stays exact and
+    // positive where wo + wi nearly cancels (near retro-reflection at grazing angles).
+    static float half_vector_cosine(const Vec3& wo, const Vec3& wi) {
+        double x = double(wo.x) + wi.x, y = double(wo.y) + wi.y, z = double(wo.z) + wi.z;
+        return static_cast<float>(0.5 * std::sqrt(x * x + y * y + z * z));
+    }
+
     // D of the (unnormalised) half vector h. cos^n is evaluated from sin^2, which keeps its
     // resolution where a float cosine rounds to 1 (exponents up to 1e7 have lobes that narrow).
     float distribution(const Vec3& h) const {

@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
 
 __all__ = ["NumberTextError", "format_rows", "parse_floats", "parse_indices"]
+
+# The separators numpy's parser skips (C isspace). str.split() and str.strip() also treat
+# other characters as space (\x1c-\x1f, \x85, \xa0, ...), which numpy reads as part of a token:
+# counting tokens with them made an error's token index point past the real tokens.
+_C_SPACE = " \t\n\v\f\r"
+_C_SPACE_RUN = re.compile(f"[{_C_SPACE}]+")
+
+
+def _split(text: str) -> list[str]:
+    return [token for token in _C_SPACE_RUN.split(text) if token]
 
 
 class NumberTextError(ValueError):
@@ -23,7 +34,7 @@ def parse_floats(text: str | bytes) -> np.ndarray:
     if isinstance(text, bytes):
         text = text.decode("ascii", errors="replace")
     # np.fromstring returns a bogus [-1.] for whitespace-only input instead of [].
-    if not text.strip():
+    if not text.strip(_C_SPACE):
         return np.empty(0, dtype=np.float64)
     try:
         with warnings.catch_warnings():
@@ -46,14 +57,14 @@ def parse_indices(text: str | bytes) -> np.ndarray:
         bad = int(np.flatnonzero(~whole)[0])
         if isinstance(text, bytes):
             text = text.decode("ascii", errors="replace")
-        raise NumberTextError(bad, text.split()[bad], "a whole number")
+        raise NumberTextError(bad, _split(text)[bad], "a whole number")
     return values.astype(np.int64)
 
 
 def _locate(text: str, what: str) -> NumberTextError:
     # Error path only: find the first token numpy itself refuses (Python's float() accepts more,
     # e.g. '1_000'), to name it in the message.
-    tokens = text.split()
+    tokens = _split(text)
     for index, token in enumerate(tokens):
         try:
             with warnings.catch_warnings():

@@ -8,7 +8,9 @@ intends (they carry data for other programs).
 
 from __future__ import annotations
 
+import io
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +63,7 @@ def _read(path: str | os.PathLike[str]) -> plyfile.PlyData:
     # (per-face, inside plyfile) reader runs instead.
     fixed = {"face": dict.fromkeys(_FACE_LISTS, 3)}
     try:
+        _check_element_counts(path)
         try:
             ply = plyfile.PlyData.read(str(path), known_list_len=fixed)
         except plyfile.PlyElementParseError as error:
@@ -88,8 +91,42 @@ def _read(path: str | os.PathLike[str]) -> plyfile.PlyData:
             file=path,
             location=f"element '{element}', row {row}" if row is not None else None,
         ) from error
-    except (OSError, ValueError) as error:
+    except (OSError, ValueError, OverflowError) as error:
+        # OverflowError: plyfile converts ASCII list lengths with numpy, which refuses a
+        # value its type cannot hold ('-11' for a uchar length) with OverflowError.
         raise SceneError(f"cannot read the PLY file: {error}", file=path) from error
+
+
+def _check_element_counts(path: str | os.PathLike[str]) -> None:
+    """Refuse an element count larger than the bytes after the header (every row takes at
+    least one), before plyfile allocates an array of that many rows: a damaged header that
+    claims 4294967295 faces made it ask for 32 GiB."""
+    try:
+        size = os.path.getsize(path)
+        with open(path, "rb") as stream:
+            header = stream.read(1 << 20)
+    except OSError:
+        return  # plyfile's own open reports it with its reason
+    end = header.find(b"end_header")
+    if end < 0:
+        return  # no header end: plyfile reports the bad header
+    data_bytes = size - end - len(b"end_header")
+    for number, line in enumerate(header[:end].splitlines(), 1):
+        fields = line.split()
+        if len(fields) == 3 and fields[0] == b"element" and fields[2].isdigit():
+            count = int(fields[2])
+            if count > data_bytes:
+                # A header that is wrong in another way reports that first, as without this
+                # check: plyfile parses it with every count zeroed (nothing to allocate).
+                zeroed = re.sub(rb"(?m)^(element[ \t]+\S+[ \t]+)\d+", rb"\g<1>0", header[:end])
+                plyfile.PlyData.read(io.BytesIO(zeroed + b"end_header\n"))
+                raise SceneError(
+                    f"the header declares {count} '{fields[1].decode(errors='replace')}' "
+                    f"elements but only {data_bytes} bytes follow it; the file is truncated "
+                    "or damaged, re-export it",
+                    file=path,
+                    location=f"header line {number}",
+                )
 
 
 def _columns(data: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
