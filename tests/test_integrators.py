@@ -1,12 +1,16 @@
 """Integrators agree with each other, and any split of a frame renders the same samples."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from analytic_scenes import lit_room
 from scipy import stats
 
+import fiiray
 from fiiray import _native
 
+REPO = Path(__file__).resolve().parents[1]
 RES = 32
 BLOCK = 4  # pixels per side of the blocks compared
 
@@ -82,3 +86,21 @@ def test_max_depth_counts_path_segments() -> None:
     two = _native.render_chunk(scene, {**settings, "max_depth": 2}, rect, samples)
     three = _native.render_chunk(scene, {**settings, "max_depth": 3}, rect, samples)
     assert 0 < two["radiance"].sum() < three["radiance"].sum()
+
+
+def test_simple_and_path_agree_on_the_cornell_box_scene() -> None:
+    # The example scene itself, as a user renders it (independent sampler: honest variances).
+    scene = fiiray.load_scene(REPO / "scenes" / "cornell-box" / "cornell-box.xml").native
+    settings = {"width": RES, "height": RES, "max_depth": 8, "sampler": "independent"}
+
+    def run(integrator: str, spp: int, seed: int) -> dict:
+        return _native.render_chunk(
+            scene, {**settings, "integrator": integrator}, (0, 0, RES, RES), (0, spp), seed=seed
+        )
+
+    m_path, v_path = block_stats(run("path", 256, 3))
+    m_simple, v_simple = block_stats(run("simple", 2048, 4))
+    z = (m_path - m_simple) / np.sqrt(v_path + v_simple + 1e-12)
+    p = 2 * stats.norm.sf(np.abs(z))
+    assert p.min() > 1 - (1 - 0.01) ** (1 / z.size), (z.min(), z.max())
+    assert abs(m_path.mean() / m_simple.mean() - 1) < 0.02
