@@ -1,6 +1,7 @@
 """Small scenes with known answers, built directly through the native SceneBuilder."""
 
 import numpy as np
+from scene_factory import compose, scale, translate
 
 from fiiray import _native
 
@@ -39,11 +40,9 @@ def uv_sphere(rings: int = 48, segments: int = 96) -> tuple[np.ndarray, np.ndarr
     return positions, np.vstack([top, body, bottom]).astype(np.uint32)
 
 
-def translation(x: float, y: float, z: float, scale: float = 1.0) -> np.ndarray:
-    m = np.eye(4) * scale
-    m[3, 3] = 1
-    m[:3, 3] = (x, y, z)
-    return m
+def placed(x: float, y: float, z: float, size: float) -> np.ndarray:
+    """Uniform scale by `size`, then a move to (x, y, z)."""
+    return compose(translate((x, y, z)), scale(size))
 
 
 def furnace(*materials: tuple[str, dict]) -> _native.Scene:
@@ -101,23 +100,21 @@ def lit_room(
         _CUBE_CORNERS,
         quads_to_triangles([(a, d, c, b) for a, b, c, d in _CUBE_QUADS]).astype(np.uint32),
     )
-    block_m = translation(-0.35, -0.6, -0.2, 0.4)
+    block_m = placed(-0.35, -0.6, -0.2, 0.4)
     b.add_instance(b.add_mesh(block, block_tris), block_m, mats["white"])
     if with_glass:
         sphere = b.add_mesh(*uv_sphere(24, 48))
-        b.add_instance(
-            sphere, translation(0.45, -0.7, 0.2, 0.3), b.add_material("glass", {"ior": 1.5})
-        )
+        b.add_instance(sphere, placed(0.45, -0.7, 0.2, 0.3), b.add_material("glass", {"ior": 1.5}))
         b.add_instance(
             sphere,
-            translation(0.4, 0.3, -0.6, 0.25),
+            placed(0.4, 0.3, -0.6, 0.25),
             b.add_material("perfectSpecular", {"color": (0.9, 0.9, 0.9)}),
         )
     if smooth_sphere:
         # Coarse, so shading normals differ much from the facets' normals.
         positions, indices = uv_sphere(5, 8)
         sphere = b.add_mesh(positions, indices, positions)  # unit sphere: normals = positions
-        b.add_instance(sphere, translation(0.1, -0.25, -0.2, 0.55), mats["white"])
+        b.add_instance(sphere, placed(0.1, -0.25, -0.2, 0.55), mats["white"])
     if light_in_view:
         view = {"pos": (0.05, -0.5, 0.02), "lookAt": (0.05, 1, 0.02), "up": (0, 0, -1)}
     else:

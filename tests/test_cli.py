@@ -173,4 +173,5 @@ def test_render_writes_every_output_from_one_render(tmp_path: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert read_image(png).shape == read_image(exr).shape == (8, 8, 3)
-    assert "1 passes" in proc.stderr or "passes" in proc.stderr
+    # One render, both files named in its one summary line.
+    assert f"wrote {png}, {exr}" in proc.stderr

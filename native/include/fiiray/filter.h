@@ -22,10 +22,9 @@ public:
     Sample sample(Vec2 u) const;
     float radius() const { return radius_; }
     float mean_weight() const { return mean_weight_; }
-    // The separable 1D profile, for tests.
-    float eval_1d(float x) const;
 
 private:
+    float eval_1d(float x) const;  // the separable 1D profile the tables are built from
     float sample_1d(float u, float& sign) const;
     std::string type_;
     float radius_;
