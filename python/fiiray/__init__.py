@@ -5,12 +5,16 @@ image = fiiray.render(scene, spp=64)
 fiiray.write_image("cornell.png", image)
 """
 
+from importlib.metadata import version
+
 from fiiray._native import CancelToken, RenderCancelled
 from fiiray.errors import SceneError
 from fiiray.imageio import read_image, write_image
 from fiiray.render import ChunkBuffers, render, render_chunk
 from fiiray.scene_loader import Scene, load_scene
 from fiiray.settings import RenderSettings
+
+__version__ = version("fiiray")
 
 __all__ = [
     "CancelToken",
@@ -24,4 +28,5 @@ __all__ = [
     "render",
     "render_chunk",
     "write_image",
+    "__version__",
 ]

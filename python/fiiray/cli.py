@@ -1,4 +1,5 @@
-"""The `fiiray` command: `fiiray render SCENE -o OUT ...` and `fiiray info SCENE [--json]`.
+"""The `fiiray` command: `fiiray render SCENE -o OUT ...`, `fiiray info SCENE [--json]`, and the
+farm's `serve`, `worker` and `submit`.
 
 Exit codes: 0 success, 1 failure while rendering or writing, 2 bad input (arguments, scene file,
 output path), 130 interrupted by Ctrl-C (the image of the finished passes is still written).
@@ -7,7 +8,6 @@ output path), 130 interrupted by Ctrl-C (the image of the finished passes is sti
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import signal
@@ -18,8 +18,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
-import numpy as np
-
+from fiiray.scene_info import scene_info
 from fiiray.settings import INTEGRATORS
 
 EXIT_OK = 0
@@ -115,6 +114,14 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("scene", type=Path, help="scene file")
     i.add_argument("--json", action="store_true", help="machine-readable JSON output")
     i.set_defaults(func=cmd_info)
+
+    # The farm's commands import their heavy dependencies only when run.
+    from fiiray import submit
+    from fiiray.service import cli as service_cli
+    from fiiray.worker import cli as worker_cli
+
+    for module in (service_cli, worker_cli, submit):
+        module.add_parser(sub)
     return parser
 
 
@@ -291,30 +298,6 @@ def cmd_render(args: argparse.Namespace) -> int:
     return EXIT_INTERRUPTED if interrupted else EXIT_OK
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, Path):
-        return str(value)
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return dataclasses.asdict(value)
-    if isinstance(value, set | frozenset):
-        return sorted(value)
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
-
-
-def _scene_info(scene: Any) -> dict[str, Any]:
-    info = dict(scene.info())
-    info.setdefault("path", str(scene.path))
-    if getattr(scene, "settings", None) is not None:
-        info.setdefault("settings", dataclasses.asdict(scene.settings))
-    info.setdefault("warnings", list(getattr(scene, "warnings", [])))
-    # Round-trip through JSON so text and JSON output show the same plain values.
-    return json.loads(json.dumps(info, default=_jsonable))
-
-
 def _format_count(value: Any) -> str:
     return f"{value:,}" if isinstance(value, int) else str(value)
 
@@ -379,7 +362,7 @@ def format_info(info: dict[str, Any]) -> str:
 
 def cmd_info(args: argparse.Namespace) -> int:
     scene = _load(args.scene)
-    info = _scene_info(scene)
+    info = scene_info(scene)
     if args.json:
         print(json.dumps(info, indent=2))
     else:

@@ -6,6 +6,7 @@ module only decides the pixel encoding per extension.
 
 from __future__ import annotations
 
+import tempfile
 from os import PathLike
 from pathlib import Path
 
@@ -41,15 +42,18 @@ def srgb_oetf(linear: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.0031308, 12.92 * x, curve)
 
 
-def tone_map(rgb: np.ndarray, exposure: float = 0.0) -> np.ndarray:
-    """Linear radiance -> 8-bit display values: scale by 2**exposure, sRGB OETF, clamp, round.
+def tone_map(rgb: np.ndarray, exposure: float = 0.0, gamma: float | None = None) -> np.ndarray:
+    """Linear radiance -> 8-bit display values: scale by 2**exposure, clamp, encode, round.
 
-    NaN becomes 0 and +inf becomes 255 so one broken pixel does not poison the conversion.
+    The encoding is the sRGB OETF, or x**(1/gamma) when a gamma is given (the original viewer's
+    adjustment). NaN becomes 0 and +inf becomes 255 so one broken pixel does not poison the
+    conversion.
     """
     x = np.asarray(rgb, dtype=np.float64) * (2.0**exposure)
     x = np.nan_to_num(x, nan=0.0, posinf=1.0, neginf=0.0)
     x = np.clip(x, 0.0, 1.0)
-    return np.round(srgb_oetf(x) * 255.0).astype(np.uint8)
+    encoded = srgb_oetf(x) if gamma is None else np.power(x, 1.0 / gamma)
+    return np.round(encoded * 255.0).astype(np.uint8)
 
 
 def _as_image_array(rgb: np.ndarray) -> np.ndarray:
@@ -65,12 +69,14 @@ def _as_image_array(rgb: np.ndarray) -> np.ndarray:
     return a
 
 
-def write_image(path: str | PathLike[str], rgb: np.ndarray, exposure: float = 0.0) -> None:
+def write_image(
+    path: str | PathLike[str], rgb: np.ndarray, exposure: float = 0.0, gamma: float | None = None
+) -> None:
     """Write linear radiance `rgb` (H, W, 3) to `path`; the extension picks the encoding.
 
     .exr and .hdr store linear float32 (exposure is applied as a 2**exposure scale so that the same
     flag means the same thing for every format; the default 0 leaves values untouched).
-    .png stores 8-bit sRGB after `tone_map`.
+    .png stores 8-bit sRGB (or the given gamma) after `tone_map`.
     """
     p = check_image_path(path)
     a = _as_image_array(rgb)
@@ -84,7 +90,7 @@ def write_image(path: str | PathLike[str], rgb: np.ndarray, exposure: float = 0.
             # Lossless and well supported; the default would also be lossless but say it explicitly.
             spec.attribute("compression", "zip")
     else:
-        pixels = tone_map(a, exposure)
+        pixels = tone_map(a, exposure, gamma)
         spec = oiio.ImageSpec(w, h, c, oiio.UINT8)
     out = oiio.ImageOutput.create(str(p))
     if out is None:
@@ -96,6 +102,16 @@ def write_image(path: str | PathLike[str], rgb: np.ndarray, exposure: float = 0.
             raise OSError(f"cannot write image '{p}': {out.geterror() or 'write failed'}")
     finally:
         out.close()
+
+
+def encode_image(
+    rgb: np.ndarray, extension: str, exposure: float = 0.0, gamma: float | None = None
+) -> bytes:
+    """The bytes of the file `write_image` would write for this extension (e.g. ".png")."""
+    with tempfile.TemporaryDirectory(prefix="fiiray-image-") as folder:
+        path = Path(folder) / f"image{extension}"
+        write_image(path, rgb, exposure, gamma)
+        return path.read_bytes()
 
 
 def read_image(path: str | PathLike[str]) -> np.ndarray:

@@ -1,0 +1,134 @@
+"""`fiiray submit SCENE ...`: upload a scene to a farm, submit a job, optionally wait for it.
+
+A scene file is bundled with exactly the mesh files it references (what the loader reads); a
+.zip or .tar.gz is uploaded as it is.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import time
+import zipfile
+from pathlib import Path
+from typing import Any
+
+from fiiray.settings import INTEGRATORS
+
+POLL_SECONDS = 0.5
+FINAL_STATES = ("finished", "failed", "cancelled")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser("submit", help="submit a scene to a render farm")
+    s.add_argument("scene", type=Path, help="scene file, or a .zip / .tar.gz bundle")
+    stop = s.add_mutually_exclusive_group()
+    stop.add_argument("--spp", type=int, help="samples per pixel")
+    stop.add_argument("--time", type=float, metavar="SECONDS", help="time budget")
+    stop.add_argument("--target-error", type=float, metavar="E", help="relative error to reach")
+    s.add_argument("--seed", type=int)
+    s.add_argument("--integrator", choices=INTEGRATORS)
+    s.add_argument("--resolution", metavar="WxH")
+    s.add_argument("--mode", choices=("tiles", "progressive"), default="tiles")
+    s.add_argument("--priority", type=int, default=0)
+    s.add_argument("--server", required=True, metavar="URL", help="e.g. http://localhost:8000")
+    s.add_argument("--token", default=os.environ.get("FIIRAY_API_TOKEN"))
+    s.add_argument("--wait", action="store_true", help="wait for the job, with a progress bar")
+    s.add_argument("-o", "--output", type=Path, help="write the final image (.exr or .png)")
+    s.set_defaults(func=cmd_submit)
+
+
+def bundle_scene(scene: Path) -> tuple[str, bytes]:
+    """(upload filename, bytes): archives as they are, a scene file zipped with its meshes."""
+    if scene.suffix.lower() in (".zip", ".gz", ".tgz", ".tar"):
+        return scene.name, scene.read_bytes()
+    from fiiray.scene_loader import parse_scene
+
+    description = parse_scene(scene)
+    root = scene.parent.resolve()
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
+        z.write(scene, scene.name)
+        for f in description.files:
+            path = Path(f).resolve()
+            z.write(path, path.relative_to(root).as_posix())
+    return scene.stem + ".zip", buffer.getvalue()
+
+
+def _detail(response: Any) -> str:
+    try:
+        detail = response.json().get("detail")
+    except ValueError:
+        return response.text
+    if isinstance(detail, list):
+        return "; ".join(f"{'.'.join(map(str, d.get('loc', [])))}: {d.get('msg')}" for d in detail)
+    return str(detail)
+
+
+def cmd_submit(args: argparse.Namespace) -> int:
+    import httpx
+    from tqdm import tqdm
+
+    from fiiray.cli import EXIT_FAILURE, CliError
+
+    if not args.token:
+        raise CliError("no API token: pass --token or set FIIRAY_API_TOKEN")
+    if not args.scene.is_file():
+        raise CliError(f"scene '{args.scene}' does not exist")
+    try:
+        filename, data = bundle_scene(args.scene)
+    except (ValueError, OSError) as e:
+        raise CliError(f"cannot bundle '{args.scene}': {e}") from None
+    body: dict[str, Any] = {"mode": args.mode, "priority": args.priority, "stop": {}}
+    if args.spp:
+        body["stop"]["spp"] = args.spp
+    if args.time:
+        body["stop"]["time_limit"] = args.time
+    if args.target_error:
+        body["stop"]["target_error"] = args.target_error
+    for name in ("seed", "integrator"):
+        if getattr(args, name) is not None:
+            body[name] = getattr(args, name)
+    if args.resolution:
+        try:
+            body["width"], body["height"] = (int(v) for v in args.resolution.lower().split("x"))
+        except ValueError:
+            raise CliError(
+                f"--resolution must look like 640x480, not '{args.resolution}'"
+            ) from None
+    headers = {"Authorization": f"Bearer {args.token}"}
+    with httpx.Client(base_url=args.server.rstrip("/"), headers=headers, timeout=300) as client:
+        try:
+            r = client.post("/api/v1/scenes", files={"file": (filename, data)})
+            if r.status_code >= 400:
+                raise CliError(f"upload refused ({r.status_code}): {_detail(r)}")
+            body["scene_id"] = r.json()["id"]
+            r = client.post("/api/v1/jobs", json=body)
+            if r.status_code >= 400:
+                raise CliError(f"job refused ({r.status_code}): {_detail(r)}")
+        except httpx.HTTPError as e:
+            raise CliError(f"cannot reach {args.server}: {e}", EXIT_FAILURE) from None
+        job = r.json()
+        print(f"job {job['id']} submitted: {args.server.rstrip('/')}/api/v1/jobs/{job['id']}")
+        if not (args.wait or args.output):
+            return 0
+        with tqdm(total=100, unit="%", bar_format="{l_bar}{bar}| {elapsed}<{remaining}") as bar:
+            while job["state"] not in FINAL_STATES:
+                time.sleep(POLL_SECONDS)
+                job = client.get(f"/api/v1/jobs/{job['id']}").json()
+                bar.n = round(100 * job["progress"], 1)
+                bar.set_postfix_str(f"{job['samples_done']:.1f} spp")
+                bar.refresh()
+        if job["state"] != "finished":
+            raise CliError(
+                f"job {job['id']} {job['state']}: {job.get('error') or ''}", EXIT_FAILURE
+            )
+        if args.output:
+            ext = args.output.suffix.lower()
+            if ext not in (".png", ".exr"):
+                raise CliError(f"-o {args.output}: use .png or .exr")
+            r = client.get(f"/api/v1/jobs/{job['id']}/image{ext}")
+            args.output.write_bytes(r.content)
+            print(f"wrote {args.output}")
+    return 0

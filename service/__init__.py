@@ -1,0 +1,1 @@
+"""The fiiRay farm service: HTTP API, scheduler, merger."""

@@ -1,0 +1,71 @@
+"""The FastAPI application: routers per resource, the farm loop, the viewer at `/`."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+import redis
+from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
+from fastapi.staticfiles import StaticFiles
+
+from fiiray import __version__
+from fiiray.bundles import BundleLimits
+from fiiray.service.auth import resolve_token
+from fiiray.service.farm import Farm
+from fiiray.service.routers import jobs, scenes, workers
+from fiiray.service.scene_store import SceneStore
+from fiiray.service.settings import ServiceSettings
+
+# The viewer's files sit beside this package, in the source tree and in the installed wheel.
+WEB_DIR = Path(__file__).resolve().parent.parent / "web"
+
+
+def create_app(
+    settings: ServiceSettings, redis_url: str, worker_redis_url: str | None = None
+) -> FastAPI:
+    """The API for a farm whose state lives in the Redis at `redis_url` and in
+    settings.data_dir; `worker_redis_url` is what /api/v1/farm tells workers (default the
+    same)."""
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    client = redis.Redis.from_url(redis_url, health_check_interval=10)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        app.state.farm.start()
+        try:
+            yield
+        finally:
+            app.state.farm.stop()
+            client.close()
+
+    app = FastAPI(
+        title="fiiRay farm",
+        version=__version__,
+        description="Upload scenes, submit render jobs, follow them and fetch their images.",
+        lifespan=lifespan,
+    )
+    app.state.settings = settings
+    app.state.api_token, _ = resolve_token(settings)
+    app.state.worker_redis_url = worker_redis_url or redis_url
+    app.state.farm = Farm(settings, client)
+    app.state.scenes = SceneStore(
+        settings.data_dir / "scenes",
+        BundleLimits(
+            max_unpacked_bytes=settings.max_unpacked_bytes, max_files=settings.max_bundle_files
+        ),
+        settings.max_triangles,
+    )
+    if settings.cors_origins:
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_origins,
+            allow_methods=["*"],
+            allow_headers=["Authorization", "Content-Type"],
+        )
+    for module in (scenes, jobs, workers):
+        app.include_router(module.router)
+    app.mount("/", StaticFiles(directory=WEB_DIR, html=True), name="viewer")
+    return app

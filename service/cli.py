@@ -1,0 +1,126 @@
+"""`fiiray serve`: the API, the scheduler and merger, Redis (unless one is given) and workers."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import secrets
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser("serve", help="run a render farm: API, viewer, scheduler, Redis, workers")
+    s.add_argument("--host", default="127.0.0.1", help="address to listen on (0.0.0.0: all)")
+    s.add_argument("--port", type=int, default=8000)
+    s.add_argument(
+        "--data", type=Path, help="data folder (default: $FIIRAY_DATA_DIR or ./fiiray-data)"
+    )
+    s.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="local workers sharing this machine's cores (0: API, merger and Redis only)",
+    )
+    s.add_argument(
+        "--redis", metavar="URL", help="external Redis (default: $FIIRAY_REDIS_URL, else start one)"
+    )
+    s.set_defaults(func=cmd_serve)
+
+
+def _reachable_host(host: str) -> str:
+    # What other machines should use to reach a service listening on all addresses.
+    return socket.getfqdn() if host in ("0.0.0.0", "::", "") else host
+
+
+def _redis_password(data_dir: Path) -> str:
+    path = data_dir / "redis-password"
+    if not path.exists():
+        path.touch(mode=0o600)
+        path.write_text(secrets.token_urlsafe(24) + "\n")
+    return path.read_text().strip()
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from fiiray.cli import CliError
+    from fiiray.service.app import create_app
+    from fiiray.service.redis_server import RedisServer
+    from fiiray.service.settings import ServiceSettings
+
+    overrides: dict[str, object] = {}
+    if args.data is not None:
+        overrides["data_dir"] = args.data
+    if args.redis is not None:
+        overrides["redis_url"] = args.redis
+    settings = ServiceSettings(**overrides)
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    embedded: RedisServer | None = None
+    redis_url = settings.redis_url
+    worker_redis_url = settings.public_redis_url
+    if redis_url is None:
+        # Remote workers need to reach the embedded Redis too: listen where the API listens,
+        # with a password whenever that is beyond this machine.
+        local_only = args.host in ("127.0.0.1", "localhost", "::1")
+        embedded = RedisServer(
+            settings.data_dir / "redis",
+            host="127.0.0.1" if local_only else "0.0.0.0",
+            password=None if local_only else _redis_password(settings.data_dir),
+        )
+        try:
+            embedded.start()
+        except RuntimeError as e:
+            raise CliError(f"cannot start the embedded Redis: {e}", 1) from None
+        redis_url = embedded.url
+        if not local_only:
+            auth = f":{embedded.password}@"
+            redis_url = f"redis://{auth}127.0.0.1:{embedded.port}/0"
+            if worker_redis_url is None:
+                reachable = _reachable_host(args.host)
+                worker_redis_url = f"redis://{auth}{reachable}:{embedded.port}/0"
+    workers: list[subprocess.Popen[bytes]] = []
+    try:
+        app = create_app(settings, redis_url, worker_redis_url)
+        token = app.state.api_token
+        api_url = f"http://{_reachable_host(args.host)}:{args.port}"
+        print(f"fiiRay farm: viewer {api_url}/", flush=True)
+        print(f"  API token: {token}", flush=True)
+        print(f"  Redis: {worker_redis_url or redis_url}", flush=True)
+        print(f"  data: {settings.data_dir.resolve()}", flush=True)
+        cores = os.cpu_count() or 1
+        env = {**os.environ, "FIIRAY_API_TOKEN": token}
+        local_api = f"http://127.0.0.1:{args.port}"
+        for _ in range(max(0, args.workers)):
+            threads = max(1, cores // args.workers) if args.workers > 1 else 0
+            workers.append(
+                subprocess.Popen(
+                    [
+                        sys.executable,
+                        "-m",
+                        "fiiray.cli",
+                        "worker",
+                        "--api",
+                        local_api,
+                        "--redis",
+                        redis_url,
+                        "--threads",
+                        str(threads),
+                    ],
+                    env=env,
+                )
+            )
+        uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
+    finally:
+        for w in workers:
+            w.terminate()
+        for w in workers:
+            try:
+                w.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                w.kill()
+        if embedded is not None:
+            embedded.stop()
+    return 0

@@ -1,0 +1,677 @@
+"""The farm loop: reads worker reports, merges results, queues chunks, re-queues lost ones.
+
+One Farm per service process is the only writer of job and chunk state (in Redis and in the
+data directory); API handlers call its methods under the same lock as the loop. Any Redis error
+makes the loop rebuild its state from Redis and the checkpoints, the same path as a restart.
+"""
+
+from __future__ import annotations
+
+import logging
+import shutil
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import redis
+
+from fiiray import farm_protocol as fp
+from fiiray.imageio import write_image
+from fiiray.service import store
+from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
+from fiiray.service.eventbus import Event, EventBus
+from fiiray.service.job import FINAL_STATES, Job, JobSpec
+from fiiray.service.merger import JobImage
+from fiiray.service.settings import ServiceSettings
+from fiiray.service.timeout_checker import PendingEntry, TimeoutPolicy, gone_workers, lost_entries
+
+log = logging.getLogger("fiiray.farm")
+
+SERVICE_CONSUMER = "service"
+REPORTS_PER_READ = 256
+
+
+@dataclass
+class WorkerView:
+    worker_id: str
+    fields: dict[str, str]
+
+
+class Farm:
+    def __init__(
+        self,
+        settings: ServiceSettings,
+        client: redis.Redis,
+        clock: Callable[[], float] = time.time,
+    ) -> None:
+        self.settings = settings
+        self.redis = client
+        self.clock = clock
+        self.lock = threading.RLock()
+        self.events = EventBus()
+        self.jobs: dict[str, Job] = {}
+        self.images: dict[str, JobImage] = {}
+        self.started_at = clock()
+        self.policy = TimeoutPolicy(
+            settings.worker_timeout, settings.visibility_timeout, settings.startup_grace
+        )
+        # Reports merged in memory but not yet in a checkpoint, and chunk entries to retire
+        # with them: acknowledged only once the checkpoint is on disk.
+        self._unsaved_reports: list[str] = []
+        self._unsaved_entries: list[str] = []
+        self._dirty_jobs: set[str] = set()
+        self._dirty_chunks: dict[str, dict[str, Chunk]] = {}
+        self._last_checkpoint = 0.0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._needs_restore = True
+
+    # --- paths --------------------------------------------------------------------------------
+    def job_dir(self, job_id: str) -> Path:
+        return self.settings.data_dir / "jobs" / job_id
+
+    def _checkpoint_path(self, job_id: str) -> Path:
+        return self.job_dir(job_id) / "checkpoint.npz"
+
+    def final_image_path(self, job_id: str, ext: str) -> Path:
+        return self.job_dir(job_id) / f"image.{ext}"
+
+    # --- lifecycle ----------------------------------------------------------------------------
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self.run, name="fiiray-farm", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=30)
+        with self.lock:
+            try:
+                self.checkpoint(force=True)
+            except redis.RedisError:
+                log.warning("Redis unreachable at shutdown; the last second of results is re-read")
+
+    def run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self.step(block_ms=100)
+            except (redis.ConnectionError, redis.TimeoutError, redis.ResponseError) as e:
+                log.warning("Redis error (%s); rebuilding the farm state from Redis", e)
+                self._needs_restore = True
+                self._stop.wait(0.5)
+            except Exception:
+                log.exception("farm loop error")
+                self._stop.wait(0.5)
+
+    def step(self, block_ms: int = 0) -> None:
+        """One pass of the loop: restore if needed, reports, timeouts, dispatch, checkpoint."""
+        if self._needs_restore:
+            with self.lock:
+                self.restore()
+        reports = self._read_reports(">", block_ms)
+        with self.lock:
+            now = self.clock()
+            for entry_id, fields in reports:
+                self._handle_report(entry_id, fields, now)
+            self.check_timeouts(now)
+            self.dispatch(now)
+            for job in list(self.jobs.values()):
+                if job.maybe_finish(now):
+                    self._job_ended(job)
+            if now - self._last_checkpoint >= self.settings.checkpoint_interval:
+                self.checkpoint()
+
+    def _read_reports(self, last_id: str, block_ms: int) -> list[tuple[str, dict[Any, Any]]]:
+        answer = self.redis.xreadgroup(
+            fp.REPORT_GROUP,
+            SERVICE_CONSUMER,
+            {fp.REPORT_STREAM: last_id},
+            count=REPORTS_PER_READ,
+            block=block_ms or None,
+        )
+        if not answer:
+            return []
+        return [(eid.decode(), fields) for eid, fields in answer[0][1]]
+
+    # --- restore ------------------------------------------------------------------------------
+    def _ensure_groups(self) -> None:
+        for stream, group in (
+            (fp.CHUNK_STREAM, fp.CHUNK_GROUP),
+            (fp.REPORT_STREAM, fp.REPORT_GROUP),
+        ):
+            try:
+                self.redis.xgroup_create(stream, group, id="0", mkstream=True)
+            except redis.ResponseError as e:
+                if "BUSYGROUP" not in str(e):
+                    raise
+
+    def restore(self) -> None:
+        """Rebuild jobs, chunks and images from Redis and the checkpoints on disk."""
+        self._ensure_groups()
+        now = self.clock()
+        self.jobs.clear()
+        self.images.clear()
+        self._unsaved_reports.clear()
+        self._unsaved_entries.clear()
+        self._dirty_jobs.clear()
+        self._dirty_chunks.clear()
+        entries = self._chunk_entries()
+        for spec, record, chunks in store.load_jobs(self.redis):
+            job = Job(spec)
+            image = self._load_image(job)
+            known = {c.chunk_id for c in chunks}
+            # A result can be in a checkpoint while Redis lost the chunk's record (its last
+            # second before a crash): the checkpoint decides what was counted.
+            for chunk_id in image.merged - known:
+                _, rnd, region = chunk_id.rsplit(".", 2)
+                chunks.append(self._chunk_for(job, int(rnd), int(region), ChunkState.DONE))
+            for c in chunks:
+                if c.chunk_id in image.merged:
+                    c.state = ChunkState.DONE
+                elif c.state is ChunkState.DONE:
+                    c.state = ChunkState.QUEUED  # counted in Redis, lost from the checkpoint
+            job.restore_state(record, chunks, now)
+            if spec.target_error is not None:
+                for region, rect in enumerate(job.regions):
+                    if job.issuer.done_rounds[region] >= 2:
+                        err = image.relative_error(rect)
+                        if err is not None and err <= spec.target_error:
+                            job.issuer.converged[region] = True
+            self.jobs[spec.job_id] = job
+            if job.state not in FINAL_STATES:
+                self.images[spec.job_id] = image
+                for c in chunks:
+                    if c.state is ChunkState.QUEUED:
+                        entry = entries.pop(c.chunk_id, None)
+                        if entry is None:
+                            self._queue(job, c, now, new_attempt=c.attempt > 0 or bool(c.entry_id))
+                        else:
+                            c.entry_id, c.attempt = entry
+                self._dirty_jobs.add(spec.job_id)
+        # Entries of chunks that are done, cancelled or unknown: retire them.
+        stale = [entry_id for entry_id, _ in entries.values()]
+        if stale:
+            self._retire_entries(stale)
+        self._needs_restore = False
+        # Reports read before the restart but never acknowledged: handle them again.
+        while True:
+            backlog = self._read_reports("0", 0)
+            if not backlog:
+                break
+            for entry_id, fields in backlog:
+                self._handle_report(entry_id, fields, now)
+            if len(backlog) < REPORTS_PER_READ:
+                break
+            self.checkpoint(force=True)
+
+    def _load_image(self, job: Job) -> JobImage:
+        path = self._checkpoint_path(job.job_id)
+        if path.exists():
+            return JobImage.load(path)
+        s = job.spec.settings
+        return JobImage(s["width"], s["height"], job.spec.splatting)
+
+    def _chunk_entries(self) -> dict[str, tuple[str, int]]:
+        """chunk id -> (entry id, attempt) of the newest entry per chunk on the chunk stream."""
+        out: dict[str, tuple[str, int]] = {}
+        start = "-"
+        while True:
+            batch = self.redis.xrange(fp.CHUNK_STREAM, start, "+", count=1000)
+            for eid, fields in batch:
+                chunk_id = fields[b"chunk"].decode()
+                attempt = int(fields[b"attempt"])
+                previous = out.get(chunk_id)
+                if previous is not None:
+                    self._retire_entries([previous[0]])
+                out[chunk_id] = (eid.decode(), attempt)
+            if len(batch) < 1000:
+                return out
+            start = "(" + batch[-1][0].decode()
+
+    @staticmethod
+    def _chunk_for(job: Job, rnd: int, region: int, state: ChunkState) -> Chunk:
+        return Chunk(
+            chunk_id=f"{job.job_id}.{rnd}.{region}",
+            job_id=job.job_id,
+            region=region,
+            round=rnd,
+            rect=job.regions[region],
+            samples=job.plan.samples_of_round(rnd),
+            state=state,
+        )
+
+    # --- queueing -----------------------------------------------------------------------------
+    def _task(self, job: Job, chunk: Chunk, attempt: int) -> fp.ChunkTask:
+        return fp.ChunkTask(
+            chunk_id=chunk.chunk_id,
+            job_id=job.job_id,
+            attempt=attempt,
+            scene_id=job.spec.scene_id,
+            settings=job.spec.settings,
+            rect=chunk.rect,
+            samples=chunk.samples,
+            exclude=job.excluded_workers(chunk),
+        )
+
+    def _queue(self, job: Job, chunk: Chunk, now: float, *, new_attempt: bool) -> None:
+        """Put the chunk (a new attempt of it if it was queued before) on the chunk stream."""
+        attempt = chunk.attempt + 1 if new_attempt else chunk.attempt
+        old_entry = chunk.entry_id
+        pipe = self.redis.pipeline(transaction=True)
+        pipe.xadd(fp.CHUNK_STREAM, self._task(job, chunk, attempt).to_fields())
+        if old_entry:
+            pipe.xack(fp.CHUNK_STREAM, fp.CHUNK_GROUP, old_entry)
+            pipe.xdel(fp.CHUNK_STREAM, old_entry)
+        if not new_attempt:
+            store.save_chunks(pipe, job.job_id, [chunk])
+        entry_id = pipe.execute()[0].decode()
+        if new_attempt:
+            chunk.requeue(entry_id, now)
+        else:
+            chunk.entry_id = entry_id
+        self._mark_chunk(chunk)
+
+    def _mark_chunk(self, chunk: Chunk) -> None:
+        self._dirty_chunks.setdefault(chunk.job_id, {})[chunk.chunk_id] = chunk
+        self._dirty_jobs.add(chunk.job_id)
+
+    def _retire_entries(self, entry_ids: list[str]) -> None:
+        if entry_ids:
+            pipe = self.redis.pipeline(transaction=False)
+            pipe.xack(fp.CHUNK_STREAM, fp.CHUNK_GROUP, *entry_ids)
+            pipe.xdel(fp.CHUNK_STREAM, *entry_ids)
+            pipe.execute()
+
+    def live_workers(self, now: float) -> dict[str, float]:
+        """worker id -> last heartbeat, for workers not judged gone."""
+        seen = self._worker_last_seen()
+        gone = gone_workers(seen, now, self.policy)
+        return {w: t for w, t in seen.items() if w not in gone}
+
+    def _worker_last_seen(self) -> dict[str, float]:
+        ids = [w.decode() for w in self.redis.smembers(fp.WORKERS_SET)]
+        if not ids:
+            return {}
+        pipe = self.redis.pipeline(transaction=False)
+        for w in ids:
+            pipe.hget(fp.worker_key(w), "last_seen")
+        return {w: float(t) for w, t in zip(ids, pipe.execute(), strict=True) if t is not None}
+
+    def _in_flight_cap(self, job: Job, now: float) -> int:
+        # Adaptive progressive jobs have one region: let every worker have a pass of it.
+        if job.spec.mode == "progressive":
+            return max(1, len(self.live_workers(now)))
+        return 1
+
+    def dispatch(self, now: float) -> int:
+        """Top the chunk stream up to `queue_ahead` undelivered entries; returns chunks queued.
+
+        Higher priority first; among equal priorities the job with the fewest chunks in flight,
+        so jobs share the farm evenly whatever their chunk sizes.
+        """
+        pipe = self.redis.pipeline(transaction=False)
+        pipe.xlen(fp.CHUNK_STREAM)
+        pipe.xpending(fp.CHUNK_STREAM, fp.CHUNK_GROUP)
+        length, pending = pipe.execute()
+        room = self.settings.queue_ahead - (length - pending["pending"])
+        candidates = [j for j in self.jobs.values() if j.may_issue(now)]
+        queued = 0
+        caps = {j.job_id: self._in_flight_cap(j, now) for j in candidates if j.spec.target_error}
+        while room > 0 and candidates:
+            job = min(candidates, key=lambda j: (-j.spec.priority, j.in_flight, j.spec.created_at))
+            chunk = job.next_chunk(now, caps.get(job.job_id, 1))
+            if chunk is None:
+                candidates.remove(job)
+                continue
+            self._queue(job, chunk, now, new_attempt=False)
+            queued += 1
+            room -= 1
+        return queued
+
+    # --- reports ------------------------------------------------------------------------------
+    def _handle_report(self, report_id: str, fields: dict[Any, Any], now: float) -> None:
+        try:
+            report = fp.ChunkReport.from_fields(fields)
+        except (KeyError, ValueError) as e:
+            log.warning("dropping malformed report %s: %s", report_id, e)
+            self._ack_reports([report_id])
+            return
+        job = self.jobs.get(report.job_id)
+        chunk = job.chunks.get(report.chunk_id) if job else None
+        current = chunk is not None and chunk.entry_id == report.entry_id
+        if job is None or chunk is None or chunk.state is not ChunkState.QUEUED:
+            self._ack_reports([report_id])
+            self._retire_entries([report.entry_id])
+            return
+        if report.type == fp.REPORT_DONE:
+            self._merge(job, chunk, report, report_id, now)
+            return
+        self._ack_reports([report_id])
+        if report.type == fp.REPORT_FAILED:
+            outcome = job.chunk_failed(chunk, report.worker_id, report.attempt, report.error, now)
+            self._mark_chunk(chunk)
+            if outcome is FailOutcome.FAILED:
+                self._fail_job(
+                    job,
+                    now,
+                    f"chunk {chunk.chunk_id} failed on {len(chunk.failed_workers)} workers "
+                    f"({', '.join(chunk.failed_workers)}); last error: {report.error}",
+                )
+                return
+        if not current:
+            self._retire_entries([report.entry_id])
+            return
+        if report.type in (fp.REPORT_FAILED, fp.REPORT_DECLINED):
+            excluded = set(job.excluded_workers(chunk))
+            if not set(self.live_workers(now)) - excluded:
+                self._fail_job(
+                    job,
+                    now,
+                    f"chunk {chunk.chunk_id} cannot be retried: no live worker is left that has "
+                    f"not failed it or been blocklisted ({', '.join(sorted(excluded))}); "
+                    f"last error: {chunk.last_error() or 'none'}",
+                )
+                return
+        if report.type == fp.REPORT_ABORTED:
+            # The worker thought the job was over, but it is not (it was resumed, or the
+            # worker read a stale state): queue the chunk again.
+            pass
+        self._queue(job, chunk, now, new_attempt=True)
+
+    def _merge(
+        self, job: Job, chunk: Chunk, report: fp.ChunkReport, report_id: str, now: float
+    ) -> None:
+        try:
+            buffers = fp.decode_buffers(report.buffers)
+            if buffers.rect != chunk.rect or buffers.samples != chunk.samples:
+                raise ValueError(
+                    f"buffers cover rect {buffers.rect}, samples {buffers.samples}; the chunk is "
+                    f"rect {chunk.rect}, samples {chunk.samples}"
+                )
+            image = self.images[job.job_id]
+            image.add(chunk.chunk_id, buffers)
+        except ValueError as e:
+            failed = fp.ChunkReport(
+                fp.REPORT_FAILED,
+                chunk.chunk_id,
+                job.job_id,
+                report.attempt,
+                report.entry_id,
+                report.worker_id,
+                error=f"the worker returned unusable buffers: {e}",
+            )
+            self._handle_report(report_id, failed.to_fields(), now)
+            return
+        chunk.complete(now)
+        error = image.relative_error(chunk.rect) if job.spec.target_error else None
+        job.chunk_done(chunk, error, now, self._in_flight_cap(job, now))
+        self._mark_chunk(chunk)
+        self._unsaved_reports.append(report_id)
+        self._unsaved_entries.append(report.entry_id)
+        if chunk.entry_id != report.entry_id:
+            self._unsaved_entries.append(chunk.entry_id)
+
+    def _ack_reports(self, report_ids: list[str]) -> None:
+        if report_ids:
+            pipe = self.redis.pipeline(transaction=False)
+            pipe.xack(fp.REPORT_STREAM, fp.REPORT_GROUP, *report_ids)
+            pipe.xdel(fp.REPORT_STREAM, *report_ids)
+            pipe.execute()
+
+    # --- timeouts -----------------------------------------------------------------------------
+    def check_timeouts(self, now: float) -> int:
+        """Re-queue the chunks of gone workers and of entries idle past the visibility timeout."""
+        if now - self.started_at < self.policy.startup_grace:
+            return 0
+        pending = self.redis.xpending_range(fp.CHUNK_STREAM, fp.CHUNK_GROUP, "-", "+", 10_000)
+        if not pending:
+            return 0
+        entries = [
+            PendingEntry(
+                p["message_id"].decode(),
+                p["consumer"].decode(),
+                p["time_since_delivered"] / 1000.0,
+            )
+            for p in pending
+        ]
+        lost = lost_entries(entries, self._worker_last_seen(), now, self.started_at, self.policy)
+        if not lost:
+            return 0
+        by_entry = {
+            c.entry_id: (job, c)
+            for job in self.jobs.values()
+            if job.state not in FINAL_STATES
+            for c in job.chunks.values()
+            if c.state is ChunkState.QUEUED
+        }
+        for e in lost:
+            found = by_entry.get(e.entry_id)
+            if found is None:
+                self._retire_entries([e.entry_id])
+            else:
+                log.info("chunk %s lost on worker %s; queued again", found[1].chunk_id, e.worker_id)
+                self._queue(found[0], found[1], now, new_attempt=True)
+        return len(lost)
+
+    # --- checkpoints and events ---------------------------------------------------------------
+    def checkpoint(self, force: bool = False) -> None:
+        """Persist dirty images, then acknowledge what they hold, then save state to Redis."""
+        if not (force or self._dirty_jobs or self._unsaved_reports):
+            return
+        for job_id in sorted(self._dirty_jobs):
+            image = self.images.get(job_id)
+            if image is not None:
+                self.job_dir(job_id).mkdir(parents=True, exist_ok=True)
+                image.save(self._checkpoint_path(job_id))
+        pipe = self.redis.pipeline(transaction=True)
+        if self._unsaved_reports:
+            pipe.xack(fp.REPORT_STREAM, fp.REPORT_GROUP, *self._unsaved_reports)
+            pipe.xdel(fp.REPORT_STREAM, *self._unsaved_reports)
+        if self._unsaved_entries:
+            pipe.xack(fp.CHUNK_STREAM, fp.CHUNK_GROUP, *self._unsaved_entries)
+            pipe.xdel(fp.CHUNK_STREAM, *self._unsaved_entries)
+        for job_id, chunks in self._dirty_chunks.items():
+            store.save_chunks(pipe, job_id, list(chunks.values()))
+        for job_id in self._dirty_jobs:
+            if job_id in self.jobs:
+                store.save_job(pipe, self.jobs[job_id])
+        pipe.execute()
+        dirty = sorted(self._dirty_jobs)
+        self._unsaved_reports.clear()
+        self._unsaved_entries.clear()
+        self._dirty_chunks.clear()
+        self._dirty_jobs.clear()
+        self._last_checkpoint = self.clock()
+        for job_id in dirty:
+            job = self.jobs.get(job_id)
+            if job is not None:
+                status = self.status(job)
+                self.events.publish(Event(job_id, "progress", status))
+                self.events.publish(
+                    Event(
+                        job_id,
+                        "image",
+                        {
+                            "image_version": job.image_version,
+                            "samples_done": status["samples_done"],
+                        },
+                    )
+                )
+
+    def _fail_job(self, job: Job, now: float, error: str) -> None:
+        log.warning("job %s failed: %s", job.job_id, error)
+        self._end_job(job, job.fail(now, error))
+
+    def _end_job(self, job: Job, dropped: list[Chunk]) -> None:
+        self._retire_entries([c.entry_id for c in dropped if c.entry_id])
+        for c in dropped:
+            self._mark_chunk(c)
+        self.redis.hset(fp.job_key(job.job_id), "state", job.state)
+        self._job_ended(job)
+
+    def _job_ended(self, job: Job) -> None:
+        """Write the final images and tell the subscribers; the merged sums stay on disk."""
+        self._dirty_jobs.add(job.job_id)
+        self.checkpoint(force=True)
+        image = self.images.pop(job.job_id, None)
+        if image is not None and image.pixel_samples > 0:
+            rgb = image.image()
+            write_image(self.final_image_path(job.job_id, "exr"), rgb)
+            write_image(self.final_image_path(job.job_id, "png"), rgb)
+        self.events.publish(Event(job.job_id, job.state, self.status(job)))
+
+    # --- API-facing actions -------------------------------------------------------------------
+    def submit(self, spec: JobSpec) -> Job:
+        with self.lock:
+            job = Job(spec)
+            s = spec.settings
+            self.jobs[spec.job_id] = job
+            self.images[spec.job_id] = JobImage(s["width"], s["height"], spec.splatting)
+            pipe = self.redis.pipeline(transaction=True)
+            store.save_job(pipe, job, with_spec=True)
+            pipe.execute()
+            return job
+
+    def pause(self, job_id: str) -> Job:
+        with self.lock:
+            job = self.jobs[job_id]
+            job.pause(self.clock())
+            self._save_state(job)
+            return job
+
+    def resume(self, job_id: str) -> Job:
+        with self.lock:
+            job = self.jobs[job_id]
+            job.resume(self.clock())
+            self._save_state(job)
+            return job
+
+    def cancel(self, job_id: str) -> Job:
+        with self.lock:
+            job = self.jobs[job_id]
+            self._end_job(job, job.cancel(self.clock()))
+            return job
+
+    def delete(self, job_id: str) -> None:
+        with self.lock:
+            job = self.jobs[job_id]
+            if job.state not in FINAL_STATES:
+                self._end_job(job, job.cancel(self.clock()))
+            pipe = self.redis.pipeline(transaction=True)
+            store.delete_job(pipe, job_id)
+            pipe.execute()
+            del self.jobs[job_id]
+            self.images.pop(job_id, None)
+            shutil.rmtree(self.job_dir(job_id), ignore_errors=True)
+
+    def _save_state(self, job: Job) -> None:
+        pipe = self.redis.pipeline(transaction=True)
+        store.save_job(pipe, job)
+        pipe.execute()
+        self.events.publish(Event(job.job_id, "progress", self.status(job)))
+
+    # --- views --------------------------------------------------------------------------------
+    def image(self, job_id: str) -> np.ndarray | None:
+        """The job's current image (linear float32), or None before anything merged."""
+        with self.lock:
+            image = self.images.get(job_id)
+            if image is not None:
+                return image.image() if image.pixel_samples > 0 else None
+        path = self.final_image_path(job_id, "exr")
+        if not path.exists():
+            return None
+        from fiiray.imageio import read_image
+
+        return read_image(path)[..., :3]
+
+    def status(self, job: Job) -> dict[str, Any]:
+        now = self.clock()
+        spec = job.spec
+        image = self.images.get(job.job_id)
+        if image is None:
+            done_samples = sum(
+                c.pixel_samples for c in job.chunks.values() if c.state is ChunkState.DONE
+            )
+            mean_samples = done_samples / (spec.settings["width"] * spec.settings["height"])
+            error = None
+        else:
+            mean_samples = image.mean_samples
+            error = image.relative_error()
+        progress = min(1.0, mean_samples / spec.spp_cap)
+        if spec.time_limit:
+            progress = max(progress, min(1.0, job.elapsed(now) / spec.time_limit))
+        if spec.target_error and error:
+            progress = max(progress, min(1.0, (spec.target_error / error) ** 2))
+        if job.state == "finished":
+            progress = 1.0
+        elapsed = job.elapsed(now)
+        eta = None
+        if job.state == "running" and 0 < progress < 1:
+            eta = elapsed * (1 - progress) / progress
+        return {
+            "id": job.job_id,
+            "name": spec.name,
+            "scene_id": spec.scene_id,
+            "state": job.state,
+            "priority": spec.priority,
+            "created_at": spec.created_at,
+            "started_at": job.started_at,
+            "finished_at": job.finished_at,
+            "settings": spec.settings,
+            "mode": spec.mode,
+            "tile_size": spec.tile_size,
+            "samples_per_chunk": spec.samples_per_chunk,
+            "stop": {
+                "spp": spec.spp_requested,
+                "time_limit": spec.time_limit,
+                "target_error": spec.target_error,
+            },
+            "samples_done": mean_samples,
+            "progress": progress,
+            "elapsed": elapsed,
+            "eta": eta,
+            "error_estimate": error,
+            "chunks": {
+                "issued": len(job.chunks),
+                "done": job.chunks_done,
+                "failed": job.chunks_failed,
+                "in_flight": job.in_flight if job.state not in FINAL_STATES else 0,
+            },
+            "error": job.error,
+            "chunk_errors": job.chunk_errors(),
+            "image_version": job.image_version,
+        }
+
+    def workers(self) -> list[dict[str, Any]]:
+        now = self.clock()
+        ids = sorted(w.decode() for w in self.redis.smembers(fp.WORKERS_SET))
+        pipe = self.redis.pipeline(transaction=False)
+        for w in ids:
+            pipe.hgetall(fp.worker_key(w))
+        out = []
+        for w, raw in zip(ids, pipe.execute(), strict=True):
+            f = {k.decode(): v.decode() for k, v in raw.items()}
+            if not f:
+                continue
+            last_seen = float(f.get("last_seen", 0))
+            gone = now - last_seen > self.policy.worker_timeout
+            current = f.get("current_chunk") or None
+            out.append(
+                {
+                    "id": w,
+                    "host": f.get("host", ""),
+                    "cores": int(f.get("cores", 0)),
+                    "threads": int(f.get("threads", 0)),
+                    "state": "gone" if gone else ("rendering" if current else "idle"),
+                    "started_at": float(f.get("started_at", 0)),
+                    "last_seen": last_seen,
+                    "current_chunk": None if gone else current,
+                    "current_job": None if gone else (f.get("current_job") or None),
+                    "samples_per_second": float(f.get("samples_per_second", 0)),
+                }
+            )
+        return out

@@ -1,0 +1,246 @@
+"""A job's life and its chunks: queued -> running -> finished | failed | cancelled, with pauses.
+
+The job decides which chunk goes out next (through its ChunkPlan) and when it is over; the farm
+loop calls it with the current time, so everything here is tested with a fake clock.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from fiiray.service.chunk_plan import ChunkPlan, RoundRobinIssuer
+from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
+
+# A worker that failed this many chunks of a job gets no more of that job's chunks.
+BLOCKLIST_AFTER_FAILURES = 3
+
+ACTIVE_STATES = frozenset({"queued", "running", "paused"})
+FINAL_STATES = frozenset({"finished", "failed", "cancelled"})
+
+
+class JobStateError(Exception):
+    """An action the job's state does not allow (the API answers 409)."""
+
+
+@dataclass(frozen=True)
+class JobSpec:
+    """What was asked for, fixed at submission; persisted as JSON."""
+
+    job_id: str
+    name: str
+    scene_id: str
+    settings: dict[str, Any]  # RenderSettings fields, spp included
+    mode: str
+    tile_size: int
+    samples_per_chunk: int
+    spp_cap: int
+    time_limit: float | None
+    target_error: float | None
+    spp_requested: int | None
+    priority: int
+    created_at: float
+    # Light tracing splats onto the whole frame, so every pixel must get the same samples for
+    # the splats to be normalised: such jobs stop only at round boundaries.
+    splatting: bool
+
+    def to_record(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_record(cls, record: dict[str, Any]) -> JobSpec:
+        return cls(**record)
+
+    @property
+    def plan(self) -> ChunkPlan:
+        return ChunkPlan(
+            width=self.settings["width"],
+            height=self.settings["height"],
+            mode=self.mode,
+            tile_size=self.tile_size,
+            samples_per_chunk=self.samples_per_chunk,
+            spp_cap=self.spp_cap,
+        )
+
+
+class Job:
+    def __init__(self, spec: JobSpec) -> None:
+        self.spec = spec
+        self.plan = spec.plan
+        self.regions = self.plan.regions
+        self.issuer = RoundRobinIssuer(self.plan, adaptive=spec.target_error is not None)
+        self.state = "queued"
+        self.started_at: float | None = None
+        self.finished_at: float | None = None
+        self.elapsed_before_pause = 0.0
+        self.running_since: float | None = None
+        self.error: str | None = None
+        self.chunks: dict[str, Chunk] = {}
+        self.worker_failures: dict[str, int] = {}
+        self.image_version = 0
+        self.chunks_done = 0
+        self.chunks_failed = 0
+
+    @property
+    def job_id(self) -> str:
+        return self.spec.job_id
+
+    # --- time -------------------------------------------------------------------------------
+    def elapsed(self, now: float) -> float:
+        running = now - self.running_since if self.running_since is not None else 0.0
+        return self.elapsed_before_pause + running
+
+    def _time_is_up(self, now: float) -> bool:
+        limit = self.spec.time_limit
+        return limit is not None and self.elapsed(now) >= limit
+
+    # --- user actions -----------------------------------------------------------------------
+    def pause(self, now: float) -> None:
+        if self.state not in ("queued", "running"):
+            raise JobStateError(
+                f"job {self.job_id} is {self.state}: only a queued or running job pauses"
+            )
+        self._stop_clock(now)
+        self.state = "paused"
+
+    def resume(self, now: float) -> None:
+        if self.state != "paused":
+            raise JobStateError(f"job {self.job_id} is {self.state}: only a paused job resumes")
+        self.state = "running" if self.started_at is not None else "queued"
+        if self.state == "running":
+            self.running_since = now
+
+    def cancel(self, now: float) -> list[Chunk]:
+        """Cancel the job; returns the chunks that were still queued (their entries go away)."""
+        if self.state not in ACTIVE_STATES:
+            raise JobStateError(f"job {self.job_id} is already {self.state}")
+        return self._end("cancelled", now, None)
+
+    def fail(self, now: float, error: str) -> list[Chunk]:
+        return self._end("failed", now, error)
+
+    def _stop_clock(self, now: float) -> None:
+        if self.running_since is not None:
+            self.elapsed_before_pause += now - self.running_since
+            self.running_since = None
+
+    def _end(self, state: str, now: float, error: str | None) -> list[Chunk]:
+        self._stop_clock(now)
+        self.state = state
+        self.error = error
+        self.finished_at = now
+        pending = [c for c in self.chunks.values() if c.state is ChunkState.QUEUED]
+        for c in pending:
+            c.cancel(now)
+        return pending
+
+    # --- issuing ----------------------------------------------------------------------------
+    @property
+    def in_flight(self) -> int:
+        return len(self.chunks) - self.chunks_done - self.chunks_failed - self._cancelled_chunks()
+
+    def _cancelled_chunks(self) -> int:
+        if self.state not in FINAL_STATES:
+            return 0
+        return sum(1 for c in self.chunks.values() if c.state is ChunkState.CANCELLED)
+
+    def blocklist(self) -> set[str]:
+        return {w for w, n in self.worker_failures.items() if n >= BLOCKLIST_AFTER_FAILURES}
+
+    def may_issue(self, now: float) -> bool:
+        if self.state not in ("queued", "running"):
+            return False
+        # Past the time limit nothing more goes out, except that splatting jobs complete the
+        # round they are in.
+        mid_round = self.spec.splatting and not self.issuer.at_round_boundary()
+        return mid_round or not self._time_is_up(now)
+
+    def next_chunk(self, now: float, in_flight_cap: int = 1) -> Chunk | None:
+        """Create the next chunk to queue, or None if nothing can go out now."""
+        if not self.may_issue(now):
+            return None
+        nxt = self.issuer.peek(in_flight_cap)
+        if nxt is None:
+            return None
+        self.issuer.take(in_flight_cap)
+        rnd, region = nxt
+        chunk = Chunk(
+            chunk_id=f"{self.job_id}.{rnd}.{region}",
+            job_id=self.job_id,
+            region=region,
+            round=rnd,
+            rect=self.regions[region],
+            samples=self.plan.samples_of_round(rnd),
+            issued_at=now,
+        )
+        self.chunks[chunk.chunk_id] = chunk
+        if self.state == "queued":
+            self.state = "running"
+            self.started_at = now
+            self.running_since = now
+        return chunk
+
+    # --- results ----------------------------------------------------------------------------
+    def chunk_done(
+        self, chunk: Chunk, relative_error: float | None, now: float, in_flight_cap: int = 1
+    ) -> None:
+        self.chunks_done += 1
+        self.image_version += 1
+        target = self.spec.target_error or 0.0
+        self.issuer.finished_round(chunk.region, relative_error, target, in_flight_cap)
+
+    def chunk_failed(
+        self, chunk: Chunk, worker_id: str, attempt: int, error: str, now: float
+    ) -> FailOutcome:
+        self.worker_failures[worker_id] = self.worker_failures.get(worker_id, 0) + 1
+        outcome = chunk.fail(worker_id, attempt, error, now)
+        if outcome is FailOutcome.FAILED:
+            self.chunks_failed += 1
+        return outcome
+
+    def excluded_workers(self, chunk: Chunk) -> tuple[str, ...]:
+        return tuple(sorted(set(chunk.failed_workers) | self.blocklist()))
+
+    def maybe_finish(self, now: float) -> bool:
+        """Mark the job finished once nothing is in flight and nothing more will go out."""
+        if self.state != "running" or self.in_flight > 0:
+            return False
+        if self.may_issue(now) and self.issuer.peek(1) is not None:
+            return False
+        self._end("finished", now, None)
+        return True
+
+    # --- reporting ----------------------------------------------------------------------------
+    def chunk_errors(self, limit: int = 20) -> list[dict[str, Any]]:
+        errors = [{"chunk_id": c.chunk_id, **e} for c in self.chunks.values() for e in c.errors]
+        errors.sort(key=lambda e: e["at"])
+        return errors[-limit:]
+
+    def state_record(self) -> dict[str, Any]:
+        """The mutable part persisted in Redis (the spec is stored once)."""
+        return {
+            "state": self.state,
+            "started_at": self.started_at,
+            "finished_at": self.finished_at,
+            "elapsed_before_pause": self.elapsed_before_pause,
+            "running": self.running_since is not None,
+            "error": self.error,
+            "worker_failures": self.worker_failures,
+        }
+
+    def restore_state(self, record: dict[str, Any], chunks: list[Chunk], now: float) -> None:
+        self.state = record["state"]
+        self.started_at = record["started_at"]
+        self.finished_at = record["finished_at"]
+        self.elapsed_before_pause = record["elapsed_before_pause"]
+        self.running_since = now if record["running"] else None
+        self.error = record["error"]
+        self.worker_failures = dict(record["worker_failures"])
+        chunks.sort(key=lambda c: (c.round, c.region))
+        self.chunks = {c.chunk_id: c for c in chunks}
+        self.chunks_done = sum(1 for c in chunks if c.state is ChunkState.DONE)
+        self.chunks_failed = sum(1 for c in chunks if c.state is ChunkState.FAILED)
+        self.issuer.restore(
+            [(c.round, c.region) for c in chunks],
+            [c.region for c in chunks if c.state is ChunkState.DONE],
+        )

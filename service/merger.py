@@ -1,0 +1,136 @@
+"""Sums the chunk buffers workers return into each job's frame, in float64, once per chunk.
+
+A chunk is counted when its id enters `merged`; the id and its sums are written together in
+one checkpoint file (replaced atomically), and the service acknowledges a chunk's report only
+after the checkpoint holding it is on disk. A restart therefore re-reads every report that is not
+in the checkpoint and skips every one that is: nothing is lost and nothing is counted twice.
+
+The frame's image is radiance / weight plus the splats scaled by pixels / pixel-samples: with
+every pixel at n samples that is splat / n, exactly what one `render_chunk` call returns.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from fiiray.render import ChunkBuffers, Rect
+
+
+class JobImage:
+    def __init__(self, width: int, height: int, splatting: bool) -> None:
+        self.width = width
+        self.height = height
+        self.radiance = np.zeros((height, width, 3))
+        self.weight = np.zeros((height, width))
+        self.radiance_sq = np.zeros((height, width, 3))
+        self.samples = np.zeros((height, width), dtype=np.int64)
+        self.splat = np.zeros((height, width, 3)) if splatting else None
+        self.pixel_samples = 0
+        self.nonfinite_samples = 0
+        self.merged: set[str] = set()
+
+    def add(self, chunk_id: str, buffers: ChunkBuffers) -> bool:
+        """Add a chunk's sums; False (and nothing added) if this chunk was merged before."""
+        if chunk_id in self.merged:
+            return False
+        x0, y0, x1, y1 = buffers.rect
+        if not (0 <= x0 < x1 <= self.width and 0 <= y0 < y1 <= self.height):
+            raise ValueError(f"chunk {chunk_id}: rect {buffers.rect} is outside the frame")
+        if (self.splat is None) != (buffers.splat is None):
+            raise ValueError(f"chunk {chunk_id}: splat buffer does not match the job's integrator")
+        self.radiance[y0:y1, x0:x1] += buffers.radiance
+        self.weight[y0:y1, x0:x1] += buffers.weight
+        self.radiance_sq[y0:y1, x0:x1] += buffers.radiance_sq
+        self.samples[y0:y1, x0:x1] += buffers.samples[1]
+        if self.splat is not None and buffers.splat is not None:
+            self.splat += buffers.splat
+        self.pixel_samples += (x1 - x0) * (y1 - y0) * buffers.samples[1]
+        self.nonfinite_samples += buffers.nonfinite_samples
+        self.merged.add(chunk_id)
+        return True
+
+    @property
+    def mean_samples(self) -> float:
+        return self.pixel_samples / (self.width * self.height)
+
+    def image(self) -> np.ndarray:
+        """Linear radiance, float32 (H, W, 3), row 0 at the top."""
+        w = self.weight[..., None]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rgb = np.where(w > 0.0, self.radiance / w, 0.0)
+        if self.splat is not None and self.pixel_samples > 0:
+            rgb = rgb + self.splat * (self.width * self.height / self.pixel_samples)
+        return rgb.astype(np.float32)
+
+    def relative_error(self, rect: Rect | None = None) -> float | None:
+        """RMS standard error of the pixel estimates over their mean, in `rect` (default: the
+        frame); None where it cannot be estimated (fewer than 2 samples, or splats, whose
+        variance the buffers do not carry)."""
+        if self.splat is not None:
+            return None
+        x0, y0, x1, y1 = rect or (0, 0, self.width, self.height)
+        n = self.samples[y0:y1, x0:x1, None].astype(np.float64)
+        if n.size == 0 or n.min() < 2:
+            return None
+        radiance = self.radiance[y0:y1, x0:x1]
+        # weight = n * the filter's mean sign k; the pixel estimate is radiance / weight.
+        k = self.weight[y0:y1, x0:x1, None] / n
+        mean_signed = radiance / n
+        variance = np.maximum(self.radiance_sq[y0:y1, x0:x1] / n - mean_signed**2, 0.0)
+        variance *= n / (n - 1)
+        estimate = mean_signed / k
+        variance_of_estimate = variance / (n * k**2)
+        mean = float(np.mean(np.abs(estimate)))
+        spread = float(np.sqrt(np.mean(variance_of_estimate)))
+        if mean <= 1e-12:
+            return 0.0 if spread <= 1e-12 else float("inf")
+        return spread / mean
+
+    # --- persistence ------------------------------------------------------------------------
+    def save(self, path: Path) -> None:
+        """Write the checkpoint: to a temporary file, flushed to disk, then renamed over."""
+        tmp = path.with_name(path.name + ".tmp")
+        arrays = {
+            "radiance": self.radiance,
+            "weight": self.weight,
+            "radiance_sq": self.radiance_sq,
+            "samples": self.samples,
+        }
+        if self.splat is not None:
+            arrays["splat"] = self.splat
+        meta = {
+            "merged": sorted(self.merged),
+            "pixel_samples": self.pixel_samples,
+            "nonfinite_samples": self.nonfinite_samples,
+        }
+        with open(tmp, "wb") as f:
+            np.savez(f, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+        directory = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(directory)
+        finally:
+            os.close(directory)
+
+    @classmethod
+    def load(cls, path: Path) -> JobImage:
+        with np.load(path) as data:
+            meta = json.loads(bytes(data["meta"]).decode())
+            height, width = data["weight"].shape
+            image = cls(width, height, "splat" in data)
+            image.radiance = data["radiance"].copy()
+            image.weight = data["weight"].copy()
+            image.radiance_sq = data["radiance_sq"].copy()
+            image.samples = data["samples"].copy()
+            if image.splat is not None:
+                image.splat = data["splat"].copy()
+        image.merged = set(meta["merged"])
+        image.pixel_samples = int(meta["pixel_samples"])
+        image.nonfinite_samples = int(meta["nonfinite_samples"])
+        return image

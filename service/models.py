@@ -1,0 +1,119 @@
+"""The API contract: request and response bodies of /api/v1 (docs/openapi.json is generated
+from these)."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from fiiray.settings import INTEGRATORS
+
+Integrator = Literal[INTEGRATORS]  # type: ignore[valid-type]
+JobState = Literal["queued", "running", "paused", "finished", "failed", "cancelled"]
+
+
+class SceneInfo(BaseModel):
+    id: str = Field(description="Content hash of the uploaded bundle")
+    filename: str = Field(description="Name the bundle was uploaded under")
+    scene_file: str = Field(description="The scene file's path inside the bundle")
+    size_bytes: int
+    uploaded_at: float
+    info: dict[str, Any] = Field(description="Statistics, as `fiiray info --json` prints them")
+
+
+class StopRule(BaseModel):
+    """When a job ends. Several may be given: the first one reached ends it, `spp` is a cap."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    spp: int | None = Field(None, ge=1, description="Samples per pixel")
+    time_limit: float | None = Field(None, gt=0, description="Seconds of rendering")
+    target_error: float | None = Field(
+        None, gt=0, lt=1, description="Relative error (standard error / mean) every tile must reach"
+    )
+
+
+class JobCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    scene_id: str
+    name: str | None = Field(None, max_length=200)
+    width: int | None = Field(None, ge=1, description="Default: the scene's")
+    height: int | None = Field(None, ge=1, description="Default: the scene's")
+    integrator: Integrator | None = Field(None, description="Default: the scene's")
+    max_depth: int | None = Field(None, ge=-1, le=1024, description="-1 unbounded; not 0")
+    seed: int | None = Field(None, ge=0, lt=2**64)
+    mode: Literal["tiles", "progressive"] = "tiles"
+    tile_size: int = Field(64, ge=4, le=4096)
+    samples_per_chunk: int | None = Field(
+        None, ge=1, le=65536, description="Samples per tile chunk or per pass (default 16 / 4)"
+    )
+    stop: StopRule = Field(
+        default_factory=StopRule, description="Default: the scene's sample count"
+    )
+    priority: int = Field(0, ge=-100, le=100, description="Higher goes first")
+
+    @model_validator(mode="after")
+    def _depth_not_zero(self) -> JobCreate:
+        if self.max_depth == 0:
+            raise ValueError("max_depth must be -1 (unbounded) or at least 1, not 0")
+        return self
+
+
+class ChunkCounts(BaseModel):
+    issued: int
+    done: int
+    failed: int
+    in_flight: int
+
+
+class ChunkError(BaseModel):
+    chunk_id: str
+    worker: str
+    attempt: int
+    error: str
+    at: float
+
+
+class JobStatus(BaseModel):
+    id: str
+    name: str
+    scene_id: str
+    state: JobState
+    priority: int
+    created_at: float
+    started_at: float | None
+    finished_at: float | None
+    settings: dict[str, Any] = Field(description="The render settings every chunk uses")
+    mode: Literal["tiles", "progressive"]
+    tile_size: int
+    samples_per_chunk: int
+    stop: StopRule
+    samples_done: float = Field(description="Mean samples per pixel merged so far")
+    progress: float = Field(ge=0, le=1)
+    elapsed: float = Field(description="Seconds spent running (pauses excluded)")
+    eta: float | None = Field(description="Seconds to go, estimated")
+    error_estimate: float | None = Field(description="Relative error of the image so far")
+    chunks: ChunkCounts
+    error: str | None = Field(description="Why the job failed")
+    chunk_errors: list[ChunkError] = Field(description="The latest errors of its chunks")
+    image_version: int = Field(description="Grows each time the preview changes")
+
+
+class WorkerStatus(BaseModel):
+    id: str
+    host: str
+    cores: int
+    threads: int
+    state: Literal["idle", "rendering", "gone"]
+    started_at: float
+    last_seen: float
+    current_chunk: str | None
+    current_job: str | None
+    samples_per_second: float = Field(description="Pixel samples per second, last chunk")
+
+
+class FarmInfo(BaseModel):
+    redis_url: str = Field(description="The Redis workers connect to")
+    version: str

@@ -1,0 +1,241 @@
+"""/api/v1/jobs: submit, follow, steer and fetch the images of render jobs."""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import secrets
+from collections.abc import AsyncIterator
+from typing import Annotated, Any
+
+import numpy as np
+from fastapi import APIRouter, HTTPException, Query, Request, Response, status
+from fastapi.sse import EventSourceResponse, ServerSentEvent
+
+from fiiray.imageio import encode_image
+from fiiray.service.auth import Reader, Writer
+from fiiray.service.farm import Farm
+from fiiray.service.job import FINAL_STATES, JobSpec, JobStateError
+from fiiray.service.models import JobCreate, JobStatus
+from fiiray.settings import RenderSettings
+
+router = APIRouter(prefix="/api/v1/jobs", tags=["jobs"])
+
+DEFAULT_SAMPLES_PER_CHUNK = {"tiles": 16, "progressive": 4}
+# Integrators whose chunks splat onto the whole frame (no per-pixel variance in the buffers).
+SPLATTING_INTEGRATORS = frozenset({"light"})
+# Server-sent event streams repeat the status this often so proxies keep them open.
+KEEPALIVE_SECONDS = 15.0
+
+
+def _farm(request: Request) -> Farm:
+    return request.app.state.farm
+
+
+def _unprocessable(message: str) -> HTTPException:
+    return HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, message)
+
+
+def _spec(request: Request, body: JobCreate) -> JobSpec:
+    settings = request.app.state.settings
+    info = request.app.state.scenes.get(body.scene_id)
+    if info is None:
+        raise _unprocessable(f"scene_id {body.scene_id}: no such scene; upload it first")
+    scene_settings = info["info"].get("settings", {})
+    stop = body.stop
+    spp_default = None if (stop.time_limit or stop.target_error) else scene_settings.get("spp")
+    overrides = {
+        "width": body.width,
+        "height": body.height,
+        "integrator": body.integrator,
+        "max_depth": body.max_depth,
+        "seed": body.seed,
+        "spp": stop.spp or spp_default,
+    }
+    try:
+        render = RenderSettings(**scene_settings).merge(overrides)
+    except (TypeError, ValueError) as e:
+        raise _unprocessable(f"settings: {e}") from None
+    if render.width > settings.max_width or render.height > settings.max_height:
+        raise _unprocessable(
+            f"resolution {render.width}x{render.height} is above this farm's limit "
+            f"{settings.max_width}x{settings.max_height} (FIIRAY_MAX_WIDTH/FIIRAY_MAX_HEIGHT)"
+        )
+    spp_cap = stop.spp or spp_default or settings.max_spp
+    if spp_cap > settings.max_spp:
+        raise _unprocessable(
+            f"stop.spp {spp_cap} is above this farm's limit {settings.max_spp} (FIIRAY_MAX_SPP)"
+        )
+    splatting = render.integrator in SPLATTING_INTEGRATORS
+    if stop.target_error is not None and splatting:
+        raise _unprocessable(
+            f"stop.target_error needs per-pixel variances, which the {render.integrator} "
+            "integrator's splats do not carry: give stop.spp or stop.time_limit instead"
+        )
+    per_chunk = body.samples_per_chunk or DEFAULT_SAMPLES_PER_CHUNK[body.mode]
+    job_id = secrets.token_hex(8)
+    return JobSpec(
+        job_id=job_id,
+        name=body.name or f"{info['filename']} {render.width}x{render.height}",
+        scene_id=body.scene_id,
+        settings=dataclasses.asdict(render.replace(spp=spp_cap)),
+        mode=body.mode,
+        tile_size=body.tile_size,
+        samples_per_chunk=min(per_chunk, spp_cap),
+        spp_cap=spp_cap,
+        time_limit=stop.time_limit,
+        target_error=stop.target_error,
+        spp_requested=stop.spp or spp_default,
+        priority=body.priority,
+        created_at=_farm(request).clock(),
+        splatting=splatting,
+    )
+
+
+@router.post(
+    "", response_model=JobStatus, status_code=status.HTTP_201_CREATED, dependencies=[Writer]
+)
+def create_job(request: Request, body: JobCreate) -> JobStatus:
+    farm = _farm(request)
+    spec = _spec(request, body)
+    with farm.lock:
+        active = sum(1 for j in farm.jobs.values() if j.state not in FINAL_STATES)
+        limit = request.app.state.settings.max_active_jobs
+        if active >= limit:
+            raise HTTPException(
+                status.HTTP_429_TOO_MANY_REQUESTS,
+                f"{active} jobs are active, this farm's limit (FIIRAY_MAX_ACTIVE_JOBS); "
+                "wait for one to finish or cancel one",
+            )
+        job = farm.submit(spec)
+        return JobStatus(**farm.status(job))
+
+
+@router.get("", response_model=list[JobStatus], dependencies=[Reader])
+def list_jobs(request: Request) -> list[JobStatus]:
+    farm = _farm(request)
+    with farm.lock:
+        jobs = sorted(farm.jobs.values(), key=lambda j: j.spec.created_at, reverse=True)
+        return [JobStatus(**farm.status(j)) for j in jobs]
+
+
+def _job_status(farm: Farm, job_id: str) -> dict[str, Any]:
+    with farm.lock:
+        job = farm.jobs.get(job_id)
+        if job is None:
+            raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+        return farm.status(job)
+
+
+@router.get("/{job_id}", response_model=JobStatus, dependencies=[Reader])
+def get_job(request: Request, job_id: str) -> JobStatus:
+    return JobStatus(**_job_status(_farm(request), job_id))
+
+
+def _act(request: Request, job_id: str, action: str) -> JobStatus:
+    farm = _farm(request)
+    with farm.lock:
+        if job_id not in farm.jobs:
+            raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+        try:
+            job = getattr(farm, action)(job_id)
+        except JobStateError as e:
+            raise HTTPException(status.HTTP_409_CONFLICT, str(e)) from None
+        return JobStatus(**farm.status(job))
+
+
+@router.post("/{job_id}/cancel", response_model=JobStatus, dependencies=[Writer])
+def cancel_job(request: Request, job_id: str) -> JobStatus:
+    """Stop issuing chunks; workers abort the job's chunks within a few seconds."""
+    return _act(request, job_id, "cancel")
+
+
+@router.post("/{job_id}/pause", response_model=JobStatus, dependencies=[Writer])
+def pause_job(request: Request, job_id: str) -> JobStatus:
+    """Stop issuing chunks; the ones already out finish and merge."""
+    return _act(request, job_id, "pause")
+
+
+@router.post("/{job_id}/resume", response_model=JobStatus, dependencies=[Writer])
+def resume_job(request: Request, job_id: str) -> JobStatus:
+    return _act(request, job_id, "resume")
+
+
+@router.delete("/{job_id}", status_code=status.HTTP_204_NO_CONTENT, dependencies=[Writer])
+def delete_job(request: Request, job_id: str) -> Response:
+    """Cancel the job if it is active, then remove it and its images."""
+    farm = _farm(request)
+    with farm.lock:
+        if job_id not in farm.jobs:
+            raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+        farm.delete(job_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+def _image(request: Request, job_id: str) -> np.ndarray:
+    farm = _farm(request)
+    _job_status(farm, job_id)
+    rgb = farm.image(job_id)
+    if rgb is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"job {job_id} has no merged samples yet")
+    return rgb
+
+
+@router.get(
+    "/{job_id}/image.png",
+    dependencies=[Reader],
+    response_class=Response,
+    responses={200: {"content": {"image/png": {}}}},
+)
+def image_png(
+    request: Request,
+    job_id: str,
+    exposure: Annotated[float, Query(ge=-30, le=30, description="Stops")] = 0.0,
+    gamma: Annotated[
+        float | None, Query(gt=0, le=10, description="Display gamma; omitted: the sRGB curve")
+    ] = None,
+) -> Response:
+    """The image so far, tone-mapped to 8 bits."""
+    data = encode_image(_image(request, job_id), ".png", exposure, gamma)
+    return Response(data, media_type="image/png", headers={"Cache-Control": "no-store"})
+
+
+@router.get(
+    "/{job_id}/image.exr",
+    dependencies=[Reader],
+    response_class=Response,
+    responses={200: {"content": {"image/x-exr": {}}}},
+)
+def image_exr(request: Request, job_id: str) -> Response:
+    """The image so far as linear float32 OpenEXR."""
+    data = encode_image(_image(request, job_id), ".exr")
+    return Response(
+        data,
+        media_type="image/x-exr",
+        headers={"Content-Disposition": f'attachment; filename="{job_id}.exr"'},
+    )
+
+
+@router.get("/{job_id}/events", response_class=EventSourceResponse, dependencies=[Reader])
+async def job_events(request: Request, job_id: str) -> AsyncIterator[ServerSentEvent]:
+    """Server-sent events: progress, image (the preview changed), finished, failed, cancelled.
+    The stream starts with the current status and ends after the job's final event."""
+    farm = _farm(request)
+    queue = farm.events.subscribe(job_id)
+    try:
+        status_now = await asyncio.to_thread(_job_status, farm, job_id)
+        yield ServerSentEvent(event="progress", data=status_now)
+        if status_now["state"] in FINAL_STATES:
+            yield ServerSentEvent(event=status_now["state"], data=status_now)
+            return
+        while not await request.is_disconnected():
+            try:
+                event = await asyncio.wait_for(queue.get(), KEEPALIVE_SECONDS)
+            except TimeoutError:
+                yield ServerSentEvent(event="progress", data=_job_status(farm, job_id))
+                continue
+            yield ServerSentEvent(event=event.kind, data=event.data)
+            if event.kind in FINAL_STATES:
+                return
+    finally:
+        farm.events.unsubscribe(queue)

@@ -1,0 +1,1 @@
+"""The fiiRay farm worker: claims chunks from Redis, renders them, reports the buffers."""

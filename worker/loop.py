@@ -1,0 +1,234 @@
+"""The worker: claim a chunk from Redis, render it, report the buffers; heartbeat meanwhile.
+
+A render checks about every second whether its job is still to be rendered (cancel reaches it
+within a couple of seconds) and touches its stream entry every few seconds so the service's
+visibility timeout only fires for chunks nobody is working on. SIGTERM stops taking chunks;
+the current one gets `shutdown_grace` seconds to finish, then it is handed back.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+import threading
+import time
+import traceback
+from dataclasses import dataclass
+from typing import Any
+
+import redis
+
+from fiiray import farm_protocol as fp
+from fiiray._native import RenderCancelled
+from fiiray.render import render_chunk
+from fiiray.worker.scene_cache import SceneCache
+
+log = logging.getLogger("fiiray.worker")
+
+CHECK_JOB_EVERY = 1.0  # seconds between job-state checks during a render
+TOUCH_ENTRY_EVERY = 5.0  # seconds between resets of the entry's idle time
+REDIS_RETRY_SECONDS = 1.0
+
+
+@dataclass
+class WorkerOptions:
+    threads: int = 0
+    heartbeat_interval: float = 5.0
+    shutdown_grace: float = 10.0
+    decline_pause: float = 1.0  # after declining a chunk, so others can take it first
+
+
+def new_worker_id() -> str:
+    return f"{socket.gethostname()}-{os.getpid()}-{os.urandom(2).hex()}"
+
+
+class Worker:
+    def __init__(
+        self, client: redis.Redis, scenes: SceneCache, options: WorkerOptions, worker_id: str
+    ) -> None:
+        self.redis = client
+        self.scenes = scenes
+        self.options = options
+        self.worker_id = worker_id
+        self.started_at = time.time()
+        self.current: fp.ChunkTask | None = None
+        self.samples_per_second = 0.0
+        self.chunks_done = 0
+        self._stopping = threading.Event()
+        self._stop_deadline = float("inf")
+        self._heartbeat_stop = threading.Event()
+
+    # --- control --------------------------------------------------------------------------
+    def request_stop(self, grace: float | None = None) -> None:
+        """Take no more chunks; give the current one `grace` seconds, then hand it back."""
+        grace = self.options.shutdown_grace if grace is None else grace
+        deadline = time.monotonic() + grace
+        if self._stopping.is_set():
+            deadline = time.monotonic()  # asked twice: hand back now
+        self._stop_deadline = min(self._stop_deadline, deadline)
+        self._stopping.set()
+
+    # --- heartbeat ------------------------------------------------------------------------
+    def heartbeat(self) -> None:
+        task = self.current
+        pipe = self.redis.pipeline(transaction=False)
+        pipe.sadd(fp.WORKERS_SET, self.worker_id)
+        pipe.hset(
+            fp.worker_key(self.worker_id),
+            mapping={
+                "host": socket.gethostname(),
+                "cores": os.cpu_count() or 1,
+                "threads": self.options.threads or os.cpu_count() or 1,
+                "started_at": self.started_at,
+                "last_seen": time.time(),
+                "current_chunk": task.chunk_id if task else "",
+                "current_job": task.job_id if task else "",
+                "samples_per_second": self.samples_per_second,
+            },
+        )
+        pipe.execute()
+
+    def _heartbeat_loop(self) -> None:
+        while not self._heartbeat_stop.wait(self.options.heartbeat_interval):
+            try:
+                self.heartbeat()
+            except redis.RedisError as e:
+                log.warning("heartbeat failed: %s", e)
+
+    # --- main loop ------------------------------------------------------------------------
+    def run(self) -> None:
+        self._ensure_group()
+        self.heartbeat()
+        beat = threading.Thread(target=self._heartbeat_loop, name="heartbeat", daemon=True)
+        beat.start()
+        try:
+            while not self._stopping.is_set():
+                try:
+                    self.step(block_ms=1000)
+                except redis.RedisError as e:
+                    log.warning("Redis error: %s; retrying", e)
+                    self._stopping.wait(REDIS_RETRY_SECONDS)
+        finally:
+            self._heartbeat_stop.set()
+            beat.join(timeout=5)
+            try:
+                pipe = self.redis.pipeline(transaction=False)
+                pipe.srem(fp.WORKERS_SET, self.worker_id)
+                pipe.delete(fp.worker_key(self.worker_id))
+                pipe.execute()
+            except redis.RedisError:
+                pass
+
+    def _ensure_group(self) -> None:
+        try:
+            self.redis.xgroup_create(fp.CHUNK_STREAM, fp.CHUNK_GROUP, id="0", mkstream=True)
+        except redis.ResponseError as e:
+            if "BUSYGROUP" not in str(e):
+                raise
+
+    def step(self, block_ms: int = 0) -> bool:
+        """Claim and handle at most one chunk; True if one was handled."""
+        answer = self.redis.xreadgroup(
+            fp.CHUNK_GROUP,
+            self.worker_id,
+            {fp.CHUNK_STREAM: ">"},
+            count=1,
+            block=block_ms or None,
+        )
+        if not answer or not answer[0][1]:
+            return False
+        entry_id, fields = answer[0][1][0]
+        entry_id = entry_id.decode()
+        task = fp.ChunkTask.from_fields(fields)
+        report = self.handle(task, entry_id)
+        self._send(report)
+        if report.type == fp.REPORT_DECLINED:
+            self._stopping.wait(self.options.decline_pause)
+        return True
+
+    def _job_state(self, job_id: str) -> str:
+        state = self.redis.hget(fp.job_key(job_id), "state")
+        return state.decode() if state else "deleted"
+
+    def handle(self, task: fp.ChunkTask, entry_id: str) -> fp.ChunkReport:
+        def report(kind: str, error: str = "", buffers: bytes = b"", seconds: float = 0.0):
+            return fp.ChunkReport(
+                kind,
+                task.chunk_id,
+                task.job_id,
+                task.attempt,
+                entry_id,
+                self.worker_id,
+                error=error,
+                seconds=seconds,
+                buffers=buffers,
+            )
+
+        if self.worker_id in task.exclude:
+            return report(fp.REPORT_DECLINED)
+        if self._job_state(task.job_id) not in fp.JOB_STATES_TO_RENDER:
+            return report(fp.REPORT_ABORTED)
+        self.current = task
+        start = time.monotonic()
+        try:
+            scene = self.scenes.get(task.scene_id)
+            buffers = render_chunk(
+                scene,
+                task.settings,
+                rect=task.rect,
+                samples=task.samples,
+                threads=self.options.threads,
+                progress=self._progress_check(task, entry_id),
+            )
+        except RenderCancelled:
+            kind = fp.REPORT_HANDED_BACK if self._stopping.is_set() else fp.REPORT_ABORTED
+            return report(kind, seconds=time.monotonic() - start)
+        except Exception as e:  # any failure is the chunk's: report it, keep serving
+            log.warning("chunk %s failed: %s", task.chunk_id, e)
+            text = "".join(traceback.format_exception_only(e)).strip()
+            detail = "".join(traceback.format_exception(e)[-6:])
+            return report(
+                fp.REPORT_FAILED, error=f"{text}\n{detail}", seconds=time.monotonic() - start
+            )
+        finally:
+            self.current = None
+        seconds = time.monotonic() - start
+        x0, y0, x1, y1 = task.rect
+        self.samples_per_second = (x1 - x0) * (y1 - y0) * task.samples[1] / max(seconds, 1e-9)
+        self.chunks_done += 1
+        return report(fp.REPORT_DONE, buffers=fp.encode_buffers(buffers), seconds=seconds)
+
+    def _progress_check(self, task: fp.ChunkTask, entry_id: str) -> Any:
+        last_check = last_touch = time.monotonic()
+
+        def progress(fraction: float) -> bool:
+            nonlocal last_check, last_touch
+            now = time.monotonic()
+            if self._stopping.is_set() and now >= self._stop_deadline:
+                return False
+            try:
+                if now - last_check >= CHECK_JOB_EVERY:
+                    last_check = now
+                    if self._job_state(task.job_id) not in fp.JOB_STATES_TO_RENDER:
+                        return False
+                if now - last_touch >= TOUCH_ENTRY_EVERY:
+                    last_touch = now
+                    self.redis.xclaim(
+                        fp.CHUNK_STREAM, fp.CHUNK_GROUP, self.worker_id, 0, [entry_id], justid=True
+                    )
+            except redis.RedisError as e:
+                log.warning("cannot reach Redis during a render: %s", e)
+            return True
+
+        return progress
+
+    def _send(self, report: fp.ChunkReport) -> None:
+        """Deliver the report; a finished render is worth retrying for until Redis is back."""
+        while True:
+            try:
+                self.redis.xadd(fp.REPORT_STREAM, report.to_fields())
+                return
+            except redis.RedisError as e:
+                log.warning("cannot send report for %s: %s; retrying", report.chunk_id, e)
+                time.sleep(REDIS_RETRY_SECONDS)
