@@ -20,7 +20,7 @@ import numpy as np
 import redis
 
 from fiiray import farm_protocol as fp
-from fiiray.imageio import write_image
+from fiiray.imageio import read_image, write_image
 from fiiray.service import store
 from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
 from fiiray.service.eventbus import Event, EventBus
@@ -69,6 +69,7 @@ class Farm:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._needs_restore = True
+        self._error_cache: dict[str, tuple[int, float | None]] = {}
 
     # --- paths --------------------------------------------------------------------------------
     def job_dir(self, job_id: str) -> Path:
@@ -376,10 +377,8 @@ class Farm:
                     f"last error: {chunk.last_error() or 'none'}",
                 )
                 return
-        if report.type == fp.REPORT_ABORTED:
-            # The worker thought the job was over, but it is not (it was resumed, or the
-            # worker read a stale state): queue the chunk again.
-            pass
+        # Declined, handed back, failed but retryable, or aborted by a worker that read a stale
+        # job state: the chunk goes out again as a new attempt.
         self._queue(job, chunk, now, new_attempt=True)
 
     def _merge(
@@ -515,9 +514,12 @@ class Farm:
 
     def _job_ended(self, job: Job) -> None:
         """Write the final images and tell the subscribers; the merged sums stay on disk."""
+        image = self.images.get(job.job_id)
+        if image is not None:
+            job.final_error_estimate = self._error_estimate(job, image)
         self._dirty_jobs.add(job.job_id)
         self.checkpoint(force=True)
-        image = self.images.pop(job.job_id, None)
+        self.images.pop(job.job_id, None)
         if image is not None and image.pixel_samples > 0:
             rgb = image.image()
             write_image(self.final_image_path(job.job_id, "exr"), rgb)
@@ -584,8 +586,6 @@ class Farm:
         path = self.final_image_path(job_id, "exr")
         if not path.exists():
             return None
-        from fiiray.imageio import read_image
-
         return read_image(path)[..., :3]
 
     def status(self, job: Job) -> dict[str, Any]:
@@ -597,10 +597,10 @@ class Farm:
                 c.pixel_samples for c in job.chunks.values() if c.state is ChunkState.DONE
             )
             mean_samples = done_samples / (spec.settings["width"] * spec.settings["height"])
-            error = None
+            error = job.final_error_estimate
         else:
             mean_samples = image.mean_samples
-            error = image.relative_error()
+            error = self._error_estimate(job, image)
         progress = min(1.0, mean_samples / spec.spp_cap)
         if spec.time_limit:
             progress = max(progress, min(1.0, job.elapsed(now) / spec.time_limit))
@@ -645,6 +645,16 @@ class Farm:
             "chunk_errors": job.chunk_errors(),
             "image_version": job.image_version,
         }
+
+    def _error_estimate(self, job: Job, image: JobImage) -> float | None:
+        """The largest relative error of the job's regions: what a target error applies to."""
+        cached = self._error_cache.get(job.job_id)
+        if cached is not None and cached[0] == job.image_version:
+            return cached[1]
+        errors = [image.relative_error(rect) for rect in job.regions]
+        error = None if any(e is None for e in errors) else max(errors, default=None)
+        self._error_cache[job.job_id] = (job.image_version, error)
+        return error
 
     def workers(self) -> list[dict[str, Any]]:
         now = self.clock()

@@ -80,6 +80,7 @@ class Job:
         self.image_version = 0
         self.chunks_done = 0
         self.chunks_failed = 0
+        self.final_error_estimate: float | None = None
 
     @property
     def job_id(self) -> str:
@@ -226,6 +227,7 @@ class Job:
             "running": self.running_since is not None,
             "error": self.error,
             "worker_failures": self.worker_failures,
+            "final_error_estimate": self.final_error_estimate,
         }
 
     def restore_state(self, record: dict[str, Any], chunks: list[Chunk], now: float) -> None:
@@ -236,6 +238,7 @@ class Job:
         self.running_since = now if record["running"] else None
         self.error = record["error"]
         self.worker_failures = dict(record["worker_failures"])
+        self.final_error_estimate = record.get("final_error_estimate")
         chunks.sort(key=lambda c: (c.round, c.region))
         self.chunks = {c.chunk_id: c for c in chunks}
         self.chunks_done = sum(1 for c in chunks if c.state is ChunkState.DONE)

@@ -30,7 +30,10 @@ class StopRule(BaseModel):
     spp: int | None = Field(None, ge=1, description="Samples per pixel")
     time_limit: float | None = Field(None, gt=0, description="Seconds of rendering")
     target_error: float | None = Field(
-        None, gt=0, lt=1, description="Relative error (standard error / mean) every tile must reach"
+        None,
+        gt=0,
+        lt=1,
+        description="Relative error (RMS standard error / mean) every tile must reach",
     )
 
 
@@ -94,7 +97,9 @@ class JobStatus(BaseModel):
     progress: float = Field(ge=0, le=1)
     elapsed: float = Field(description="Seconds spent running (pauses excluded)")
     eta: float | None = Field(description="Seconds to go, estimated")
-    error_estimate: float | None = Field(description="Relative error of the image so far")
+    error_estimate: float | None = Field(
+        description="Relative error (RMS standard error / mean) of the worst tile so far"
+    )
     chunks: ChunkCounts
     error: str | None = Field(description="Why the job failed")
     chunk_errors: list[ChunkError] = Field(description="The latest errors of its chunks")

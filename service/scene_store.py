@@ -50,7 +50,7 @@ class SceneStore:
         try:
             files = staging / "files"
             scene_file = unpack_bundle(upload, files, filename=filename, limits=self.limits)
-            stats = self._validate(scene_file, files)
+            stats = self._validate(scene_file, files, filename)
             info = {
                 "id": scene_id,
                 "filename": Path(filename).name or "bundle",
@@ -71,7 +71,7 @@ class SceneStore:
             if staging.exists():
                 shutil.rmtree(staging, ignore_errors=True)
 
-    def _validate(self, scene_file: Path, files: Path) -> dict[str, Any]:
+    def _validate(self, scene_file: Path, files: Path, filename: str) -> dict[str, Any]:
         from fiiray.scene_loader import load_scene
 
         try:
@@ -82,7 +82,7 @@ class SceneStore:
             message = (
                 str(e).replace(str(files.resolve()) + os.sep, "").replace(str(files) + os.sep, "")
             )
-            raise BundleError(422, f"the scene does not load: {message}") from None
+            raise BundleError(f"the scene does not load: {message}", bundle=filename) from None
         stats = scene_info(scene)
         stats.pop("path", None)
         root = files.resolve()
@@ -90,9 +90,10 @@ class SceneStore:
         triangles = int(stats.get("triangles", 0))
         if triangles > self.max_triangles:
             raise BundleError(
-                413,
                 f"the scene has {triangles:,} triangles, more than this farm accepts "
                 f"({self.max_triangles:,}; setting FIIRAY_MAX_TRIANGLES)",
+                status=413,
+                bundle=filename,
             )
         return stats
 

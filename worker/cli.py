@@ -51,6 +51,7 @@ def cmd_worker(args: argparse.Namespace) -> int:
     if not args.token:
         raise CliError("no API token: pass --token or set FIIRAY_API_TOKEN")
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    logging.getLogger("httpx").setLevel(logging.WARNING)
     api = ApiClient(args.api, args.token)
     try:
         redis_url = args.redis or api.redis_url()

@@ -54,7 +54,7 @@ def upload_scene(
         try:
             info, created = _store(request).add(saved, file.filename or "bundle")
         except BundleError as e:
-            raise HTTPException(e.status, f"upload '{file.filename}': {e}") from None
+            raise HTTPException(e.status, str(e)) from None
         finally:
             shutil.rmtree(folder, ignore_errors=True)
     if not created:

@@ -1,0 +1,200 @@
+"""A real farm for end-to-end tests: `fiiray serve` and `fiiray worker` processes around a Redis
+the test started, and an HTTP client. Timeouts are shortened through the service's settings."""
+
+from __future__ import annotations
+
+import io
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import httpx
+import numpy as np
+
+import fiiray
+
+REPO = Path(__file__).resolve().parents[1]
+SCENES = REPO / "scenes"
+TOKEN = "test-token-0123456789"
+FAST_TIMEOUTS = {
+    "FIIRAY_WORKER_TIMEOUT": "3",
+    "FIIRAY_VISIBILITY_TIMEOUT": "30",
+    "FIIRAY_STARTUP_GRACE": "1",
+    "FIIRAY_CHECKPOINT_INTERVAL": "0.2",
+}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def zip_folder(folder: Path) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as z:
+        for path in sorted(folder.rglob("*")):
+            if path.is_file():
+                z.write(path, path.relative_to(folder).as_posix())
+    return buffer.getvalue()
+
+
+class FarmHarness:
+    def __init__(self, tmp_path: Path, redis_url: str, **settings: str) -> None:
+        self.tmp_path = tmp_path
+        self.redis_url = redis_url
+        self.data = tmp_path / "data"
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.env = {
+            **os.environ,
+            "FIIRAY_API_TOKEN": TOKEN,
+            **FAST_TIMEOUTS,
+            **settings,
+        }
+        self.env.pop("FIIRAY_REDIS_URL", None)
+        self.service: subprocess.Popen[bytes] | None = None
+        self.workers: list[subprocess.Popen[bytes]] = []
+        self.client = httpx.Client(
+            base_url=self.url, headers={"Authorization": f"Bearer {TOKEN}"}, timeout=60
+        )
+
+    # --- processes ----------------------------------------------------------------------------
+    def start_service(self, timeout: float = 60.0) -> None:
+        log = open(self.tmp_path / "service.log", "ab")  # noqa: SIM115 - lives with the process
+        self.service = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "fiiray.cli",
+                "serve",
+                "--port",
+                str(self.port),
+                "--data",
+                str(self.data),
+                "--redis",
+                self.redis_url,
+                "--workers",
+                "0",
+            ],
+            env=self.env,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.service.poll() is not None:
+                raise RuntimeError(f"the service exited:\n{self.service_log()}")
+            try:
+                if self.client.get("/api/v1/jobs").status_code == 200:
+                    return
+            except httpx.HTTPError:
+                pass
+            time.sleep(0.1)
+        raise RuntimeError(f"the service did not answer in {timeout} s:\n{self.service_log()}")
+
+    def service_log(self) -> str:
+        path = self.tmp_path / "service.log"
+        return path.read_text(errors="replace") if path.exists() else ""
+
+    def kill_service(self) -> None:
+        assert self.service is not None
+        self.service.kill()
+        self.service.wait()
+
+    def start_worker(self, threads: int = 1) -> subprocess.Popen[bytes]:
+        n = len(self.workers)
+        log = open(self.tmp_path / f"worker{n}.log", "ab")  # noqa: SIM115
+        worker = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "fiiray.cli",
+                "worker",
+                "--api",
+                self.url,
+                "--redis",
+                self.redis_url,
+                "--threads",
+                str(threads),
+                "--heartbeat",
+                "0.3",
+                "--cache",
+                str(self.tmp_path / f"cache{n}"),
+            ],
+            env=self.env,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
+        self.workers.append(worker)
+        return worker
+
+    def close(self) -> None:
+        for p in [*self.workers, self.service]:
+            if p is not None and p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in [*self.workers, self.service]:
+            if p is not None:
+                try:
+                    p.wait(timeout=15)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
+        self.client.close()
+
+    # --- API ----------------------------------------------------------------------------------
+    def upload(self, scene_dir: Path) -> str:
+        files = {"file": (f"{scene_dir.name}.zip", zip_folder(scene_dir))}
+        r = self.client.post("/api/v1/scenes", files=files)
+        assert r.status_code in (200, 201), r.text
+        return r.json()["id"]
+
+    def submit(self, scene_id: str, **body: Any) -> dict[str, Any]:
+        r = self.client.post("/api/v1/jobs", json={"scene_id": scene_id, **body})
+        assert r.status_code == 201, r.text
+        return r.json()
+
+    def job(self, job_id: str) -> dict[str, Any]:
+        r = self.client.get(f"/api/v1/jobs/{job_id}")
+        assert r.status_code == 200, r.text
+        return r.json()
+
+    def wait(self, job_id: str, states: tuple[str, ...] = ("finished",), timeout: float = 90):
+        deadline = time.monotonic() + timeout
+        job = self.job(job_id)
+        while job["state"] not in states:
+            if job["state"] in ("finished", "failed", "cancelled"):
+                raise AssertionError(f"job ended {job['state']}: {job['error']}")
+            if time.monotonic() > deadline:
+                raise AssertionError(f"job still {job['state']} after {timeout} s: {job}")
+            time.sleep(0.1)
+            job = self.job(job_id)
+        return job
+
+    def wait_for(self, condition: Any, timeout: float = 30, what: str = "condition") -> Any:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            value = condition()
+            if value:
+                return value
+            time.sleep(0.05)
+        raise AssertionError(f"timed out waiting for {what}")
+
+    def image(self, job_id: str) -> np.ndarray:
+        r = self.client.get(f"/api/v1/jobs/{job_id}/image.exr")
+        assert r.status_code == 200, r.text
+        path = self.tmp_path / f"{job_id}.exr"
+        path.write_bytes(r.content)
+        return fiiray.read_image(path)
+
+
+def reference_image(scene_file: Path, job: dict[str, Any]) -> np.ndarray:
+    """`fiiray render` of the job's scene with the job's settings, in this process."""
+    settings = {k: v for k, v in job["settings"].items() if k != "threads"}
+    return fiiray.render_chunk(fiiray.load_scene(scene_file), settings).image()

@@ -1,0 +1,405 @@
+"""The farm end to end: `fiiray serve`, `fiiray worker` processes, a real Redis, HTTP.
+
+The merged image of every job must equal the native render of the same settings, whatever the
+chunking, the number of workers, or the crashes along the way.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+import threading
+import time
+import zipfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+import redis
+from farm_harness import SCENES, TOKEN, FarmHarness, reference_image, zip_folder
+
+from fiiray import farm_protocol as fp
+from fiiray.service.redis_server import RedisServer
+
+CORNELL = SCENES / "cornell-box"
+CORNELL_FILE = CORNELL / "cornell-box.xml"
+
+
+def assert_same_image(farm_image: np.ndarray, reference: np.ndarray) -> None:
+    assert farm_image.shape[:2] == reference.shape[:2]
+    # The farm sums the same samples in another order (float64), then stores float32.
+    np.testing.assert_allclose(farm_image[..., :3], reference, rtol=1e-5, atol=1e-6)
+    assert float(reference.mean()) > 0.01
+
+
+@pytest.fixture(scope="module")
+def shared(tmp_path_factory: pytest.TempPathFactory) -> Iterator[FarmHarness]:
+    """One farm with two single-thread workers for the tests that do not crash anything."""
+    tmp = tmp_path_factory.mktemp("farm")
+    server = RedisServer(tmp / "redis")
+    server.start()
+    farm = FarmHarness(tmp, server.url, FIIRAY_MAX_UPLOAD_BYTES=str(2 * 1024**2))
+    try:
+        farm.start_service()
+        farm.start_worker()
+        farm.start_worker()
+        yield farm
+    finally:
+        farm.close()
+        server.stop()
+
+
+@pytest.fixture(scope="module")
+def cornell_id(shared: FarmHarness) -> str:
+    return shared.upload(CORNELL)
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        {"mode": "tiles", "tile_size": 16, "samples_per_chunk": 4},
+        {"mode": "progressive", "samples_per_chunk": 3},
+        {"mode": "tiles", "tile_size": 20, "samples_per_chunk": 5, "integrator": "light"},
+    ],
+    ids=["tiles", "progressive", "light-tiles"],
+)
+def test_merged_image_equals_the_native_render(shared, cornell_id, body):
+    job = shared.submit(cornell_id, width=48, height=32, seed=7, stop={"spp": 16}, **body)
+    done = shared.wait(job["id"])
+    assert done["samples_done"] == 16 and done["progress"] == 1.0
+    assert done["chunks"]["failed"] == 0 and done["chunks"]["in_flight"] == 0
+    assert_same_image(shared.image(job["id"]), reference_image(CORNELL_FILE, done))
+    png = shared.client.get(f"/api/v1/jobs/{job['id']}/image.png")
+    assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_both_workers_render_and_are_listed(shared, cornell_id):
+    job = shared.submit(
+        cornell_id, width=64, height=64, tile_size=8, samples_per_chunk=32, stop={"spp": 64}
+    )
+    shared.wait(job["id"])
+    workers = shared.client.get("/api/v1/workers").json()
+    assert len(workers) == 2
+    assert all(w["state"] in ("idle", "rendering") for w in workers)
+    assert all(w["samples_per_second"] > 0 for w in workers)
+    assert all(w["cores"] >= 1 and w["host"] for w in workers)
+
+
+def test_events_stream_progress_image_and_finished(shared, cornell_id):
+    job = shared.submit(cornell_id, width=32, height=32, mode="progressive", stop={"spp": 32})
+    kinds = []
+    with shared.client.stream("GET", f"/api/v1/jobs/{job['id']}/events", timeout=60) as r:
+        assert r.headers["content-type"].startswith("text/event-stream")
+        for line in r.iter_lines():
+            if line.startswith("event:"):
+                kinds.append(line.split(":", 1)[1].strip())
+            if line.startswith("data:") and kinds and kinds[-1] == "finished":
+                assert json.loads(line[5:])["state"] == "finished"
+                break
+    assert kinds[0] == "progress" and kinds[-1] == "finished"
+    assert "image" in kinds or kinds.count("progress") >= 1
+
+
+def test_auth_is_required_to_change_anything(shared, cornell_id):
+    before = shared.client.get("/api/v1/jobs").json()
+    anonymous = {"Authorization": ""}
+    wrong = {"Authorization": "Bearer not-the-token"}
+    body = {"scene_id": cornell_id, "stop": {"spp": 1}}
+    for headers, status in ((anonymous, 401), (wrong, 403)):
+        r = shared.client.post("/api/v1/jobs", json=body, headers=headers)
+        assert r.status_code == status, r.text
+        assert "token" in r.json()["detail"]
+        files = {"file": ("c.zip", zip_folder(CORNELL))}
+        assert (
+            shared.client.post("/api/v1/scenes", files=files, headers=headers).status_code == status
+        )
+        if before:
+            job_id = before[0]["id"]
+            assert (
+                shared.client.post(f"/api/v1/jobs/{job_id}/cancel", headers=headers).status_code
+                == status
+            )
+            assert (
+                shared.client.delete(f"/api/v1/jobs/{job_id}", headers=headers).status_code
+                == status
+            )
+        assert (
+            shared.client.get(f"/api/v1/scenes/{cornell_id}/bundle", headers=headers).status_code
+            == status
+        )
+        assert shared.client.get("/api/v1/farm", headers=headers).status_code == status
+    after = shared.client.get("/api/v1/jobs").json()
+    assert [(j["id"], j["state"]) for j in after] == [(j["id"], j["state"]) for j in before]
+    # Reads are public by default.
+    assert shared.client.get("/api/v1/jobs", headers=anonymous).status_code == 200
+
+
+def _zip(members: dict[str, bytes]) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return buffer.getvalue()
+
+
+def _zip_with_symlink() -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as z:
+        z.writestr("cornell-box.xml", (CORNELL / "cornell-box.xml").read_bytes())
+        link = zipfile.ZipInfo("cornell-box.msh")
+        link.external_attr = 0o120777 << 16
+        z.writestr(link, "/etc/passwd")
+    return buffer.getvalue()
+
+
+def test_bad_uploads_are_refused_clearly_and_other_jobs_go_on(shared, cornell_id):
+    job = shared.submit(cornell_id, width=48, height=32, seed=11, stop={"spp": 64})
+    scene = (CORNELL / "cornell-box.xml").read_bytes()
+    mesh = (CORNELL / "cornell-box.msh").read_bytes()
+    cases = [
+        (
+            "malformed.zip",
+            _zip({"s.xml": scene.replace(b"</scene>", b""), "cornell-box.msh": mesh}),
+            422,
+            "s.xml",
+        ),
+        ("missing.zip", _zip({"s.xml": scene}), 422, "cornell-box.msh"),
+        ("slip.zip", _zip({"../evil.xml": scene}), 422, "../evil.xml"),
+        ("link.zip", _zip_with_symlink(), 422, "cornell-box.msh"),
+        ("bomb.zip", _zip({"s.xml": scene, "zeros.msh": bytes(300 * 1024**2)}), 413, "zeros.msh"),
+        ("big.zip", bytes(3 * 1024**2), 413, "FIIRAY_MAX_UPLOAD_BYTES"),
+        ("image.png", b"\x89PNG\r\n\x1a\n" + bytes(100), 415, "image.png"),
+    ]
+    for name, data, status, mentioned in cases:
+        r = shared.client.post("/api/v1/scenes", files={"file": (name, data)})
+        assert r.status_code == status, (name, r.text)
+        assert mentioned in r.json()["detail"], (name, r.text)
+    done = shared.wait(job["id"])
+    assert_same_image(shared.image(job["id"]), reference_image(CORNELL_FILE, done))
+    assert all(s["id"] == cornell_id for s in shared.client.get("/api/v1/scenes").json())
+
+
+def test_bad_job_settings_are_refused(shared, cornell_id):
+    cases = [
+        ({"scene_id": "f" * 32}, "no such scene"),
+        ({"scene_id": cornell_id, "max_depth": 0}, "max_depth"),
+        ({"scene_id": cornell_id, "width": 100000}, "limit"),
+        ({"scene_id": cornell_id, "integrator": "light", "stop": {"target_error": 0.1}}, "light"),
+        ({"scene_id": cornell_id, "mode": "spiral"}, "mode"),
+    ]
+    for body, mentioned in cases:
+        r = shared.client.post("/api/v1/jobs", json=body)
+        assert r.status_code == 422, r.text
+        assert mentioned in r.text
+
+
+def test_priorities_and_concurrent_clients(shared, cornell_id):
+    low = shared.submit(
+        cornell_id, width=64, height=64, tile_size=16, samples_per_chunk=64, stop={"spp": 512}
+    )
+    results: list[dict] = []
+
+    def client_submits(priority: int) -> None:
+        results.append(
+            shared.submit(
+                cornell_id, width=32, height=32, tile_size=16, priority=priority, stop={"spp": 16}
+            )
+        )
+
+    threads = [threading.Thread(target=client_submits, args=(p,)) for p in (5, 5)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len({r["id"] for r in results}) == 2
+    high = [shared.wait(r["id"]) for r in results]
+    low_now = shared.job(low["id"])
+    assert low_now["state"] == "running", "the high-priority jobs should finish first"
+    assert all(h["finished_at"] < time.time() for h in high)
+    shared.client.post(f"/api/v1/jobs/{low['id']}/cancel")
+
+
+def test_cancel_aborts_in_flight_chunks_within_seconds(shared, cornell_id):
+    job = shared.submit(
+        cornell_id, width=64, height=64, tile_size=32, samples_per_chunk=4096, stop={"spp": 65536}
+    )
+    shared.wait_for(
+        lambda: any(
+            w["current_job"] == job["id"] for w in shared.client.get("/api/v1/workers").json()
+        ),
+        what="a worker rendering the job",
+    )
+    r = shared.client.post(f"/api/v1/jobs/{job['id']}/cancel")
+    assert r.status_code == 200 and r.json()["state"] == "cancelled"
+    cancelled_at = time.monotonic()
+    shared.wait_for(
+        lambda: all(
+            w["current_job"] != job["id"] for w in shared.client.get("/api/v1/workers").json()
+        ),
+        timeout=10,
+        what="workers to abort the job's chunks",
+    )
+    assert time.monotonic() - cancelled_at < 4
+    assert shared.client.post(f"/api/v1/jobs/{job['id']}/resume").status_code == 409
+    assert shared.client.delete(f"/api/v1/jobs/{job['id']}").status_code == 204
+    assert shared.client.get(f"/api/v1/jobs/{job['id']}").status_code == 404
+
+
+def test_pause_and_resume(shared, cornell_id):
+    job = shared.submit(
+        cornell_id,
+        width=48,
+        height=32,
+        tile_size=16,
+        samples_per_chunk=16,
+        seed=5,
+        stop={"spp": 256},
+    )
+    shared.wait_for(lambda: shared.job(job["id"])["chunks"]["done"] >= 2, what="some chunks")
+    assert shared.client.post(f"/api/v1/jobs/{job['id']}/pause").json()["state"] == "paused"
+    shared.wait_for(lambda: shared.job(job["id"])["chunks"]["in_flight"] == 0, what="drain")
+    issued = shared.job(job["id"])["chunks"]["issued"]
+    time.sleep(1.0)
+    paused = shared.job(job["id"])
+    assert paused["state"] == "paused" and paused["chunks"]["issued"] == issued
+    assert shared.client.post(f"/api/v1/jobs/{job['id']}/resume").json()["state"] == "running"
+    done = shared.wait(job["id"])
+    assert_same_image(shared.image(job["id"]), reference_image(CORNELL_FILE, done))
+
+
+def test_target_error_spends_samples_where_the_variance_is(shared, cornell_id):
+    # The tiles by the light converge last; the dark lower tiles stop early.
+    job = shared.submit(
+        cornell_id,
+        width=32,
+        height=32,
+        tile_size=16,
+        samples_per_chunk=16,
+        stop={"target_error": 0.1, "spp": 4096},
+    )
+    done = shared.wait(job["id"], timeout=120)
+    assert done["error_estimate"] is not None and done["error_estimate"] <= 0.1
+    exr = shared.data / "jobs" / job["id"] / "checkpoint.npz"
+    samples = np.load(exr)["samples"]
+    per_tile = sorted({int(samples[y, x]) for y in (0, 16) for x in (0, 16)})
+    assert len(per_tile) > 1 and per_tile[-1] >= 2 * per_tile[0], per_tile
+    assert per_tile[-1] < 4096
+
+
+def test_submit_command_waits_and_writes_the_image(shared, tmp_path):
+    out = tmp_path / "cornell.exr"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fiiray.cli",
+            "submit",
+            str(CORNELL_FILE),
+            "--spp",
+            "8",
+            "--resolution",
+            "32x24",
+            "--seed",
+            "2",
+            "--server",
+            shared.url,
+            "--token",
+            TOKEN,
+            "-o",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    import fiiray
+
+    image = fiiray.read_image(out)
+    reference = fiiray.render(fiiray.load_scene(CORNELL_FILE), spp=8, width=32, height=24, seed=2)
+    assert_same_image(image, reference)
+
+
+# --- crashes: each test has a farm of its own -------------------------------------------------
+
+
+@pytest.fixture
+def farm(tmp_path: Path, redis_url: str) -> Iterator[FarmHarness]:
+    harness = FarmHarness(tmp_path, redis_url)
+    try:
+        harness.start_service()
+        yield harness
+    finally:
+        harness.close()
+
+
+def test_killed_worker_mid_chunk_loses_nothing(farm):
+    scene_id = farm.upload(CORNELL)
+    doomed = farm.start_worker()
+    job = farm.submit(
+        scene_id,
+        width=64,
+        height=32,
+        tile_size=32,
+        samples_per_chunk=512,
+        seed=1,
+        stop={"spp": 1024},
+    )
+    farm.wait_for(
+        lambda: any(
+            w["current_job"] == job["id"] for w in farm.client.get("/api/v1/workers").json()
+        ),
+        what="the first worker to start a chunk",
+    )
+    doomed.kill()
+    farm.start_worker()
+    done = farm.wait(job["id"], timeout=120)
+    assert done["samples_done"] == 1024
+    assert_same_image(farm.image(job["id"]), reference_image(CORNELL_FILE, done))
+
+
+def test_service_killed_mid_job_resumes_without_loss_or_double_counting(farm):
+    scene_id = farm.upload(CORNELL)
+    farm.start_worker()
+    job = farm.submit(
+        scene_id,
+        width=48,
+        height=32,
+        tile_size=16,
+        samples_per_chunk=16,
+        seed=4,
+        stop={"spp": 512},
+    )
+    farm.wait_for(lambda: farm.job(job["id"])["chunks"]["done"] >= 12, what="some chunks")
+    farm.kill_service()
+    time.sleep(0.5)  # the worker goes on rendering and reporting while the service is down
+    farm.start_service()
+    done = farm.wait(job["id"], timeout=120)
+    assert done["samples_done"] == 512
+    assert_same_image(farm.image(job["id"]), reference_image(CORNELL_FILE, done))
+
+
+def test_redis_killed_and_restarted_mid_job(farm, redis_server):
+    scene_id = farm.upload(CORNELL)
+    farm.start_worker()
+    job = farm.submit(
+        scene_id,
+        width=48,
+        height=32,
+        tile_size=16,
+        samples_per_chunk=16,
+        seed=9,
+        stop={"spp": 512},
+    )
+    farm.wait_for(lambda: farm.job(job["id"])["chunks"]["done"] >= 12, what="some chunks")
+    redis_server.kill()
+    time.sleep(1.0)
+    redis_server.start()
+    done = farm.wait(job["id"], timeout=120)
+    assert done["samples_done"] == 512
+    assert_same_image(farm.image(job["id"]), reference_image(CORNELL_FILE, done))
+    client = redis.Redis.from_url(redis_server.url)
+    assert client.xlen(fp.CHUNK_STREAM) == 0

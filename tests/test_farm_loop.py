@@ -1,0 +1,352 @@
+"""The farm loop against a real Redis, driven step by step with a fake clock.
+
+The test plays the workers through the farm protocol (reading chunk entries, sending reports),
+so failures, declines, lost workers and restarts happen exactly when the test says.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import redis
+
+from fiiray import farm_protocol as fp
+from fiiray.render import ChunkBuffers
+from fiiray.service.farm import Farm
+from fiiray.service.job import JobSpec
+from fiiray.service.settings import ServiceSettings
+from fiiray.settings import RenderSettings
+
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.now = 1000.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+@pytest.fixture
+def client(redis_url: str) -> redis.Redis:
+    return redis.Redis.from_url(redis_url)
+
+
+def make_farm(client: redis.Redis, data: Path, clock: FakeClock, **settings: object) -> Farm:
+    defaults: dict[str, object] = {
+        "data_dir": data,
+        "startup_grace": 0.0,
+        "worker_timeout": 60.0,
+        "visibility_timeout": 1e9,
+        "queue_ahead": 4,
+        "checkpoint_interval": 0.0,
+    }
+    farm = Farm(ServiceSettings(**{**defaults, **settings}), client, clock)
+    farm.restore()
+    return farm
+
+
+def spec(job_id: str = "job1", priority: int = 0, spp: int = 8, **kw: object) -> JobSpec:
+    settings = dataclasses.asdict(RenderSettings(width=8, height=4, spp=spp))
+    fields: dict[str, object] = dict(
+        job_id=job_id,
+        name=job_id,
+        scene_id="0" * 32,
+        settings=settings,
+        mode="tiles",
+        tile_size=4,
+        samples_per_chunk=4,
+        spp_cap=spp,
+        time_limit=None,
+        target_error=None,
+        spp_requested=spp,
+        priority=priority,
+        created_at=0.0,
+        splatting=False,
+    )
+    fields.update(kw)
+    return JobSpec(**fields)  # type: ignore[arg-type]
+
+
+def heartbeat(client: redis.Redis, worker: str, at: float) -> None:
+    client.sadd(fp.WORKERS_SET, worker)
+    client.hset(fp.worker_key(worker), mapping={"last_seen": at, "host": "test"})
+
+
+def claim(client: redis.Redis, worker: str, count: int = 1) -> list[tuple[str, fp.ChunkTask]]:
+    answer = client.xreadgroup(fp.CHUNK_GROUP, worker, {fp.CHUNK_STREAM: ">"}, count=count)
+    if not answer:
+        return []
+    return [(eid.decode(), fp.ChunkTask.from_fields(f)) for eid, f in answer[0][1]]
+
+
+def buffers_for(task: fp.ChunkTask, value: float = 1.0) -> ChunkBuffers:
+    x0, y0, x1, y1 = task.rect
+    h, w, n = y1 - y0, x1 - x0, task.samples[1]
+    return ChunkBuffers(
+        radiance=np.full((h, w, 3), value * n),
+        weight=np.full((h, w), float(n)),
+        radiance_sq=np.full((h, w, 3), value * value * n),
+        rect=task.rect,
+        samples=task.samples,
+    )
+
+
+def report(
+    client: redis.Redis, worker: str, entry: str, task: fp.ChunkTask, kind: str, **kw: object
+) -> None:
+    if kind == fp.REPORT_DONE and "buffers" not in kw:
+        kw["buffers"] = fp.encode_buffers(buffers_for(task))
+    r = fp.ChunkReport(kind, task.chunk_id, task.job_id, task.attempt, entry, worker, **kw)
+    client.xadd(fp.REPORT_STREAM, r.to_fields())
+
+
+def run_all(client: redis.Redis, farm: Farm, worker: str = "w1", steps: int = 50) -> None:
+    """Render every chunk that comes out, as one well-behaved worker, until nothing is left."""
+    for _ in range(steps):
+        farm.step()
+        tasks = claim(client, worker, count=100)
+        if not tasks and all(j.state != "running" for j in farm.jobs.values()):
+            return
+        for entry, task in tasks:
+            report(client, worker, entry, task, fp.REPORT_DONE)
+
+
+def test_job_runs_to_completion_and_each_chunk_counts_once(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    farm.submit(spec())
+    farm.step()
+    tasks = claim(client, "w1", count=100)
+    assert len(tasks) == 4  # queue_ahead: 4 of the 2 tiles x 2 rounds
+    for entry, task in tasks:
+        report(client, "w1", entry, task, fp.REPORT_DONE)
+        report(client, "w1", entry, task, fp.REPORT_DONE)  # a duplicate report
+    run_all(client, farm)
+    job = farm.jobs["job1"]
+    assert job.state == "finished"
+    assert job.chunks_done == 4
+    image = farm.image("job1")
+    np.testing.assert_allclose(image, 1.0)
+    # The merged frame holds exactly spp samples per pixel: duplicates were dropped.
+    status = farm.status(job)
+    assert status["samples_done"] == 8
+    assert client.xlen(fp.CHUNK_STREAM) == 0 and client.xlen(fp.REPORT_STREAM) == 0
+
+
+def test_failed_chunk_is_retried_on_another_worker_then_fails_the_job(client, tmp_path):
+    clock = FakeClock()
+    for w in ("a", "b", "c", "d"):
+        heartbeat(client, w, clock.now)
+    farm = make_farm(client, tmp_path, clock, queue_ahead=1)
+    farm.submit(spec(spp=4, tile_size=8))  # one chunk
+    farm.step()
+    for n, worker in enumerate(("a", "b", "c")):
+        [(entry, task)] = claim(client, worker)
+        assert task.attempt == n
+        assert set(task.exclude) == {"a", "b", "c"}.intersection(("a", "b", "c")[:n])
+        report(client, worker, entry, task, fp.REPORT_FAILED, error=f"boom on {worker}")
+        farm.step()
+    job = farm.jobs["job1"]
+    assert job.state == "failed"
+    assert "failed on 3 workers" in job.error and "boom on c" in job.error
+    errors = farm.status(job)["chunk_errors"]
+    assert [e["worker"] for e in errors] == ["a", "b", "c"]
+
+
+def test_excluded_worker_declines_and_the_job_fails_when_nobody_is_left(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "a", clock.now)
+    farm = make_farm(client, tmp_path, clock, queue_ahead=1)
+    farm.submit(spec(spp=4, tile_size=8))
+    farm.step()
+    [(entry, task)] = claim(client, "a")
+    report(client, "a", entry, task, fp.REPORT_FAILED, error="out of memory")
+    farm.step()
+    job = farm.jobs["job1"]
+    assert job.state == "failed"
+    assert "no live worker is left" in job.error and "out of memory" in job.error
+
+
+def test_worker_failing_three_chunks_is_blocklisted_for_the_job(client, tmp_path):
+    clock = FakeClock()
+    for w in ("bad", "good"):
+        heartbeat(client, w, clock.now)
+    farm = make_farm(client, tmp_path, clock, queue_ahead=3)
+    farm.submit(spec(spp=4, tile_size=2))  # 4x2 tiles of 2x2: 8 chunks
+    farm.step()
+    for entry, task in claim(client, "bad", count=3):
+        report(client, "bad", entry, task, fp.REPORT_FAILED, error="driver crash")
+    farm.step()
+    assert farm.jobs["job1"].blocklist() == {"bad"}
+    # Everything queued from now on excludes the blocklisted worker, which declines it.
+    [(entry, task)] = claim(client, "bad")
+    assert "bad" in task.exclude
+    report(client, "bad", entry, task, fp.REPORT_DECLINED)
+    run_all(client, farm, worker="good")
+    assert farm.jobs["job1"].state == "finished"
+    np.testing.assert_allclose(farm.image("job1"), 1.0)
+
+
+def test_chunks_of_a_gone_worker_are_handed_out_again(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "dies", clock.now)
+    heartbeat(client, "lives", clock.now)
+    farm = make_farm(client, tmp_path, clock, worker_timeout=60.0)
+    farm.submit(spec())
+    farm.step()
+    lost = claim(client, "dies", count=2)
+    assert len(lost) == 2
+    clock.now += 30
+    heartbeat(client, "lives", clock.now)
+    farm.step()
+    others = claim(client, "lives", count=100)
+    assert others and not {t.chunk_id for _, t in others} & {t.chunk_id for _, t in lost}
+    for entry, task in others:
+        report(client, "lives", entry, task, fp.REPORT_DONE)
+    clock.now += 31  # "dies" silent for 61 s
+    heartbeat(client, "lives", clock.now)
+    farm.step()
+    again = {t.chunk_id: (e, t) for e, t in claim(client, "lives", count=100)}
+    for _, task in lost:
+        assert again[task.chunk_id][1].attempt == task.attempt + 1
+    # The dead worker wakes up and reports its old attempt: counted once, whichever comes first.
+    for entry, task in lost:
+        report(client, "dies", entry, task, fp.REPORT_DONE)
+    for entry, task in again.values():
+        report(client, "lives", entry, task, fp.REPORT_DONE)
+    run_all(client, farm, worker="lives")
+    assert farm.jobs["job1"].state == "finished"
+    assert farm.status(farm.jobs["job1"])["samples_done"] == 8
+    np.testing.assert_allclose(farm.image("job1"), 1.0)
+
+
+def test_startup_grace_delays_judging_workers(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w", clock.now - 1000)  # silent long before the service started
+    farm = make_farm(client, tmp_path, clock, startup_grace=10.0)
+    farm.submit(spec())
+    farm.step()
+    claim(client, "w", count=4)
+    clock.now += 5
+    assert farm.check_timeouts(clock.now) == 0
+    clock.now += 6
+    assert farm.check_timeouts(clock.now) == 4
+
+
+def test_restart_rereads_unacknowledged_reports_without_double_counting(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock, checkpoint_interval=1e9)
+    farm.submit(spec(spp=8))
+    farm.step()
+    tasks = claim(client, "w1", count=100)
+    for entry, task in tasks[:2]:
+        report(client, "w1", entry, task, fp.REPORT_DONE)
+    farm.step()
+    farm.checkpoint(force=True)  # two chunks are in the checkpoint
+    for entry, task in tasks[2:]:
+        report(client, "w1", entry, task, fp.REPORT_DONE)
+    farm.step()  # two more merged in memory only: the "crash" comes before their checkpoint
+    assert farm.jobs["job1"].chunks_done == 4
+    del farm
+
+    restarted = make_farm(client, tmp_path, clock)
+    job = restarted.jobs["job1"]
+    assert job.chunks_done == 4
+    run_all(client, restarted)
+    assert restarted.jobs["job1"].state == "finished"
+    assert restarted.status(restarted.jobs["job1"])["samples_done"] == 8
+    np.testing.assert_allclose(restarted.image("job1"), 1.0)
+
+
+def test_higher_priority_goes_first_and_equal_priorities_share(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w", clock.now)
+    farm = make_farm(client, tmp_path, clock, queue_ahead=6)
+    farm.submit(spec("low1", priority=0, spp=64, created_at=1.0))
+    farm.submit(spec("low2", priority=0, spp=64, created_at=2.0))
+    farm.step()
+    first = [t.job_id for _, t in claim(client, "w", count=100)]
+    assert sorted(first) == ["low1"] * 3 + ["low2"] * 3  # fair share
+    farm.submit(spec("high", priority=5, spp=64, created_at=3.0))
+    farm.step()
+    assert {t.job_id for _, t in claim(client, "w", count=100)} == {"high"}
+
+
+def test_cancel_drops_queued_chunks_and_workers_see_it(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    farm.submit(spec(spp=64))
+    farm.step()
+    [(entry, task)] = claim(client, "w")
+    farm.cancel("job1")
+    assert client.hget(fp.job_key("job1"), "state") == b"cancelled"
+    assert claim(client, "w", count=100) == []  # the queued entries are gone
+    report(client, "w", entry, task, fp.REPORT_ABORTED)
+    farm.step()
+    assert farm.jobs["job1"].state == "cancelled"
+    assert client.xlen(fp.CHUNK_STREAM) == 0
+
+
+def test_pause_stops_issuing_and_resume_continues(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w", clock.now)
+    farm = make_farm(client, tmp_path, clock, queue_ahead=2)
+    farm.submit(spec(spp=16))
+    farm.step()
+    out = claim(client, "w", count=100)
+    farm.pause("job1")
+    for entry, task in out:
+        report(client, "w", entry, task, fp.REPORT_DONE)
+    farm.step()
+    assert claim(client, "w", count=100) == []
+    assert farm.jobs["job1"].state == "paused" and farm.jobs["job1"].chunks_done == 2
+    farm.resume("job1")
+    run_all(client, farm)
+    assert farm.jobs["job1"].state == "finished"
+
+
+def test_time_limit_excludes_paused_time(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w", clock.now)
+    farm = make_farm(client, tmp_path, clock, queue_ahead=1)
+    farm.submit(spec(spp=1 << 20, time_limit=10.0, spp_requested=None))
+    farm.step()
+    clock.now += 4
+    farm.pause("job1")
+    clock.now += 100
+    farm.resume("job1")
+    job = farm.jobs["job1"]
+    assert job.elapsed(clock.now) == pytest.approx(4.0)
+    assert job.may_issue(clock.now)
+    clock.now += 6.5
+    assert not job.may_issue(clock.now)
+
+
+def test_target_error_stops_sampling_converged_tiles(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w", clock.now)
+    farm = make_farm(client, tmp_path, clock, queue_ahead=100)
+    farm.submit(spec(spp=1024, target_error=0.05, spp_requested=None))
+    rounds: dict[int, int] = {0: 0, 1: 0}
+    for _ in range(400):
+        farm.step()
+        for entry, task in claim(client, "w", count=100):
+            region = 0 if task.rect[0] == 0 else 1
+            rounds[region] += 1
+            # Region 0 is noiseless (converges at the minimum rounds); region 1 is noisy.
+            b = buffers_for(task)
+            if region == 1:
+                b.radiance_sq[...] *= 4.0  # variance 3 per sample: relative error sqrt(3/n)
+            report(client, "w", entry, task, fp.REPORT_DONE, buffers=fp.encode_buffers(b))
+        if farm.jobs["job1"].state == "finished":
+            break
+    assert farm.jobs["job1"].state == "finished"
+    assert rounds[0] == 2
+    # sqrt(3 / n) <= 0.05 needs n >= 1200 samples: the cap (1024 = 256 rounds) ends it first.
+    assert rounds[1] == 256
