@@ -7,6 +7,11 @@ venv=${FIIRAY_VENV:-.venv}
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 "$venv/bin/python" -m pip install --quiet ".[test]"
-"$venv/bin/ruff" check python tests bench
-"$venv/bin/ruff" format --check python tests bench
+# The viewer's browser test drives Debian's Chromium.
+if [ ! -x /usr/bin/chromium ] && command -v apt-get >/dev/null; then
+  sudo=$([ "$(id -u)" = 0 ] || echo sudo)
+  $sudo apt-get update -qq && $sudo apt-get install -y --no-install-recommends chromium >/dev/null
+fi
+"$venv/bin/ruff" check python service worker tests bench
+"$venv/bin/ruff" format --check python service worker tests bench
 exec "$venv/bin/python" -m pytest -q "$@"
