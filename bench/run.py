@@ -13,7 +13,7 @@ import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from bench import build, convergence, load, rays, skips
+from bench import build, convergence, farm, load, rays, skips, stress
 from bench.config import BenchConfig, Section
 from bench.report import load_average, write_results
 
@@ -23,6 +23,8 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "load": ("(c) Scene load time", load.run),
     "convergence": ("(d) Convergence: error vs time", convergence.run),
     "skips": ("(e) What skipped features save", skips.run),
+    "farm": ("(f) Farm overhead and time to first preview", farm.run),
+    "stress": ("(g) Scheduler stress", stress.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
