@@ -22,6 +22,7 @@ import redis
 from fiiray import farm_protocol as fp
 from fiiray.imageio import read_image, write_image
 from fiiray.service import store
+from fiiray.service.chunk_plan import MIN_ROUNDS_BEFORE_CONVERGED
 from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
 from fiiray.service.eventbus import Event, EventBus
 from fiiray.service.job import FINAL_STATES, Job, JobSpec
@@ -33,6 +34,8 @@ log = logging.getLogger("fiiray.farm")
 
 SERVICE_CONSUMER = "service"
 REPORTS_PER_READ = 256
+# Timeouts are judged in seconds to minutes; checking more often than this only costs.
+TIMEOUT_CHECK_INTERVAL = 0.5
 
 
 @dataclass
@@ -66,6 +69,7 @@ class Farm:
         self._dirty_jobs: set[str] = set()
         self._dirty_chunks: dict[str, dict[str, Chunk]] = {}
         self._last_checkpoint = 0.0
+        self._last_timeout_check = 0.0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._needs_restore = True
@@ -118,7 +122,9 @@ class Farm:
             now = self.clock()
             for entry_id, fields in reports:
                 self._handle_report(entry_id, fields, now)
-            self.check_timeouts(now)
+            if now - self._last_timeout_check >= TIMEOUT_CHECK_INTERVAL:
+                self._last_timeout_check = now
+                self.check_timeouts(now)
             self.dispatch(now)
             for job in list(self.jobs.values()):
                 if job.maybe_finish(now):
@@ -177,11 +183,14 @@ class Farm:
                     c.state = ChunkState.QUEUED  # counted in Redis, lost from the checkpoint
             job.restore_state(record, chunks, now)
             if spec.target_error is not None:
-                for region, rect in enumerate(job.regions):
-                    if job.issuer.done_rounds[region] >= 2:
-                        err = image.relative_error(rect)
-                        if err is not None and err <= spec.target_error:
-                            job.issuer.converged[region] = True
+                errors = image.region_errors(job.regions)
+                for region, err in enumerate(errors):
+                    if (
+                        job.issuer.done_rounds[region] >= MIN_ROUNDS_BEFORE_CONVERGED
+                        and err is not None
+                        and err <= spec.target_error
+                    ):
+                        job.issuer.converged[region] = True
             self.jobs[spec.job_id] = job
             if job.state not in FINAL_STATES:
                 self.images[spec.job_id] = image
@@ -651,7 +660,7 @@ class Farm:
         cached = self._error_cache.get(job.job_id)
         if cached is not None and cached[0] == job.image_version:
             return cached[1]
-        errors = [image.relative_error(rect) for rect in job.regions]
+        errors = image.region_errors(job.regions)
         error = None if any(e is None for e in errors) else max(errors, default=None)
         self._error_cache[job.job_id] = (job.image_version, error)
         return error

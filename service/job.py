@@ -6,6 +6,7 @@ loop calls it with the current time, so everything here is tested with a fake cl
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -14,6 +15,7 @@ from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
 
 # A worker that failed this many chunks of a job gets no more of that job's chunks.
 BLOCKLIST_AFTER_FAILURES = 3
+ERRORS_SHOWN = 20
 
 ACTIVE_STATES = frozenset({"queued", "running", "paused"})
 FINAL_STATES = frozenset({"finished", "failed", "cancelled"})
@@ -81,6 +83,8 @@ class Job:
         self.chunks_done = 0
         self.chunks_failed = 0
         self.final_error_estimate: float | None = None
+        # The latest chunk errors, for the API (every error stays in its chunk's record).
+        self._errors: deque[dict[str, Any]] = deque(maxlen=ERRORS_SHOWN)
 
     @property
     def job_id(self) -> str:
@@ -195,6 +199,7 @@ class Job:
     ) -> FailOutcome:
         self.worker_failures[worker_id] = self.worker_failures.get(worker_id, 0) + 1
         outcome = chunk.fail(worker_id, attempt, error, now)
+        self._errors.append({"chunk_id": chunk.chunk_id, **chunk.errors[-1]})
         if outcome is FailOutcome.FAILED:
             self.chunks_failed += 1
         return outcome
@@ -213,9 +218,7 @@ class Job:
 
     # --- reporting ----------------------------------------------------------------------------
     def chunk_errors(self, limit: int = 20) -> list[dict[str, Any]]:
-        errors = [{"chunk_id": c.chunk_id, **e} for c in self.chunks.values() for e in c.errors]
-        errors.sort(key=lambda e: e["at"])
-        return errors[-limit:]
+        return list(self._errors)[-limit:]
 
     def state_record(self) -> dict[str, Any]:
         """The mutable part persisted in Redis (the spec is stored once)."""
@@ -241,6 +244,8 @@ class Job:
         self.final_error_estimate = record.get("final_error_estimate")
         chunks.sort(key=lambda c: (c.round, c.region))
         self.chunks = {c.chunk_id: c for c in chunks}
+        errors = [{"chunk_id": c.chunk_id, **e} for c in chunks for e in c.errors]
+        self._errors.extend(sorted(errors, key=lambda e: e["at"]))
         self.chunks_done = sum(1 for c in chunks if c.state is ChunkState.DONE)
         self.chunks_failed = sum(1 for c in chunks if c.state is ChunkState.FAILED)
         self.issuer.restore(

@@ -70,25 +70,33 @@ class JobImage:
         """RMS standard error of the pixel estimates over their mean, in `rect` (default: the
         frame); None where it cannot be estimated (fewer than 2 samples, or splats, whose
         variance the buffers do not carry)."""
+        return self.region_errors([rect or (0, 0, self.width, self.height)])[0]
+
+    def region_errors(self, rects: list[Rect]) -> list[float | None]:
+        """relative_error of each rectangle, from one pass over the frame's buffers."""
         if self.splat is not None:
-            return None
-        x0, y0, x1, y1 = rect or (0, 0, self.width, self.height)
-        n = self.samples[y0:y1, x0:x1, None].astype(np.float64)
-        if n.size == 0 or n.min() < 2:
-            return None
-        radiance = self.radiance[y0:y1, x0:x1]
-        # weight = n * the filter's mean sign k; the pixel estimate is radiance / weight.
-        k = self.weight[y0:y1, x0:x1, None] / n
-        mean_signed = radiance / n
-        variance = np.maximum(self.radiance_sq[y0:y1, x0:x1] / n - mean_signed**2, 0.0)
-        variance *= n / (n - 1)
-        estimate = mean_signed / k
-        variance_of_estimate = variance / (n * k**2)
-        mean = float(np.mean(np.abs(estimate)))
-        spread = float(np.sqrt(np.mean(variance_of_estimate)))
-        if mean <= 1e-12:
-            return 0.0 if spread <= 1e-12 else float("inf")
-        return spread / mean
+            return [None] * len(rects)
+        n = self.samples[..., None].astype(np.float64)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            # weight = n * the filter's mean sign k; the pixel estimate is radiance / weight.
+            k = self.weight[..., None] / n
+            mean_signed = self.radiance / n
+            variance = np.maximum(self.radiance_sq / n - mean_signed**2, 0.0) * (n / (n - 1))
+            estimate = np.abs(mean_signed / k).sum(axis=2)
+            variance_of_estimate = (variance / (n * k**2)).sum(axis=2)
+        errors: list[float | None] = []
+        for x0, y0, x1, y1 in rects:
+            if self.samples[y0:y1, x0:x1].min() < 2:
+                errors.append(None)
+                continue
+            mean = float(estimate[y0:y1, x0:x1].mean())
+            spread = float(np.sqrt(variance_of_estimate[y0:y1, x0:x1].mean()))
+            # Both are per-pixel sums over the three channels: the ratio is per channel's.
+            if mean <= 1e-12:
+                errors.append(0.0 if spread <= 1e-12 else float("inf"))
+            else:
+                errors.append(spread / mean * np.sqrt(3.0))
+        return errors
 
     # --- persistence ------------------------------------------------------------------------
     def save(self, path: Path) -> None:

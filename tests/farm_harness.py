@@ -108,8 +108,11 @@ class FarmHarness:
         self.service.kill()
         self.service.wait()
 
-    def start_worker(self, threads: int = 1) -> subprocess.Popen[bytes]:
+    def start_worker(
+        self, threads: int = 1, *, ask_api_for_redis: bool = False, grace: float = 10.0
+    ) -> subprocess.Popen[bytes]:
         n = len(self.workers)
+        redis_args = [] if ask_api_for_redis else ["--redis", self.redis_url]
         log = open(self.tmp_path / f"worker{n}.log", "ab")  # noqa: SIM115
         worker = subprocess.Popen(
             [
@@ -119,8 +122,9 @@ class FarmHarness:
                 "worker",
                 "--api",
                 self.url,
-                "--redis",
-                self.redis_url,
+                *redis_args,
+                "--shutdown-grace",
+                str(grace),
                 "--threads",
                 str(threads),
                 "--heartbeat",

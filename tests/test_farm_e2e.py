@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import json
+import signal
 import subprocess
 import sys
 import threading
@@ -403,3 +404,35 @@ def test_redis_killed_and_restarted_mid_job(farm, redis_server):
     assert_same_image(farm.image(job["id"]), reference_image(CORNELL_FILE, done))
     client = redis.Redis.from_url(redis_server.url)
     assert client.xlen(fp.CHUNK_STREAM) == 0
+
+
+def _worker_on(farm: FarmHarness, job_id: str) -> bool:
+    return any(w["current_job"] == job_id for w in farm.client.get("/api/v1/workers").json())
+
+
+def test_sigterm_hands_back_or_finishes_the_current_chunk(farm):
+    scene_id = farm.upload(CORNELL)
+    # Asks the API which Redis to use, as a worker on another machine would.
+    impatient = farm.start_worker(ask_api_for_redis=True, grace=0.0)
+    job = farm.submit(
+        scene_id,
+        width=32,
+        height=32,
+        tile_size=32,
+        samples_per_chunk=1024,
+        seed=3,
+        stop={"spp": 2048},
+    )
+    farm.wait_for(lambda: _worker_on(farm, job["id"]), what="the worker to start a chunk")
+    impatient.send_signal(signal.SIGTERM)
+    assert impatient.wait(timeout=10) == 0
+    # Handed back: the chunk is queued again at once, without waiting for a timeout.
+    patient = farm.start_worker(grace=60.0)
+    farm.wait_for(lambda: _worker_on(farm, job["id"]), what="the second worker to take it")
+    patient.send_signal(signal.SIGTERM)
+    assert patient.wait(timeout=60) == 0  # finished its chunk first
+    farm.wait_for(lambda: farm.job(job["id"])["chunks"]["done"] >= 1, what="its result")
+    farm.start_worker()
+    done = farm.wait(job["id"], timeout=120)
+    assert done["chunks"]["failed"] == 0 and not done["chunk_errors"]
+    assert_same_image(farm.image(job["id"]), reference_image(CORNELL_FILE, done))

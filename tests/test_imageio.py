@@ -8,7 +8,7 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from fiiray.imageio import read_image, srgb_oetf, tone_map, write_image
+from fiiray.imageio import encode_image, read_image, srgb_oetf, tone_map, write_image
 
 
 def _read_png_bytes(path: Path) -> np.ndarray:
@@ -137,3 +137,11 @@ def test_unwritable_path_raises_oserror(tmp_path: Path) -> None:
 def test_read_missing_file(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError, match="no such file"):
         read_image(tmp_path / "nope.exr")
+
+
+def test_gamma_replaces_the_srgb_curve_and_encode_gives_file_bytes():
+    rgb = np.full((4, 4, 3), 0.2, np.float32)
+    assert tone_map(rgb, 0.0, gamma=1.0).mean() == pytest.approx(0.2 * 255, abs=1)
+    assert tone_map(rgb, 0.0, gamma=2.2).mean() == pytest.approx(255 * 0.2 ** (1 / 2.2), abs=1)
+    assert tone_map(rgb, -2.0).mean() < tone_map(rgb).mean() < tone_map(rgb, 2.0).mean()
+    assert encode_image(rgb, ".png")[:8] == b"\x89PNG\r\n\x1a\n"

@@ -28,6 +28,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     w.add_argument("--threads", type=int, default=0, help="render threads (0 = all cores)")
     w.add_argument("--heartbeat", type=float, default=5.0, metavar="SECONDS")
     w.add_argument(
+        "--shutdown-grace",
+        type=float,
+        default=10.0,
+        metavar="SECONDS",
+        help="on SIGTERM, how long the current chunk may still run before it is handed back",
+    )
+    w.add_argument(
         "--cache", type=Path, help="folder for downloaded scenes (default: a temporary one)"
     )
     w.add_argument(
@@ -62,7 +69,11 @@ def cmd_worker(args: argparse.Namespace) -> int:
     worker = Worker(
         redis.Redis.from_url(redis_url),
         SceneCache(cache / worker_id, api, args.scene_memory * MIB),
-        WorkerOptions(threads=args.threads, heartbeat_interval=args.heartbeat),
+        WorkerOptions(
+            threads=args.threads,
+            heartbeat_interval=args.heartbeat,
+            shutdown_grace=args.shutdown_grace,
+        ),
         worker_id,
     )
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+import queue
 import socket
 import threading
 import time
@@ -58,6 +59,9 @@ class Worker:
         self._stopping = threading.Event()
         self._stop_deadline = float("inf")
         self._heartbeat_stop = threading.Event()
+        # Reports go out from a thread of their own, so the next chunk is claimed and rendered
+        # while the last one's buffers travel (a bounded queue: at most two results waiting).
+        self._outbox: queue.Queue[fp.ChunkReport | None] = queue.Queue(maxsize=2)
 
     # --- control --------------------------------------------------------------------------
     def request_stop(self, grace: float | None = None) -> None:
@@ -102,6 +106,8 @@ class Worker:
         self.heartbeat()
         beat = threading.Thread(target=self._heartbeat_loop, name="heartbeat", daemon=True)
         beat.start()
+        sender = threading.Thread(target=self._send_loop, name="reports", daemon=True)
+        sender.start()
         try:
             while not self._stopping.is_set():
                 try:
@@ -110,6 +116,8 @@ class Worker:
                     log.warning("Redis error: %s; retrying", e)
                     self._stopping.wait(REDIS_RETRY_SECONDS)
         finally:
+            self._outbox.put(None)
+            sender.join()
             self._heartbeat_stop.set()
             beat.join(timeout=5)
             try:
@@ -142,7 +150,7 @@ class Worker:
         entry_id = entry_id.decode()
         task = fp.ChunkTask.from_fields(fields)
         report = self.handle(task, entry_id)
-        self._send(report)
+        self._outbox.put(report)
         if report.type == fp.REPORT_DECLINED:
             self._stopping.wait(self.options.decline_pause)
         return True
@@ -222,6 +230,10 @@ class Worker:
             return True
 
         return progress
+
+    def _send_loop(self) -> None:
+        while (report := self._outbox.get()) is not None:
+            self._send(report)
 
     def _send(self, report: fp.ChunkReport) -> None:
         """Deliver the report; a finished render is worth retrying for until Redis is back."""

@@ -1,0 +1,99 @@
+"""The API's settings at work, in process (FastAPI's TestClient) against a real Redis: read
+access, CORS, limits, the generated token, and answers for what does not exist."""
+
+from __future__ import annotations
+
+import stat
+from pathlib import Path
+
+from farm_harness import SCENES, zip_folder
+from fastapi.testclient import TestClient
+
+from fiiray.service.app import create_app
+from fiiray.service.auth import resolve_token
+from fiiray.service.settings import ServiceSettings
+
+TOKEN = "in-process-token"
+AUTH = {"Authorization": f"Bearer {TOKEN}"}
+
+
+def client_for(tmp_path: Path, redis_url: str, **settings: object) -> TestClient:
+    s = ServiceSettings(data_dir=tmp_path / "data", api_token=TOKEN, **settings)
+    return TestClient(create_app(s, redis_url))
+
+
+def upload(client: TestClient) -> str:
+    files = {"file": ("cornell.zip", zip_folder(SCENES / "cornell-box"))}
+    r = client.post("/api/v1/scenes", files=files, headers=AUTH)
+    assert r.status_code in (200, 201), r.text
+    return r.json()["id"]
+
+
+def test_reads_can_require_the_token(tmp_path, redis_url):
+    with client_for(tmp_path, redis_url, public_read=False) as client:
+        assert client.get("/api/v1/jobs").status_code == 401
+        assert client.get("/api/v1/workers").status_code == 401
+        assert client.get("/api/v1/jobs", headers=AUTH).status_code == 200
+        # The viewer's page itself stays reachable, to ask for the token.
+        assert client.get("/").status_code == 200
+
+
+def test_cors_is_off_unless_origins_are_configured(tmp_path, redis_url):
+    origin = {"Origin": "https://elsewhere.example"}
+    with client_for(tmp_path, redis_url) as client:
+        r = client.get("/api/v1/jobs", headers=origin)
+        assert "access-control-allow-origin" not in r.headers
+    with client_for(tmp_path, redis_url, cors_origins=["https://elsewhere.example"]) as client:
+        r = client.get("/api/v1/jobs", headers=origin)
+        assert r.headers["access-control-allow-origin"] == "https://elsewhere.example"
+
+
+def test_limits_on_active_jobs_and_triangles(tmp_path, redis_url):
+    with client_for(tmp_path / "a", redis_url, max_active_jobs=1) as client:
+        scene_id = upload(client)
+        body = {"scene_id": scene_id, "stop": {"spp": 1 << 16}}
+        assert client.post("/api/v1/jobs", json=body, headers=AUTH).status_code == 201
+        r = client.post("/api/v1/jobs", json=body, headers=AUTH)
+        assert r.status_code == 429 and "FIIRAY_MAX_ACTIVE_JOBS" in r.text
+    with client_for(tmp_path / "b", redis_url, max_triangles=10) as client:
+        files = {"file": ("cornell.zip", zip_folder(SCENES / "cornell-box"))}
+        r = client.post("/api/v1/scenes", files=files, headers=AUTH)
+        assert r.status_code == 413 and "FIIRAY_MAX_TRIANGLES" in r.text
+        assert client.get("/api/v1/scenes").json() == []
+
+
+def test_same_bundle_is_stored_once(tmp_path, redis_url):
+    with client_for(tmp_path, redis_url) as client:
+        files = {"file": ("cornell.zip", zip_folder(SCENES / "cornell-box"))}
+        first = client.post("/api/v1/scenes", files=files, headers=AUTH)
+        again = client.post("/api/v1/scenes", files=files, headers=AUTH)
+        assert (first.status_code, again.status_code) == (201, 200)
+        assert first.json()["id"] == again.json()["id"]
+        info = client.get(f"/api/v1/scenes/{first.json()['id']}").json()
+        assert info["info"]["triangles"] == 32 and info["scene_file"] == "cornell-box.xml"
+        assert info["info"]["files"] == ["cornell-box.msh"]
+
+
+def test_unknown_things_answer_404(tmp_path, redis_url):
+    with client_for(tmp_path, redis_url) as client:
+        for path in ("/api/v1/jobs/nope", "/api/v1/jobs/nope/image.png", "/api/v1/scenes/nope"):
+            assert client.get(path).status_code == 404, path
+        assert client.post("/api/v1/jobs/nope/cancel", headers=AUTH).status_code == 404
+        scene_id = upload(client)
+        job = client.post(
+            "/api/v1/jobs", json={"scene_id": scene_id, "stop": {"spp": 1 << 16}}, headers=AUTH
+        ).json()
+        r = client.post(f"/api/v1/jobs/{job['id']}/pause", headers=AUTH)
+        assert r.json()["state"] == "paused"
+        assert client.post(f"/api/v1/jobs/{job['id']}/pause", headers=AUTH).status_code == 409
+        assert client.get(f"/api/v1/jobs/{job['id']}/image.png").status_code == 404
+
+
+def test_a_token_is_generated_once_and_kept_private(tmp_path):
+    settings = ServiceSettings(data_dir=tmp_path, api_token=None)
+    token, generated = resolve_token(settings)
+    assert generated and len(token) >= 32
+    assert resolve_token(settings) == (token, False)
+    mode = stat.S_IMODE(settings.token_file().stat().st_mode)
+    assert mode == 0o600
+    assert resolve_token(ServiceSettings(data_dir=tmp_path, api_token="given")) == ("given", False)
