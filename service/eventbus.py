@@ -35,6 +35,10 @@ class EventBus:
         with self._lock:
             self._subscribers = [s for s in self._subscribers if s[1] is not queue]
 
+    def has_subscribers(self, job_id: str) -> bool:
+        with self._lock:
+            return any(job == job_id for _, _, job in self._subscribers)
+
     def publish(self, event: Event) -> None:
         """Thread-safe; never blocks."""
         with self._lock:

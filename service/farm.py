@@ -66,7 +66,8 @@ class Farm:
         # with them: acknowledged only once the checkpoint is on disk.
         self._unsaved_reports: list[str] = []
         self._unsaved_entries: list[str] = []
-        self._dirty_jobs: set[str] = set()
+        self._dirty_jobs: set[str] = set()  # job state to write to Redis
+        self._unsaved_images: set[str] = set()  # merged sums to write to a checkpoint
         self._dirty_chunks: dict[str, dict[str, Chunk]] = {}
         self._last_checkpoint = 0.0
         self._last_timeout_check = 0.0
@@ -165,6 +166,7 @@ class Farm:
         self._unsaved_reports.clear()
         self._unsaved_entries.clear()
         self._dirty_jobs.clear()
+        self._unsaved_images.clear()
         self._dirty_chunks.clear()
         entries = self._chunk_entries()
         for spec, record, chunks in store.load_jobs(self.redis):
@@ -418,6 +420,7 @@ class Farm:
         error = image.relative_error(chunk.rect) if job.spec.target_error else None
         job.chunk_done(chunk, error, now, self._in_flight_cap(job, now))
         self._mark_chunk(chunk)
+        self._unsaved_images.add(job.job_id)
         self._unsaved_reports.append(report_id)
         self._unsaved_entries.append(report.entry_id)
         if chunk.entry_id != report.entry_id:
@@ -470,7 +473,7 @@ class Farm:
         """Persist dirty images, then acknowledge what they hold, then save state to Redis."""
         if not (force or self._dirty_jobs or self._unsaved_reports):
             return
-        for job_id in sorted(self._dirty_jobs):
+        for job_id in sorted(self._unsaved_images):
             image = self.images.get(job_id)
             if image is not None:
                 self.job_dir(job_id).mkdir(parents=True, exist_ok=True)
@@ -489,26 +492,28 @@ class Farm:
                 store.save_job(pipe, self.jobs[job_id])
         pipe.execute()
         dirty = sorted(self._dirty_jobs)
+        changed_images = set(self._unsaved_images)
+        if self._unsaved_reports:
+            # The interval counts from the last checkpoint that merged something, so the first
+            # result after a quiet spell shows at once.
+            self._last_checkpoint = self.clock()
         self._unsaved_reports.clear()
         self._unsaved_entries.clear()
         self._dirty_chunks.clear()
         self._dirty_jobs.clear()
-        self._last_checkpoint = self.clock()
+        self._unsaved_images.clear()
         for job_id in dirty:
             job = self.jobs.get(job_id)
-            if job is not None:
-                status = self.status(job)
-                self.events.publish(Event(job_id, "progress", status))
-                self.events.publish(
-                    Event(
-                        job_id,
-                        "image",
-                        {
-                            "image_version": job.image_version,
-                            "samples_done": status["samples_done"],
-                        },
-                    )
-                )
+            if job is None or not self.events.has_subscribers(job_id):
+                continue
+            status = self.status(job)
+            self.events.publish(Event(job_id, "progress", status))
+            if job_id in changed_images:
+                image_event = {
+                    "image_version": job.image_version,
+                    "samples_done": status["samples_done"],
+                }
+                self.events.publish(Event(job_id, "image", image_event))
 
     def _fail_job(self, job: Job, now: float, error: str) -> None:
         log.warning("job %s failed: %s", job.job_id, error)
@@ -527,6 +532,7 @@ class Farm:
         if image is not None:
             job.final_error_estimate = self._error_estimate(job, image)
         self._dirty_jobs.add(job.job_id)
+        self._unsaved_images.add(job.job_id)
         self.checkpoint(force=True)
         self.images.pop(job.job_id, None)
         if image is not None and image.pixel_samples > 0:
@@ -545,6 +551,8 @@ class Farm:
             pipe = self.redis.pipeline(transaction=True)
             store.save_job(pipe, job, with_spec=True)
             pipe.execute()
+            # Queue its first chunks now rather than at the loop's next pass.
+            self.dispatch(self.clock())
             return job
 
     def pause(self, job_id: str) -> Job:
@@ -559,6 +567,7 @@ class Farm:
             job = self.jobs[job_id]
             job.resume(self.clock())
             self._save_state(job)
+            self.dispatch(self.clock())
             return job
 
     def cancel(self, job_id: str) -> Job:

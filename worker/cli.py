@@ -26,6 +26,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     w.add_argument("--redis", metavar="URL", help="Redis URL (default: ask the API)")
     w.add_argument("--threads", type=int, default=0, help="render threads (0 = all cores)")
+    w.add_argument(
+        "--slots", type=int, default=2, help="chunks rendered at once, each on all threads"
+    )
     w.add_argument("--heartbeat", type=float, default=5.0, metavar="SECONDS")
     w.add_argument(
         "--shutdown-grace",
@@ -71,6 +74,7 @@ def cmd_worker(args: argparse.Namespace) -> int:
         SceneCache(cache / worker_id, api, args.scene_memory * MIB),
         WorkerOptions(
             threads=args.threads,
+            slots=args.slots,
             heartbeat_interval=args.heartbeat,
             shutdown_grace=args.shutdown_grace,
         ),

@@ -15,6 +15,7 @@ import socket
 import threading
 import time
 import traceback
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +39,9 @@ class WorkerOptions:
     heartbeat_interval: float = 5.0
     shutdown_grace: float = 10.0
     decline_pause: float = 1.0  # after declining a chunk, so others can take it first
+    # Chunks rendered at once, each on all `threads`: while one chunk's last pixels finish or
+    # its result is sent and the next claimed, the other keeps the cores busy.
+    slots: int = 2
 
 
 def new_worker_id() -> str:
@@ -53,8 +57,9 @@ class Worker:
         self.options = options
         self.worker_id = worker_id
         self.started_at = time.time()
-        self.current: fp.ChunkTask | None = None
-        self.samples_per_second = 0.0
+        self._current: dict[int, fp.ChunkTask] = {}  # slot thread id -> its chunk
+        self._finished: deque[tuple[float, float, int]] = deque()  # (start, end, pixel samples)
+        self._stats_lock = threading.Lock()
         self.chunks_done = 0
         self._stopping = threading.Event()
         self._stop_deadline = float("inf")
@@ -75,7 +80,9 @@ class Worker:
 
     # --- heartbeat ------------------------------------------------------------------------
     def heartbeat(self) -> None:
-        task = self.current
+        with self._stats_lock:
+            tasks = list(self._current.values())
+        task = tasks[0] if tasks else None
         pipe = self.redis.pipeline(transaction=False)
         pipe.sadd(fp.WORKERS_SET, self.worker_id)
         pipe.hset(
@@ -88,7 +95,7 @@ class Worker:
                 "last_seen": time.time(),
                 "current_chunk": task.chunk_id if task else "",
                 "current_job": task.job_id if task else "",
-                "samples_per_second": self.samples_per_second,
+                "samples_per_second": self.samples_per_second(),
             },
         )
         pipe.execute()
@@ -100,6 +107,17 @@ class Worker:
             except redis.RedisError as e:
                 log.warning("heartbeat failed: %s", e)
 
+    def samples_per_second(self, window: float = 10.0) -> float:
+        """Pixel samples per second over the chunks finished in the last `window` seconds."""
+        now = time.monotonic()
+        with self._stats_lock:
+            while self._finished and self._finished[0][1] < now - window:
+                self._finished.popleft()
+            if not self._finished:
+                return 0.0
+            start = min(s for s, _, _ in self._finished)
+            return sum(n for _, _, n in self._finished) / max(now - start, 1e-9)
+
     # --- main loop ------------------------------------------------------------------------
     def run(self) -> None:
         self._ensure_group()
@@ -108,13 +126,15 @@ class Worker:
         beat.start()
         sender = threading.Thread(target=self._send_loop, name="reports", daemon=True)
         sender.start()
+        slots = [
+            threading.Thread(target=self._slot_loop, name=f"slot{i}")
+            for i in range(max(1, self.options.slots))
+        ]
         try:
-            while not self._stopping.is_set():
-                try:
-                    self.step(block_ms=1000)
-                except redis.RedisError as e:
-                    log.warning("Redis error: %s; retrying", e)
-                    self._stopping.wait(REDIS_RETRY_SECONDS)
+            for slot in slots:
+                slot.start()
+            for slot in slots:
+                slot.join()
         finally:
             self._outbox.put(None)
             sender.join()
@@ -127,6 +147,14 @@ class Worker:
                 pipe.execute()
             except redis.RedisError:
                 pass
+
+    def _slot_loop(self) -> None:
+        while not self._stopping.is_set():
+            try:
+                self.step(block_ms=1000)
+            except redis.RedisError as e:
+                log.warning("Redis error: %s; retrying", e)
+                self._stopping.wait(REDIS_RETRY_SECONDS)
 
     def _ensure_group(self) -> None:
         try:
@@ -177,7 +205,9 @@ class Worker:
             return report(fp.REPORT_DECLINED)
         if self._job_state(task.job_id) not in fp.JOB_STATES_TO_RENDER:
             return report(fp.REPORT_ABORTED)
-        self.current = task
+        slot = threading.get_ident()
+        with self._stats_lock:
+            self._current[slot] = task
         start = time.monotonic()
         try:
             scene = self.scenes.get(task.scene_id)
@@ -200,11 +230,14 @@ class Worker:
                 fp.REPORT_FAILED, error=f"{text}\n{detail}", seconds=time.monotonic() - start
             )
         finally:
-            self.current = None
-        seconds = time.monotonic() - start
+            with self._stats_lock:
+                del self._current[slot]
+        end = time.monotonic()
+        seconds = end - start
         x0, y0, x1, y1 = task.rect
-        self.samples_per_second = (x1 - x0) * (y1 - y0) * task.samples[1] / max(seconds, 1e-9)
-        self.chunks_done += 1
+        with self._stats_lock:
+            self._finished.append((start, end, (x1 - x0) * (y1 - y0) * task.samples[1]))
+            self.chunks_done += 1
         return report(fp.REPORT_DONE, buffers=fp.encode_buffers(buffers), seconds=seconds)
 
     def _progress_check(self, task: fp.ChunkTask, entry_id: str) -> Any:

@@ -1,4 +1,4 @@
-"""Scenes a worker has loaded, kept so each scene's BVH is built once per worker.
+"""Scenes a worker has loaded, kept so each scene's BVH is built once per worker (thread-safe).
 
 Bundles are downloaded from the API, checked against their content-hash id, unpacked with the
 same safe unpacker the service uses, and loaded. The least recently used scenes are dropped
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import shutil
+import threading
 from collections import OrderedDict
 from pathlib import Path
 from typing import Any
@@ -25,8 +26,15 @@ class SceneCache:
         self.memory_budget = memory_budget
         self._scenes: OrderedDict[str, tuple[Any, int]] = OrderedDict()
         self.loads = 0  # scenes loaded (BVHs built) since start
+        self._lock = threading.Lock()
 
     def get(self, scene_id: str) -> Any:
+        # One lock for all: a worker's render slots asking for a scene being loaded wait for
+        # it rather than load it twice.
+        with self._lock:
+            return self._get(scene_id)
+
+    def _get(self, scene_id: str) -> Any:
         if scene_id in self._scenes:
             self._scenes.move_to_end(scene_id)
             return self._scenes[scene_id][0]
