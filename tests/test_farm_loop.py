@@ -270,12 +270,15 @@ def test_higher_priority_goes_first_and_equal_priorities_share(client, tmp_path)
     farm.submit(spec("low1", priority=0, spp=64, created_at=1.0))
     first = claim(client, "w", count=100)
     assert [t.job_id for _, t in first] == ["low1"] * 6  # queued at once, on submission
+    # low1 has six chunks in flight, low2 none: the free places go to low2.
     farm.submit(spec("low2", priority=0, spp=64, created_at=2.0))
-    for entry, task in first:
+    second = claim(client, "w", count=100)
+    assert [t.job_id for _, t in second] == ["low2"] * 6
+    for entry, task in first + second:
         report(client, "w", entry, task, fp.REPORT_DONE)
     farm.step()
-    second = [t.job_id for _, t in claim(client, "w", count=100)]
-    assert sorted(second) == ["low1"] * 3 + ["low2"] * 3  # then a fair share
+    third = [t.job_id for _, t in claim(client, "w", count=100)]
+    assert sorted(third) == ["low1"] * 3 + ["low2"] * 3  # equal in flight: a fair share
     farm.submit(spec("high", priority=5, spp=64, created_at=3.0))
     farm.step()
     assert {t.job_id for _, t in claim(client, "w", count=100)} == {"high"}
