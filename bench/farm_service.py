@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -37,6 +38,7 @@ class LocalFarm:
     """`fiiray serve --workers N` on a free port with its embedded Redis, data under `data`."""
 
     def __init__(self, data: Path, workers: int, **settings: str) -> None:
+        shutil.rmtree(data, ignore_errors=True)  # every run starts from an empty farm
         self.port = _free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         env = {**os.environ, "FIIRAY_API_TOKEN": TOKEN, **settings}

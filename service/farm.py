@@ -171,6 +171,10 @@ class Farm:
         entries = self._chunk_entries()
         for spec, record, chunks in store.load_jobs(self.redis):
             job = Job(spec)
+            if record["state"] in FINAL_STATES:
+                job.restore_state(record, chunks, now)
+                self.jobs[spec.job_id] = job
+                continue
             image = self._load_image(job)
             known = {c.chunk_id for c in chunks}
             # A result can be in a checkpoint while Redis lost the chunk's record (its last
@@ -539,6 +543,8 @@ class Farm:
             rgb = image.image()
             write_image(self.final_image_path(job.job_id, "exr"), rgb)
             write_image(self.final_image_path(job.job_id, "png"), rgb)
+        # The job is over: its final images replace the sums (which only a running job needs).
+        self._checkpoint_path(job.job_id).unlink(missing_ok=True)
         self.events.publish(Event(job.job_id, job.state, self.status(job)))
 
     # --- API-facing actions -------------------------------------------------------------------

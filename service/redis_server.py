@@ -265,7 +265,11 @@ class RedisServer:
                     raise RuntimeError(f"redis-server exited with code {code} while starting")
                 try:
                     # Check the pid: another server already on this port would answer PING too.
-                    if client.info("server").get("process_id") == self._process.pid:
+                    # PING answers only once the append-only file is loaded.
+                    if (
+                        client.info("server").get("process_id") == self._process.pid
+                        and client.ping()
+                    ):
                         return
                 except redis.AuthenticationError:
                     raise RuntimeError("a server on this port refused our password") from None

@@ -283,10 +283,12 @@ def test_target_error_spends_samples_where_the_variance_is(shared, cornell_id):
     )
     done = shared.wait(job["id"], timeout=120)
     assert done["error_estimate"] is not None and done["error_estimate"] <= 0.1
-    exr = shared.data / "jobs" / job["id"] / "checkpoint.npz"
-    samples = np.load(exr)["samples"]
-    per_tile = sorted({int(samples[y, x]) for y in (0, 16) for x in (0, 16)})
-    assert len(per_tile) > 1 and per_tile[-1] >= 2 * per_tile[0], per_tile
+    records = redis.Redis.from_url(shared.redis_url).hvals(f"fiiray:job:{job['id']}:chunks")
+    rounds = [0] * 4
+    for record in records:
+        rounds[json.loads(record)["region"]] += 1
+    per_tile = sorted(16 * r for r in rounds)  # samples each tile got
+    assert per_tile[-1] >= 2 * per_tile[0], per_tile
     assert per_tile[-1] < 4096
 
 
