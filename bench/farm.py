@@ -78,7 +78,7 @@ def run(cfg: BenchConfig) -> Section:
         }
         rows = []
         cli_times: list[float] = []
-        previews: list[float] = []
+        previews: dict[str, list[float]] = {name: [] for name in modes}
         cold = None
         for name, extra in modes.items():
             body = {"scene_id": scene_id, "width": size, "height": size, "stop": {"spp": spp}}
@@ -89,7 +89,7 @@ def run(cfg: BenchConfig) -> Section:
                 if cold is None:
                     cold = (preview, wall)
                     continue
-                previews.append(preview)
+                previews[name].append(preview)
                 farm_times.append(wall)
             cli = statistics.median(cli_times)
             rows.append(
@@ -105,13 +105,9 @@ def run(cfg: BenchConfig) -> Section:
             table(["farm mode", "fiiray render (s)", "farm (s)", "farm / render"], rows),
             "",
             table(
-                ["", "seconds"],
-                [
-                    ["submit to first preview (warm worker), median", statistics.median(previews)],
-                    ["submit to first preview, worst", max(previews)],
-                    ["first job on a cold worker: first preview", cold[0]],
-                    ["first job on a cold worker: finished", cold[1]],
-                ],
+                ["submit to first preview", "median (s)", "worst (s)"],
+                [[name, statistics.median(p), max(p)] for name, p in previews.items()]
+                + [["tiles, first job on a cold worker (it loads the scene)", cold[0], cold[0]]],
             ),
             "",
             "Targets: farm / render <= 1.10; first preview <= 2 s.",
