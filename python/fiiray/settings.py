@@ -35,7 +35,7 @@ MAX_IMAGE_PIXELS = 2**28
 MAX_SAMPLES = 2**31 - 1
 MAX_THREADS = 65536
 
-INTEGRATORS = ("path", "simple", "light")
+INTEGRATORS = ("path", "simple", "light", "bidir")
 FILTERS = ("gaussian", "box", "tent", "mitchell", "blackman-harris")
 SAMPLERS = ("sobol", "independent")
 MAX_FILTER_RADIUS = 16.0  # pixels; the native filter tables stop there
@@ -69,6 +69,9 @@ class RenderSettings:
     filter_radius in pixels (None: the filter's default). seed: base of the random sequence.
     threads: 0 means every core. rendering_type: one of RENDERING_TYPES.
     sampler: one of SAMPLERS (sobol: stratified, the default; independent: plain random).
+    strategy: (s, t) to render only that bidirectional strategy (s light vertices, t camera
+    vertices; bidir only), strategy_weighted False to leave out its MIS weight: for looking at
+    what each strategy contributes, as in Veach's thesis.
     """
 
     width: int = 640
@@ -83,6 +86,8 @@ class RenderSettings:
     rendering_type: str = "progressive"
     sspp: int = 1
     sampler: str = "sobol"
+    strategy: tuple[int, int] | None = None
+    strategy_weighted: bool = True
 
     def __post_init__(self) -> None:
         # Overrides arrive from command lines and JSON, so coerce integral numbers (numpy ints
@@ -118,6 +123,20 @@ class RenderSettings:
                 raise ValueError(
                     f"{name} {getattr(self, name)!r} is not one of: {', '.join(allowed)}"
                 )
+        if self.strategy is not None:
+            if self.integrator != "bidir":
+                raise ValueError("strategy (s, t) needs the bidir integrator")
+            try:
+                st = tuple(operator.index(v) for v in self.strategy)
+            except TypeError:
+                raise ValueError(
+                    f"strategy must be two whole numbers (s, t), not {self.strategy!r}"
+                ) from None
+            if len(st) != 2 or st[0] < 0 or st[1] < 1 or st[0] + st[1] < 2:
+                raise ValueError(
+                    f"strategy (s, t) needs s >= 0, t >= 1 and s + t >= 2, not {self.strategy!r}"
+                )
+            object.__setattr__(self, "strategy", st)
         if self.max_depth == 0:
             raise ValueError("max_depth must be -1 (unbounded) or at least 1, not 0")
         if self.filter_radius is not None:
@@ -140,6 +159,9 @@ class RenderSettings:
         }
         if self.filter_radius is not None:
             settings["filter_radius"] = self.filter_radius
+        if self.strategy is not None:
+            settings["strategy_s"], settings["strategy_t"] = self.strategy
+            settings["strategy_weighted"] = int(self.strategy_weighted)
         return settings
 
     def replace(self, **overrides: Any) -> RenderSettings:

@@ -54,6 +54,10 @@ public:
     // that splatting it for every light path, and dividing the film by the samples per pixel,
     // gives the same pixel values as the camera's own rays (pbrt-v4's convention).
     virtual std::optional<CameraConnection> connect(const Vec3& p, Vec2 u_lens) const = 0;
+    // Area density, at the surface point p with geometric normal n, of the camera's own rays from
+    // the lens point p_lens reaching p (zero outside the film): what bidirectional methods weigh
+    // a light path's connection to the camera against.
+    virtual float pdf_point(const Vec3& p_lens, const Vec3& p, const Vec3& n) const = 0;
 };
 
 std::unique_ptr<Camera> make_pinhole_camera(const CameraDesc& d, int width, int height);

@@ -76,6 +76,15 @@ public:
 std::unique_ptr<Integrator> make_path_integrator(bool next_event_estimation);
 // "light": paths start on lights and every vertex connects to the camera.
 std::unique_ptr<Integrator> make_light_integrator();
-std::unique_ptr<Integrator> make_integrator(const std::string& name);
+// For looking inside bidirectional path tracing: render one strategy (s light vertices, t camera
+// vertices) only, and optionally without its MIS weight.
+struct StrategyFilter {
+    int s = -1, t = -1;  // -1: every strategy
+    bool weighted = true;
+    bool keeps(int s_, int t_) const { return (s < 0 || s == s_) && (t < 0 || t == t_); }
+};
+// "bidir": bidirectional path tracing, every strategy weighted by the power heuristic.
+std::unique_ptr<Integrator> make_bidir_integrator(StrategyFilter filter = {});
+std::unique_ptr<Integrator> make_integrator(const std::string& name, StrategyFilter filter = {});
 
 }  // namespace fiiray

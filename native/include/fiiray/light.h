@@ -29,6 +29,7 @@ struct EmissionSample {
     Spectrum radiance;
     float pdf_area;  // of the point
     float pdf_dir;   // solid-angle density of the direction
+    int light;
 };
 
 class LightSampler {

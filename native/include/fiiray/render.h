@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "fiiray/integrator.h"
 #include "fiiray/scene.h"
 
 namespace fiiray {
@@ -18,6 +19,7 @@ struct RenderSettings {
     std::string filter = "gaussian";
     std::string sampler = "sobol";
     float filter_radius = 0;  // 0: the filter's usual radius
+    StrategyFilter strategies;  // bidir only: which strategies to render, weighted or not
 };
 
 struct PixelRect {

@@ -230,6 +230,9 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     rs.width = integer("width", rs.width, 1, 65536);
     rs.height = integer("height", rs.height, 1, 65536);
     rs.max_depth = integer("max_depth", rs.max_depth, -1, 1e6);
+    rs.strategies.s = integer("strategy_s", -1, -1, 1024);
+    rs.strategies.t = integer("strategy_t", -1, -1, 1024);
+    rs.strategies.weighted = integer("strategy_weighted", 1, 0, 1) != 0;
     bool radius_given = settings.contains("filter_radius") && !settings["filter_radius"].is_none();
     rs.filter_radius = radius_given ? static_cast<float>(p.number("filter_radius", 0, 0, 16)) : 0.0f;
     for (const auto& [name, field] : names) p.number(name, 0, -kInf, kInf);  // known names

@@ -25,6 +25,16 @@ public:
         return CameraConnection{p_film, -b_.forward, depth, Spectrum(1 / area), *ndc};
     }
 
+    float pdf_point(const Vec3&, const Vec3& p, const Vec3& n) const override {
+        Vec3 d = p - b_.pos;
+        if (!(dot(d, b_.forward) > 0)) return 0;
+        if (!b_.ndc({dot(d, b_.right) / scale_, dot(d, b_.up) / scale_})) return 0;
+        // Ray origins are uniform over the film; a surface tilted away from the view direction
+        // receives them spread over a larger area.
+        float area = 4 * scale_ * scale_ * b_.aspect;
+        return std::fabs(dot(n, b_.forward)) / area;
+    }
+
 private:
     CameraBasis b_;
     float scale_;

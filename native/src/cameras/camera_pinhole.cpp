@@ -27,6 +27,19 @@ public:
         return CameraConnection{b_.pos, -d / dist, dist, Spectrum(1 / (area * c3 * dist * dist)), *ndc};
     }
 
+    float pdf_point(const Vec3&, const Vec3& p, const Vec3& n) const override {
+        Vec3 d = p - b_.pos;
+        float dist2 = length_squared(d);
+        float cos_theta = dot(d, b_.forward) / std::sqrt(dist2);
+        if (!(cos_theta > 0)) return 0;
+        Vec3 on_plane = d / dot(d, b_.forward);
+        if (!b_.ndc({dot(on_plane, b_.right) / tan_half_, dot(on_plane, b_.up) / tan_half_})) return 0;
+        // Directions are uniform over the image plane at distance 1: pdf = 1 / (A cos^3).
+        float area = 4 * tan_half_ * tan_half_ * b_.aspect;
+        float pdf_dir = 1 / (area * cos_theta * cos_theta * cos_theta);
+        return pdf_dir * std::fabs(dot(n, d)) / (dist2 * std::sqrt(dist2));
+    }
+
 private:
     CameraBasis b_;
     float tan_half_;

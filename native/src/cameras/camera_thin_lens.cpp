@@ -42,6 +42,20 @@ public:
         return CameraConnection{p_lens, -d / dist, dist, Spectrum(1 / (area * c3 * dist * dist)), *ndc};
     }
 
+    float pdf_point(const Vec3& p_lens, const Vec3& p, const Vec3& n) const override {
+        Vec3 d = p - p_lens;
+        float dist2 = length_squared(d);
+        float cos_theta = dot(d, b_.forward) / std::sqrt(dist2);
+        if (!(cos_theta > 0)) return 0;
+        Vec3 rel = (p_lens + d * (focus_ / dot(d, b_.forward)) - b_.pos) / focus_;
+        if (!b_.ndc({dot(rel, b_.right) / tan_half_, dot(rel, b_.up) / tan_half_})) return 0;
+        // From a given lens point, directions are uniform over the plane of focus, which is the
+        // film scaled by the focus distance: the same 1 / (A cos^3) as a pinhole.
+        float area = 4 * tan_half_ * tan_half_ * b_.aspect;
+        float pdf_dir = 1 / (area * cos_theta * cos_theta * cos_theta);
+        return pdf_dir * std::fabs(dot(n, d)) / (dist2 * std::sqrt(dist2));
+    }
+
 private:
     CameraBasis b_;
     float tan_half_, lens_radius_, focus_;

@@ -57,7 +57,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
         throw std::invalid_argument("sample range (" + std::to_string(first_sample) + ", " + std::to_string(sample_count) +
                                     ") is out of range; the count must lie in [1, 2^40]");
     Filter filter(settings.filter, settings.filter_radius);
-    std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator);
+    std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator, settings.strategies);
     std::unique_ptr<Camera> camera = make_camera(scene.camera(), settings.width, settings.height);
     RenderContext ctx{scene, *camera, settings.width, settings.height, settings.max_depth};
 

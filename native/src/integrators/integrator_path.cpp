@@ -102,11 +102,12 @@ std::unique_ptr<Integrator> make_path_integrator(bool next_event_estimation) {
     return std::make_unique<PathIntegrator>(next_event_estimation);
 }
 
-std::unique_ptr<Integrator> make_integrator(const std::string& name) {
+std::unique_ptr<Integrator> make_integrator(const std::string& name, StrategyFilter filter) {
     if (name == "path") return make_path_integrator(true);
     if (name == "simple") return make_path_integrator(false);
     if (name == "light") return make_light_integrator();
-    throw std::invalid_argument("unknown integrator '" + name + "'; use one of: path, simple, light");
+    if (name == "bidir") return make_bidir_integrator(filter);
+    throw std::invalid_argument("unknown integrator '" + name + "'; use one of: path, simple, light, bidir");
 }
 
 }  // namespace fiiray

@@ -49,6 +49,7 @@ EmissionSample LightSampler::sample_emission(double u_pick, Vec2 u_point, Vec2 u
     e.ray = spawn_ray(e.p, e.p_error, e.n, dir);
     e.radiance = light.radiance;
     e.pdf_area = s.pdf_area;
+    e.light = s.light;
     e.pdf_dir = cosine_hemisphere_pdf(local.z) * (light.two_sided ? 0.5f : 1.0f);
     return e;
 }
