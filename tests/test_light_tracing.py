@@ -4,56 +4,10 @@ connections of every camera model are normalised like their rays."""
 import numpy as np
 import pytest
 from analytic_scenes import lit_room, smooth_room
+from integrator_agreement import RES, assert_agree, frame, image
 from scipy import stats
 
 from fiiray import _native
-
-RES = 24
-BLOCK = 4
-
-
-def frame(scene: _native.Scene, integrator: str, spp: int, seed: int, **settings: object) -> dict:
-    s = {
-        "width": RES,
-        "height": RES,
-        "max_depth": 5,
-        "filter": "box",
-        "integrator": integrator,
-        **settings,
-    }
-    return _native.render_chunk(scene, s, (0, 0, RES, RES), (0, spp), seed=seed)
-
-
-def image(b: dict, spp: int) -> np.ndarray:
-    img = b["radiance"] / b["weight"][..., None]
-    return img + b["splat"] / spp if "splat" in b else img
-
-
-def blocks(a: np.ndarray) -> np.ndarray:
-    k = RES // BLOCK
-    return a.reshape(k, BLOCK, k, BLOCK, 3).mean(axis=(1, 3))
-
-
-def assert_agree(scene: _native.Scene, **settings: object) -> None:
-    """Block means of `light` and `path` agree by z-tests whose variances come from eight
-    independent renders of each (so they hold for splatted estimates too)."""
-    runs = 8
-    means, variances = {}, {}
-    for integrator, spp in (("path", 32), ("light", 64)):
-        renders = np.stack(
-            [
-                blocks(image(frame(scene, integrator, spp, seed, **settings), spp))
-                for seed in range(runs)
-            ]
-        )
-        means[integrator] = renders.mean(axis=0)
-        variances[integrator] = renders.var(axis=0, ddof=1) / runs + 1e-12
-    z = (means["light"] - means["path"]) / np.sqrt(variances["light"] + variances["path"])
-    # z follows roughly Student's t with 7 degrees of freedom: E[z^2] = 1.4. A bias of a few
-    # percent in many blocks drives the mean square far higher.
-    assert np.mean(z**2) < 2.5, np.mean(z**2)
-    ratio = means["light"].mean() / means["path"].mean()
-    assert abs(ratio - 1) < 0.02, ratio
 
 
 def test_light_tracing_agrees_with_path_tracing_in_a_diffuse_room() -> None:

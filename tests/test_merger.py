@@ -12,6 +12,7 @@ import fiiray
 from fiiray import farm_protocol as fp
 from fiiray.service.chunk_plan import ChunkPlan
 from fiiray.service.merger import JobImage
+from fiiray.settings import SPLATTING_INTEGRATORS
 
 CORNELL = Path(__file__).resolve().parents[1] / "scenes" / "cornell-box" / "cornell-box.xml"
 
@@ -35,12 +36,12 @@ def merge_plan(scene, settings: dict, plan: ChunkPlan, splatting: bool) -> JobIm
     return image
 
 
-@pytest.mark.parametrize("integrator", ["path", "light"])
+@pytest.mark.parametrize("integrator", ["path", "light", "bidir"])
 @pytest.mark.parametrize("mode", ["tiles", "progressive"])
 def test_merged_chunks_equal_one_render(scene, integrator, mode):
     settings = {"width": 24, "height": 16, "spp": 8, "integrator": integrator, "seed": 3}
     plan = ChunkPlan(24, 16, mode, tile_size=10, samples_per_chunk=3, spp_cap=8)
-    image = merge_plan(scene, settings, plan, splatting=integrator == "light")
+    image = merge_plan(scene, settings, plan, splatting=integrator in SPLATTING_INTEGRATORS)
     reference = fiiray.render_chunk(scene, settings, threads=1).image()
     assert image.mean_samples == 8
     np.testing.assert_allclose(image.image(), reference, rtol=1e-5, atol=1e-6)

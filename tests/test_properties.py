@@ -194,7 +194,7 @@ def scenes(draw: st.DrawFn) -> dict[str, Any]:
     }
 
 
-integrators = st.sampled_from(["path", "simple", "light"])
+integrators = st.sampled_from(["path", "simple", "light", "bidir"])
 # Only non-negative filters: Mitchell's negative lobes make negative pixel sums legitimate.
 filters = st.sampled_from(["box", "tent", "gaussian"])
 
@@ -219,7 +219,7 @@ def render_and_check(scene: Any, integrator: str, filter_name: str, max_depth: i
         1,
     )
     assert chunk["nonfinite_samples"] == 0, f"{chunk['nonfinite_samples']} non-finite samples"
-    buffers = ["radiance", "weight", "radiance_sq"] + (["splat"] if integrator == "light" else [])
+    buffers = ["radiance", "weight", "radiance_sq"] + (["splat"] if "splat" in chunk else [])
     for name in buffers:
         values = np.asarray(chunk[name])
         assert np.isfinite(values).all(), f"{name} has non-finite entries"

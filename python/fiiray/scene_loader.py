@@ -132,7 +132,7 @@ FILTER_NAMES = {
     "blackman-harris": "blackman-harris",
 }
 # Integrators of the original that this renderer does not have; version 1 files fall back.
-_RETIRED_INTEGRATORS = ("bidir", "mlt")
+_RETIRED_INTEGRATORS = ("mlt",)
 
 _SETTINGS_ELEMENTS = (
     "imageWidth",

@@ -36,6 +36,8 @@ MAX_SAMPLES = 2**31 - 1
 MAX_THREADS = 65536
 
 INTEGRATORS = ("path", "simple", "light", "bidir")
+# Integrators that deposit part of their estimate on other pixels (ChunkBuffers.splat).
+SPLATTING_INTEGRATORS = ("light", "bidir")
 FILTERS = ("gaussian", "box", "tent", "mitchell", "blackman-harris")
 SAMPLERS = ("sobol", "independent")
 MAX_FILTER_RADIUS = 16.0  # pixels; the native filter tables stop there

@@ -17,13 +17,11 @@ from fiiray.service.auth import Reader, Writer
 from fiiray.service.farm import Farm
 from fiiray.service.job import FINAL_STATES, JobSpec, JobStateError
 from fiiray.service.models import JobCreate, JobStatus
-from fiiray.settings import RenderSettings
+from fiiray.settings import SPLATTING_INTEGRATORS, RenderSettings
 
 router = APIRouter(prefix="/api/v1/jobs", tags=["jobs"])
 
 DEFAULT_SAMPLES_PER_CHUNK = {"tiles": 16, "progressive": 4}
-# Integrators whose chunks splat onto the whole frame (no per-pixel variance in the buffers).
-SPLATTING_INTEGRATORS = frozenset({"light"})
 # Server-sent event streams repeat the status this often so proxies keep them open.
 KEEPALIVE_SECONDS = 15.0
 
