@@ -32,8 +32,13 @@ def _scene_path(cfg: BenchConfig) -> Path:
     return cfg.scene or cfg.repo_root / "scenes" / "cornell-box" / "cornell-box.xml"
 
 
-def _reference(
-    cfg: BenchConfig, scene: Any, path: Path, size: tuple[int, int], spp: int
+def reference_image(
+    cfg: BenchConfig,
+    scene: Any,
+    path: Path,
+    size: tuple[int, int],
+    spp: int,
+    integrator: str = "path",
 ) -> tuple[np.ndarray, float, bool]:
     """(reference image, seconds it took to render, whether it came from the cache)."""
     from fiiray import _native
@@ -49,10 +54,12 @@ def _reference(
         "size": [width, height],
         "spp": spp,
         "seed": REFERENCE_SEED,
-        "integrator": "path",
+        "integrator": integrator,
     }
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
-    image_path = cfg.tmp_dir / f"reference-{path.stem}-{width}x{height}-{spp}spp-{digest}.exr"
+    image_path = (
+        cfg.tmp_dir / f"reference-{path.stem}-{integrator}-{width}x{height}-{spp}spp-{digest}.exr"
+    )
     meta_path = image_path.with_suffix(".json")
     if image_path.is_file() and meta_path.is_file():
         meta = json.loads(meta_path.read_text())
@@ -61,7 +68,7 @@ def _reference(
     start = time.perf_counter()
     buffers = render_chunk(
         scene,
-        {"width": width, "height": height, "integrator": "path"},
+        {"width": width, "height": height, "integrator": integrator},
         samples=(0, spp),
         seed=REFERENCE_SEED,
     )
@@ -72,10 +79,16 @@ def _reference(
     return image, seconds, False
 
 
-def _error_curve(
-    scene: Any, integrator: str, size: tuple[int, int], max_spp: int, reference: np.ndarray
+def error_curve(
+    scene: Any,
+    integrator: str,
+    size: tuple[int, int],
+    max_spp: int,
+    reference: np.ndarray,
+    max_seconds: float = float("inf"),
 ) -> list[tuple[int, float, float]]:
-    """(spp, cumulative seconds, relMSE) after passes of 1, 1, 2, 4, ... samples."""
+    """(spp, cumulative seconds, relMSE) after passes of 1, 1, 2, 4, ... samples, until
+    max_spp samples or max_seconds of rendering."""
     from fiiray.render import render_chunk
 
     width, height = size
@@ -83,7 +96,7 @@ def _error_curve(
     points: list[tuple[int, float, float]] = []
     total = None
     done, seconds = 0, 0.0
-    while done < max_spp:
+    while done < max_spp and seconds < max_seconds:
         count = min(max(1, done), max_spp - done)
         start = time.perf_counter()
         chunk = render_chunk(scene, settings, samples=(done, count), seed=7)
@@ -105,8 +118,8 @@ def run(cfg: BenchConfig) -> Section:
     size = (32, 32) if cfg.quick else (128, 128)
     ref_spp = 256 if cfg.quick else 8192
     max_spp = 16 if cfg.quick else 1024
-    reference, ref_seconds, cached = _reference(cfg, scene, path, size, ref_spp)
-    curves = {name: _error_curve(scene, name, size, max_spp, reference) for name in INTEGRATORS}
+    reference, ref_seconds, cached = reference_image(cfg, scene, path, size, ref_spp)
+    curves = {name: error_curve(scene, name, size, max_spp, reference) for name in INTEGRATORS}
 
     rows = []
     for i, (spp, _, _) in enumerate(curves[INTEGRATORS[0]]):

@@ -197,10 +197,125 @@ def depth_of_field() -> None:
     write_bmsh(folder / "light.bmsh", light)
 
 
+def box_quads(lo: list[float], hi: list[float], outward: bool) -> list[np.ndarray]:
+    """The six faces of an axis-aligned box, in millimetres, facing out (or in, for a room)."""
+    (x0, y0, z0), (x1, y1, z1) = (np.array(lo) / MM), (np.array(hi) / MM)
+    faces = [
+        [[x0, y0, z0], [x1, y0, z0], [x1, y0, z1], [x0, y0, z1]],
+        [[x0, y1, z0], [x1, y1, z0], [x1, y1, z1], [x0, y1, z1]],
+        [[x0, y0, z0], [x0, y1, z0], [x0, y1, z1], [x0, y0, z1]],
+        [[x1, y0, z0], [x1, y1, z0], [x1, y1, z1], [x1, y0, z1]],
+        [[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0]],
+        [[x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]],
+    ]
+    centre = (np.array(lo) + np.array(hi)) / 2 / MM
+    return orient([np.array(f, dtype=np.float64) for f in faces], centre, outward)
+
+
+def facing_quad(
+    centre: list[float], normal: list[float], width: float, height: float
+) -> np.ndarray:
+    """A width x height rectangle (metres in, millimetres out) whose front faces `normal`."""
+    n = np.array(normal, dtype=np.float64)
+    n /= np.linalg.norm(n)
+    helper = np.array([0.0, 1.0, 0.0]) if abs(n[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(helper, n)
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    c = np.array(centre, dtype=np.float64)
+    corners = [
+        c - u * width / 2 - v * height / 2,
+        c + u * width / 2 - v * height / 2,
+        c + u * width / 2 + v * height / 2,
+        c - u * width / 2 + v * height / 2,
+    ]
+    quad = np.array(corners) / MM
+    return orient([quad], (c - n) / MM, outward=True)[0]
+
+
+def caustic() -> None:
+    """A glass sphere on a diffuse floor under a small, bright light: the caustic below it is
+    light -> glass -> glass -> floor, which camera paths find only by chance."""
+    folder = HERE / "caustic"
+    folder.mkdir(exist_ok=True)
+    source = "caustic test scene, metres"
+    floor = orient(
+        [np.array([[-3, 0, -3], [3, 0, -3], [3, 0, 3], [-3, 0, 3]]) / MM],
+        np.array([0, 1, 0]) / MM,
+        False,
+    )
+    back = orient(
+        [np.array([[-3, 0, 2], [3, 0, 2], [3, 3, 2], [-3, 3, 2]]) / MM],
+        np.array([0, 1, 0]) / MM,
+        False,
+    )
+    write_quads_obj(folder / "floor.obj", floor + back, source)
+    write_quads_obj(
+        folder / "light.obj", [facing_quad([-1.2, 2.4, 0.0], [0.45, -1, 0], 0.08, 0.08)], source
+    )
+    write_ply(folder / "sphere.ply", uv_sphere(1.0, 48, 96), binary=True)
+
+
+def indirect_only() -> None:
+    """A room lit only through a narrow gap in a partition: the light is behind it, so every
+    path to it from the camera's side passes the gap, and light sampling is always occluded."""
+    folder = HERE / "indirect-only"
+    folder.mkdir(exist_ok=True)
+    source = "indirect-only test scene, metres"
+    write_quads_obj(folder / "room.obj", box_quads([-2, 0, -2], [2, 2.5, 2], outward=False), source)
+    gap = 0.06
+    partition = box_quads([0.9, 0, -2], [1.0, 2.5, -gap / 2], outward=True) + box_quads(
+        [0.9, 0, gap / 2], [1.0, 2.5, 2], outward=True
+    )
+    write_quads_obj(folder / "partition.obj", partition, source)
+    write_quads_obj(
+        folder / "light.obj", [facing_quad([1.5, 2.49, 0.0], [0, -1, 0], 0.6, 0.6)], source
+    )
+
+
+def veach_mis() -> None:
+    """Veach's multiple importance sampling scene: four glossy plates, from rough to sharp,
+    reflecting four lights, from large to small (of equal power)."""
+    folder = HERE / "veach-mis"
+    folder.mkdir(exist_ok=True)
+    source = "Veach MIS test scene, metres"
+    camera = np.array([0.0, 2.0, 6.0])
+    lights_at = [np.array([x, 3.0, -1.5]) for x in (-1.5, -0.5, 0.5, 1.5)]
+    light_centre = np.mean(lights_at, axis=0)
+    plates = []
+    for i, (y, z) in enumerate([(0.3, 1.6), (0.55, 0.8), (0.85, 0.0), (1.2, -0.8)]):
+        centre = np.array([0.0, y, z])
+        to_camera = camera - centre
+        to_lights = light_centre - centre
+        normal = to_camera / np.linalg.norm(to_camera) + to_lights / np.linalg.norm(to_lights)
+        plates.append(facing_quad(list(centre), list(normal), 0.6, 4.0))
+        write_quads_obj(folder / f"plate{i}.obj", [plates[-1]], source)
+    for i, (c, size) in enumerate(zip(lights_at, (0.6, 0.2, 0.06, 0.02), strict=True)):
+        write_quads_obj(
+            folder / f"light{i}.obj",
+            [facing_quad(list(c), list(light_centre - c + np.array([0, -1, 2])), size, size)],
+            source,
+        )
+    floor = orient(
+        [np.array([[-6, -0.01, -6], [6, -0.01, -6], [6, -0.01, 6], [-6, -0.01, 6]]) / MM],
+        np.array([0, 1, 0]) / MM,
+        False,
+    )
+    back = orient(
+        [np.array([[-6, -0.01, -3], [6, -0.01, -3], [6, 6, -3], [-6, 6, -3]]) / MM],
+        np.array([0, 1, 0]) / MM,
+        False,
+    )
+    write_quads_obj(folder / "backdrop.obj", floor + back, source)
+
+
 def main() -> None:
     cornell_box()
     cornell_box_mirror_glass()
     depth_of_field()
+    caustic()
+    indirect_only()
+    veach_mis()
 
 
 if __name__ == "__main__":

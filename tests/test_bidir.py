@@ -118,3 +118,9 @@ def test_no_nan_and_no_negative_values_in_bidir_images():
     assert b.nonfinite_samples == 0
     img = b.image()
     assert np.isfinite(img).all() and (img >= 0).all()
+
+
+def test_splats_are_filtered_like_camera_samples():
+    # With a Gaussian pixel filter, camera connections (t = 1) must spread over the pixels the
+    # filter covers, as the camera's own samples do, or pixels along the light's edge differ.
+    assert_agree(example("cornell-box"), candidate="bidir", spp=64, path_spp=256, filter="gaussian")

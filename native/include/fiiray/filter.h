@@ -22,6 +22,11 @@ public:
     Sample sample(Vec2 u) const;
     float radius() const { return radius_; }
     float mean_weight() const { return mean_weight_; }
+    // The filter at `offset` pixels from a pixel centre, normalised to integrate to 1: the
+    // weight a splat at that offset gets in that pixel, so splats are filtered like the
+    // camera's own samples.
+    float eval(Vec2 offset) const { return eval_1d(offset.x) * eval_1d(offset.y) * inv_integral_; }
+    bool is_box() const { return type_ == "box"; }
 
 private:
     float eval_1d(float x) const;  // the separable 1D profile the tables are built from
@@ -29,6 +34,7 @@ private:
     std::string type_;
     float radius_;
     float mean_weight_ = 1;
+    float inv_integral_ = 1;  // 1 / the integral of the 2D filter
     std::vector<float> cdf_;   // of |f| over [-radius, radius], tabulated
     std::vector<float> sign_;  // sign of f in each cell
     std::vector<uint32_t> guide_;  // for each of 256 equal steps of u, the cell its start falls in

@@ -45,6 +45,8 @@ Filter::Filter(const std::string& type, float radius) : type_(type) {
         sums[i + 1] = acc;
     }
     mean_weight_ = static_cast<float>((signed_acc / acc) * (signed_acc / acc));
+    double integral_1d = signed_acc * 2 * radius_ / kCells;
+    inv_integral_ = static_cast<float>(1 / (integral_1d * integral_1d));
     for (int i = 0; i <= kCells; ++i) cdf_[i] = static_cast<float>(sums[i] / acc);
     guide_.resize(kGuideCells);
     for (size_t g = 0, i = 0; g < kGuideCells; ++g) {

@@ -13,25 +13,42 @@ namespace {
 
 constexpr int kBlock = 8;  // pixels per side of the unit of work handed to a thread
 
-// A whole-frame buffer that one thread splats into; the pixel is the one the point lands in.
+// A whole-frame buffer that one thread splats into, through the pixel filter: a splat counts
+// toward every pixel whose filter covers it, weighted as a camera sample there would be.
 class FrameSplats final : public SplatSink {
 public:
-    FrameSplats(int width, int height) : width_(width), height_(height), sums_(size_t(width) * height * 3, 0.0) {}
+    FrameSplats(int width, int height, const Filter& filter)
+        : width_(width), height_(height), filter_(filter), sums_(size_t(width) * height * 3, 0.0) {}
     void splat(Vec2 ndc, const Spectrum& v) override {
         if (!is_finite(v)) {
             ++nonfinite_;
             return;
         }
-        int x = std::min(static_cast<int>(ndc.x * width_), width_ - 1);
-        int y = std::min(static_cast<int>(ndc.y * height_), height_ - 1);
-        double* p = &sums_[(size_t(y) * width_ + x) * 3];
-        for (int c = 0; c < 3; ++c) p[c] += v[c];
+        if (filter_.is_box() && filter_.radius() == 0.5f) {
+            add(std::min(static_cast<int>(ndc.x * width_), width_ - 1),
+                std::min(static_cast<int>(ndc.y * height_), height_ - 1), v);
+            return;
+        }
+        // Continuous pixel coordinates, pixel centres at whole numbers.
+        float px = ndc.x * width_ - 0.5f, py = ndc.y * height_ - 0.5f, r = filter_.radius();
+        int x0 = std::max(0, static_cast<int>(std::ceil(px - r))), x1 = std::min(width_ - 1, static_cast<int>(std::floor(px + r)));
+        int y0 = std::max(0, static_cast<int>(std::ceil(py - r))), y1 = std::min(height_ - 1, static_cast<int>(std::floor(py + r)));
+        for (int y = y0; y <= y1; ++y)
+            for (int x = x0; x <= x1; ++x) {
+                float w = filter_.eval({px - x, py - y});
+                if (w != 0) add(x, y, v * w);
+            }
     }
     const std::vector<double>& sums() const { return sums_; }
     uint64_t nonfinite() const { return nonfinite_; }
 
 private:
+    void add(int x, int y, const Spectrum& v) {
+        double* p = &sums_[(size_t(y) * width_ + x) * 3];
+        for (int c = 0; c < 3; ++c) p[c] += v[c];
+    }
     int width_, height_;
+    const Filter& filter_;
     std::vector<double> sums_;
     uint64_t nonfinite_ = 0;
 };
@@ -132,7 +149,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     for (int t = 0; t < threads; ++t) samplers.push_back(make_sampler(settings.sampler, seed));
     std::vector<std::unique_ptr<FrameSplats>> splats;
     if (integrator->splats())
-        for (int t = 0; t < threads; ++t) splats.push_back(std::make_unique<FrameSplats>(settings.width, settings.height));
+        for (int t = 0; t < threads; ++t) splats.push_back(std::make_unique<FrameSplats>(settings.width, settings.height, filter));
     std::vector<std::future<void>> workers;
     for (int t = 0; t < threads; ++t) {
         workers.push_back(std::async(std::launch::async, [&, t] {
