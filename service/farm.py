@@ -181,7 +181,7 @@ class Farm:
             # second before a crash): the checkpoint decides what was counted.
             for chunk_id in image.merged - known:
                 _, rnd, region = chunk_id.rsplit(".", 2)
-                chunks.append(self._chunk_for(job, int(rnd), int(region), ChunkState.DONE))
+                chunks.append(job.make_chunk(int(rnd), int(region), ChunkState.DONE))
             for c in chunks:
                 if c.chunk_id in image.merged:
                     c.state = ChunkState.DONE
@@ -247,18 +247,6 @@ class Farm:
             if len(batch) < 1000:
                 return out
             start = "(" + batch[-1][0].decode()
-
-    @staticmethod
-    def _chunk_for(job: Job, rnd: int, region: int, state: ChunkState) -> Chunk:
-        return Chunk(
-            chunk_id=f"{job.job_id}.{rnd}.{region}",
-            job_id=job.job_id,
-            region=region,
-            round=rnd,
-            rect=job.regions[region],
-            samples=job.plan.samples_of_round(rnd),
-            state=state,
-        )
 
     # --- queueing -----------------------------------------------------------------------------
     def _task(self, job: Job, chunk: Chunk, attempt: int) -> fp.ChunkTask:
@@ -334,7 +322,13 @@ class Farm:
         pipe.xpending(fp.CHUNK_STREAM, fp.CHUNK_GROUP)
         length, pending = pipe.execute()
         room = self.settings.queue_ahead - (length - pending["pending"])
-        candidates = [j for j in self.jobs.values() if j.may_issue(now)]
+        # A job's first chunk goes out alone, so it has every core of its worker and the first
+        # preview comes as soon as one chunk can be rendered.
+        candidates = [
+            j
+            for j in self.jobs.values()
+            if j.may_issue(now) and not (j.chunks_done == 0 and j.in_flight > 0)
+        ]
         queued = 0
         caps = {j.job_id: self._in_flight_cap(j, now) for j in candidates if j.spec.target_error}
         while room > 0 and candidates:
@@ -346,6 +340,8 @@ class Farm:
             self._queue(job, chunk, now, new_attempt=False)
             queued += 1
             room -= 1
+            if job.chunks_done == 0:
+                candidates.remove(job)
         return queued
 
     # --- reports ------------------------------------------------------------------------------

@@ -168,22 +168,28 @@ class Job:
         if nxt is None:
             return None
         self.issuer.take(in_flight_cap)
-        rnd, region = nxt
-        chunk = Chunk(
-            chunk_id=f"{self.job_id}.{rnd}.{region}",
-            job_id=self.job_id,
-            region=region,
-            round=rnd,
-            rect=self.regions[region],
-            samples=self.plan.samples_of_round(rnd),
-            issued_at=now,
-        )
+        chunk = self.make_chunk(*nxt, issued_at=now)
         self.chunks[chunk.chunk_id] = chunk
         if self.state == "queued":
             self.state = "running"
             self.started_at = now
             self.running_since = now
         return chunk
+
+    def make_chunk(
+        self, rnd: int, region: int, state: ChunkState = ChunkState.QUEUED, issued_at: float = 0.0
+    ) -> Chunk:
+        """Round `rnd` of region `region`; its id names both, so it can be rebuilt from it."""
+        return Chunk(
+            chunk_id=f"{self.job_id}.{rnd}.{region}",
+            job_id=self.job_id,
+            region=region,
+            round=rnd,
+            rect=self.regions[region],
+            samples=self.plan.samples_of_round(rnd),
+            state=state,
+            issued_at=issued_at,
+        )
 
     # --- results ----------------------------------------------------------------------------
     def chunk_done(

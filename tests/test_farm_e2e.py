@@ -364,7 +364,8 @@ def test_killed_worker_mid_chunk_loses_nothing(farm):
     assert_same_image(farm.image(job["id"]), reference_image(CORNELL_FILE, done))
 
 
-def test_service_killed_mid_job_resumes_without_loss_or_double_counting(farm):
+def _job_under_way(farm: FarmHarness, seed: int) -> dict:
+    """A job of 96 small chunks on one worker, a dozen of them merged."""
     scene_id = farm.upload(CORNELL)
     farm.start_worker()
     job = farm.submit(
@@ -373,10 +374,15 @@ def test_service_killed_mid_job_resumes_without_loss_or_double_counting(farm):
         height=32,
         tile_size=16,
         samples_per_chunk=16,
-        seed=4,
+        seed=seed,
         stop={"spp": 512},
     )
     farm.wait_for(lambda: farm.job(job["id"])["chunks"]["done"] >= 12, what="some chunks")
+    return job
+
+
+def test_service_killed_mid_job_resumes_without_loss_or_double_counting(farm):
+    job = _job_under_way(farm, seed=4)
     farm.kill_service()
     time.sleep(0.5)  # the worker goes on rendering and reporting while the service is down
     farm.start_service()
@@ -386,18 +392,7 @@ def test_service_killed_mid_job_resumes_without_loss_or_double_counting(farm):
 
 
 def test_redis_killed_and_restarted_mid_job(farm, redis_server):
-    scene_id = farm.upload(CORNELL)
-    farm.start_worker()
-    job = farm.submit(
-        scene_id,
-        width=48,
-        height=32,
-        tile_size=16,
-        samples_per_chunk=16,
-        seed=9,
-        stop={"spp": 512},
-    )
-    farm.wait_for(lambda: farm.job(job["id"])["chunks"]["done"] >= 12, what="some chunks")
+    job = _job_under_way(farm, seed=9)
     redis_server.kill()
     time.sleep(1.0)
     redis_server.start()

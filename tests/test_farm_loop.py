@@ -103,6 +103,16 @@ def report(
     client.xadd(fp.REPORT_STREAM, r.to_fields())
 
 
+def submit_and_start(client: redis.Redis, farm: Farm, job: JobSpec, worker: str = "w") -> None:
+    """Submit a job and render its first chunk, which goes out alone; after this step the
+    queue fills with the job's chunks."""
+    farm.submit(job)
+    [(entry, task)] = claim(client, worker)
+    assert task.job_id == job.job_id
+    report(client, worker, entry, task, fp.REPORT_DONE)
+    farm.step()
+
+
 def run_all(client: redis.Redis, farm: Farm, worker: str = "w1", steps: int = 50) -> None:
     """Render every chunk that comes out, as one well-behaved worker, until nothing is left."""
     for _ in range(steps):
@@ -118,10 +128,9 @@ def test_job_runs_to_completion_and_each_chunk_counts_once(client, tmp_path):
     clock = FakeClock()
     heartbeat(client, "w1", clock.now)
     farm = make_farm(client, tmp_path, clock)
-    farm.submit(spec())
-    farm.step()
+    submit_and_start(client, farm, spec(), "w1")
     tasks = claim(client, "w1", count=100)
-    assert len(tasks) == 4  # queue_ahead: 4 of the 2 tiles x 2 rounds
+    assert len(tasks) == 3  # the rest of the 2 tiles x 2 rounds
     for entry, task in tasks:
         report(client, "w1", entry, task, fp.REPORT_DONE)
         report(client, "w1", entry, task, fp.REPORT_DONE)  # a duplicate report
@@ -176,8 +185,7 @@ def test_worker_failing_three_chunks_is_blocklisted_for_the_job(client, tmp_path
     for w in ("bad", "good"):
         heartbeat(client, w, clock.now)
     farm = make_farm(client, tmp_path, clock, queue_ahead=3)
-    farm.submit(spec(spp=4, tile_size=2))  # 4x2 tiles of 2x2: 8 chunks
-    farm.step()
+    submit_and_start(client, farm, spec(spp=4, tile_size=2), "good")  # 4x2 tiles of 2x2
     for entry, task in claim(client, "bad", count=3):
         report(client, "bad", entry, task, fp.REPORT_FAILED, error="driver crash")
     farm.step()
@@ -196,8 +204,7 @@ def test_chunks_of_a_gone_worker_are_handed_out_again(client, tmp_path):
     heartbeat(client, "dies", clock.now)
     heartbeat(client, "lives", clock.now)
     farm = make_farm(client, tmp_path, clock, worker_timeout=60.0)
-    farm.submit(spec())
-    farm.step()
+    submit_and_start(client, farm, spec(), "lives")
     lost = claim(client, "dies", count=2)
     assert len(lost) == 2
     clock.now += 30
@@ -230,25 +237,24 @@ def test_startup_grace_delays_judging_workers(client, tmp_path):
     farm = make_farm(client, tmp_path, clock, startup_grace=10.0)
     farm.submit(spec())
     farm.step()
-    claim(client, "w", count=4)
+    claim(client, "w", count=4)  # the job's first chunk, alone
     clock.now += 5
     assert farm.check_timeouts(clock.now) == 0
     clock.now += 6
-    assert farm.check_timeouts(clock.now) == 4
+    assert farm.check_timeouts(clock.now) == 1
 
 
 def test_restart_rereads_unacknowledged_reports_without_double_counting(client, tmp_path):
     clock = FakeClock()
     heartbeat(client, "w1", clock.now)
     farm = make_farm(client, tmp_path, clock, checkpoint_interval=1e9)
-    farm.submit(spec(spp=8))
-    farm.step()
+    submit_and_start(client, farm, spec(spp=8), "w1")
     tasks = claim(client, "w1", count=100)
-    for entry, task in tasks[:2]:
+    for entry, task in tasks[:1]:
         report(client, "w1", entry, task, fp.REPORT_DONE)
     farm.step()
     farm.checkpoint(force=True)  # two chunks are in the checkpoint
-    for entry, task in tasks[2:]:
+    for entry, task in tasks[1:]:
         report(client, "w1", entry, task, fp.REPORT_DONE)
     farm.step()  # two more merged in memory only: the "crash" comes before their checkpoint
     assert farm.jobs["job1"].chunks_done == 4
@@ -268,20 +274,18 @@ def test_higher_priority_goes_first_and_equal_priorities_share(client, tmp_path)
     heartbeat(client, "w", clock.now)
     farm = make_farm(client, tmp_path, clock, queue_ahead=6)
     farm.submit(spec("low1", priority=0, spp=64, created_at=1.0))
-    first = claim(client, "w", count=100)
-    assert [t.job_id for _, t in first] == ["low1"] * 6  # queued at once, on submission
-    # low1 has six chunks in flight, low2 none: the free places go to low2.
     farm.submit(spec("low2", priority=0, spp=64, created_at=2.0))
-    second = claim(client, "w", count=100)
-    assert [t.job_id for _, t in second] == ["low2"] * 6
-    for entry, task in first + second:
+    firsts = claim(client, "w", count=100)
+    assert [t.job_id for _, t in firsts] == ["low1", "low2"]  # each job's first chunk alone
+    for entry, task in firsts:
         report(client, "w", entry, task, fp.REPORT_DONE)
     farm.step()
-    third = [t.job_id for _, t in claim(client, "w", count=100)]
-    assert sorted(third) == ["low1"] * 3 + ["low2"] * 3  # equal in flight: a fair share
+    # Nothing in flight for either: the queue's places alternate between them.
+    shares = [t.job_id for _, t in claim(client, "w", count=100)]
+    assert sorted(shares) == ["low1"] * 3 + ["low2"] * 3
     farm.submit(spec("high", priority=5, spp=64, created_at=3.0))
     farm.step()
-    assert {t.job_id for _, t in claim(client, "w", count=100)} == {"high"}
+    assert claim(client, "w", count=100)[0][1].job_id == "high"
 
 
 def test_cancel_drops_queued_chunks_and_workers_see_it(client, tmp_path):
@@ -304,15 +308,14 @@ def test_pause_stops_issuing_and_resume_continues(client, tmp_path):
     clock = FakeClock()
     heartbeat(client, "w", clock.now)
     farm = make_farm(client, tmp_path, clock, queue_ahead=2)
-    farm.submit(spec(spp=16))
-    farm.step()
+    submit_and_start(client, farm, spec(spp=16))
     out = claim(client, "w", count=100)
     farm.pause("job1")
     for entry, task in out:
         report(client, "w", entry, task, fp.REPORT_DONE)
     farm.step()
     assert claim(client, "w", count=100) == []
-    assert farm.jobs["job1"].state == "paused" and farm.jobs["job1"].chunks_done == 2
+    assert farm.jobs["job1"].state == "paused" and farm.jobs["job1"].chunks_done == 3
     farm.resume("job1")
     run_all(client, farm)
     assert farm.jobs["job1"].state == "finished"

@@ -22,7 +22,7 @@ FINAL_STATES = ("finished", "failed", "cancelled")
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     s = sub.add_parser("submit", help="submit a scene to a render farm")
-    s.add_argument("scene", type=Path, help="scene file, or a .zip / .tar.gz bundle")
+    s.add_argument("scene", type=Path, help="scene file, scene folder, or a .zip / .tar.gz bundle")
     stop = s.add_mutually_exclusive_group()
     stop.add_argument("--spp", type=int, help="samples per pixel")
     stop.add_argument("--time", type=float, metavar="SECONDS", help="time budget")
@@ -39,8 +39,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.set_defaults(func=cmd_submit)
 
 
+def zip_folder(folder: Path) -> bytes:
+    """Every file under `folder`, zipped with paths relative to it."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
+        for path in sorted(folder.rglob("*")):
+            if path.is_file():
+                z.write(path, path.relative_to(folder).as_posix())
+    return buffer.getvalue()
+
+
 def bundle_scene(scene: Path) -> tuple[str, bytes]:
-    """(upload filename, bytes): archives as they are, a scene file zipped with its meshes."""
+    """(upload filename, bytes): archives as they are, a folder zipped whole, a scene file
+    zipped with exactly the mesh files it references."""
+    if scene.is_dir():
+        return scene.name + ".zip", zip_folder(scene)
     if scene.suffix.lower() in (".zip", ".gz", ".tgz", ".tar"):
         return scene.name, scene.read_bytes()
     from fiiray.scene_loader import parse_scene
@@ -74,7 +87,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
 
     if not args.token:
         raise CliError("no API token: pass --token or set FIIRAY_API_TOKEN")
-    if not args.scene.is_file():
+    if not args.scene.exists():
         raise CliError(f"scene '{args.scene}' does not exist")
     try:
         filename, data = bundle_scene(args.scene)

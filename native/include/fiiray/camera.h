@@ -25,13 +25,16 @@ CameraDesc make_camera_desc(const std::string& type, const ParamMap& params);
 struct CameraBasis {
     Vec3 pos, forward, right, up;  // right-handed, unit length
     float aspect;                  // width / height
-    CameraBasis(const CameraDesc& d, int width, int height);
+    Vec2 margin;                   // how far connections may land outside the film, in ndc
+    // margin_pixels: a pixel filter wider than a pixel gathers camera samples from beyond the
+    // film's edge, so connections (splats) must reach that far too.
+    CameraBasis(const CameraDesc& d, int width, int height, float margin_pixels = 0);
     // ndc in [0,1]^2 with (0,0) the top-left corner of the image; returns the image-plane offset.
     Vec2 screen(Vec2 ndc) const { return {(2 * ndc.x - 1) * aspect, 1 - 2 * ndc.y}; }
-    // The inverse of screen(); nothing outside the film.
+    // The inverse of screen(); nothing outside the film and its margin.
     std::optional<Vec2> ndc(Vec2 screen_pos) const {
         Vec2 n{(screen_pos.x / aspect + 1) * 0.5f, (1 - screen_pos.y) * 0.5f};
-        if (!(n.x >= 0 && n.x < 1 && n.y >= 0 && n.y < 1)) return std::nullopt;
+        if (!(n.x >= -margin.x && n.x < 1 + margin.x && n.y >= -margin.y && n.y < 1 + margin.y)) return std::nullopt;
         return n;
     }
 };
@@ -60,9 +63,9 @@ public:
     virtual float pdf_point(const Vec3& p_lens, const Vec3& p, const Vec3& n) const = 0;
 };
 
-std::unique_ptr<Camera> make_pinhole_camera(const CameraDesc& d, int width, int height);
-std::unique_ptr<Camera> make_thin_lens_camera(const CameraDesc& d, int width, int height);
-std::unique_ptr<Camera> make_orthographic_camera(const CameraDesc& d, int width, int height);
-std::unique_ptr<Camera> make_camera(const CameraDesc& d, int width, int height);
+std::unique_ptr<Camera> make_pinhole_camera(const CameraDesc& d, int width, int height, float margin_pixels);
+std::unique_ptr<Camera> make_thin_lens_camera(const CameraDesc& d, int width, int height, float margin_pixels);
+std::unique_ptr<Camera> make_orthographic_camera(const CameraDesc& d, int width, int height, float margin_pixels);
+std::unique_ptr<Camera> make_camera(const CameraDesc& d, int width, int height, float margin_pixels = 0);
 
 }  // namespace fiiray

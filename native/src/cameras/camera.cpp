@@ -23,17 +23,18 @@ CameraDesc make_camera_desc(const std::string& type, const ParamMap& p) {
     return d;
 }
 
-CameraBasis::CameraBasis(const CameraDesc& d, int width, int height) : pos(d.pos) {
+CameraBasis::CameraBasis(const CameraDesc& d, int width, int height, float margin_pixels)
+    : pos(d.pos), margin{margin_pixels / static_cast<float>(width), margin_pixels / static_cast<float>(height)} {
     forward = normalize(d.look_at - d.pos);
     right = normalize(cross(forward, d.up));
     up = cross(right, forward);
     aspect = static_cast<float>(width) / static_cast<float>(height);
 }
 
-std::unique_ptr<Camera> make_camera(const CameraDesc& d, int width, int height) {
-    if (d.type == "thinlens") return make_thin_lens_camera(d, width, height);
-    if (d.type == "orthographic") return make_orthographic_camera(d, width, height);
-    return make_pinhole_camera(d, width, height);
+std::unique_ptr<Camera> make_camera(const CameraDesc& d, int width, int height, float margin_pixels) {
+    if (d.type == "thinlens") return make_thin_lens_camera(d, width, height, margin_pixels);
+    if (d.type == "orthographic") return make_orthographic_camera(d, width, height, margin_pixels);
+    return make_pinhole_camera(d, width, height, margin_pixels);
 }
 
 }  // namespace fiiray

@@ -6,7 +6,7 @@ namespace {
 
 class Orthographic final : public Camera {
 public:
-    Orthographic(const CameraDesc& d, int w, int h) : b_(d, w, h), scale_(d.scale) {}
+    Orthographic(const CameraDesc& d, int w, int h, float margin) : b_(d, w, h, margin), scale_(d.scale) {}
     Ray generate_ray(Vec2 ndc, Vec2) const override {
         Vec2 s = b_.screen(ndc) * scale_;
         return {b_.pos + b_.right * s.x + b_.up * s.y, b_.forward, kInf};
@@ -42,8 +42,8 @@ private:
 
 }  // namespace
 
-std::unique_ptr<Camera> make_orthographic_camera(const CameraDesc& d, int w, int h) {
-    return std::make_unique<Orthographic>(d, w, h);
+std::unique_ptr<Camera> make_orthographic_camera(const CameraDesc& d, int w, int h, float margin) {
+    return std::make_unique<Orthographic>(d, w, h, margin);
 }
 
 }  // namespace fiiray

@@ -7,7 +7,7 @@ namespace {
 
 class Pinhole final : public Camera {
 public:
-    Pinhole(const CameraDesc& d, int w, int h) : b_(d, w, h), tan_half_(std::tan(d.fov_degrees * kPi / 360)) {}
+    Pinhole(const CameraDesc& d, int w, int h, float margin) : b_(d, w, h, margin), tan_half_(std::tan(d.fov_degrees * kPi / 360)) {}
     Ray generate_ray(Vec2 ndc, Vec2) const override {
         Vec2 s = b_.screen(ndc) * tan_half_;
         return {b_.pos, normalize(b_.forward + b_.right * s.x + b_.up * s.y), kInf};
@@ -47,8 +47,8 @@ private:
 
 }  // namespace
 
-std::unique_ptr<Camera> make_pinhole_camera(const CameraDesc& d, int w, int h) {
-    return std::make_unique<Pinhole>(d, w, h);
+std::unique_ptr<Camera> make_pinhole_camera(const CameraDesc& d, int w, int h, float margin) {
+    return std::make_unique<Pinhole>(d, w, h, margin);
 }
 
 }  // namespace fiiray

@@ -9,8 +9,8 @@ namespace {
 
 class ThinLens final : public Camera {
 public:
-    ThinLens(const CameraDesc& d, int w, int h)
-        : b_(d, w, h),
+    ThinLens(const CameraDesc& d, int w, int h, float margin)
+        : b_(d, w, h, margin),
           tan_half_(std::tan(d.fov_degrees * kPi / 360)),
           lens_radius_(d.focal_length / (2 * d.fstop)),
           focus_(d.focus_distance > 0 ? d.focus_distance : length(d.look_at - d.pos)) {}
@@ -63,8 +63,8 @@ private:
 
 }  // namespace
 
-std::unique_ptr<Camera> make_thin_lens_camera(const CameraDesc& d, int w, int h) {
-    return std::make_unique<ThinLens>(d, w, h);
+std::unique_ptr<Camera> make_thin_lens_camera(const CameraDesc& d, int w, int h, float margin) {
+    return std::make_unique<ThinLens>(d, w, h, margin);
 }
 
 }  // namespace fiiray

@@ -75,7 +75,9 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                                     ") is out of range; the count must lie in [1, 2^40]");
     Filter filter(settings.filter, settings.filter_radius);
     std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator, settings.strategies);
-    std::unique_ptr<Camera> camera = make_camera(scene.camera(), settings.width, settings.height);
+    // Camera samples reach radius - 1/2 pixels beyond the film; connections must reach as far.
+    std::unique_ptr<Camera> camera =
+        make_camera(scene.camera(), settings.width, settings.height, std::max(0.0f, filter.radius() - 0.5f));
     RenderContext ctx{scene, *camera, settings.width, settings.height, settings.max_depth};
 
     ChunkBuffers out;
