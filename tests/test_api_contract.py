@@ -45,3 +45,25 @@ def test_service_and_worker_do_not_import_each_other():
     # The core library knows neither; only the command line registers their commands.
     core = _imports(REPO / "python" / "fiiray", skip=("cli.py",))
     assert not {n for n in core if n.startswith(("fiiray.service", "fiiray.worker"))}
+
+
+def test_the_viewer_offers_every_integrator():
+    from html.parser import HTMLParser
+
+    from fiiray.settings import INTEGRATORS
+
+    class Options(HTMLParser):
+        def __init__(self) -> None:
+            super().__init__()
+            self.inside, self.values = False, []
+
+        def handle_starttag(self, tag, attrs):
+            a = dict(attrs)
+            if tag == "select":
+                self.inside = a.get("id") == "integrator"
+            elif tag == "option" and self.inside and a.get("value"):
+                self.values.append(a["value"])
+
+    parser = Options()
+    parser.feed((REPO / "web" / "index.html").read_text())
+    assert tuple(parser.values) == INTEGRATORS
