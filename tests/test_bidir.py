@@ -124,3 +124,37 @@ def test_splats_are_filtered_like_camera_samples():
     # With a Gaussian pixel filter, camera connections (t = 1) must spread over the pixels the
     # filter covers, as the camera's own samples do, or pixels along the light's edge differ.
     assert_agree(example("cornell-box"), candidate="bidir", spp=64, path_spp=256, filter="gaussian")
+
+
+@pytest.mark.parametrize(
+    "scene_name", ["room", "glass_room", "thinlens", "orthographic", "smooth", "mirror_glass"]
+)
+def test_mis_weights_of_every_path_sum_to_one(scene_name):
+    # Full paths from real subpath connections (specular vertices included); for each one the
+    # weights of all strategies able to make it, computed as the integrator computes them.
+    from fiiray import _native
+
+    scene = {
+        "room": lambda: lit_room(),
+        "glass_room": lambda: lit_room(with_glass=True),
+        "thinlens": lambda: lit_room(camera="thinlens"),
+        "orthographic": lambda: lit_room(camera="orthographic"),
+        "smooth": smooth_room,
+        "mirror_glass": lambda: example("cornell-box-mirror-glass"),
+    }[scene_name]()
+    sums = _native.bidir_mis_weight_sums(scene, 32, 32, 8, 2000, 1)
+    assert len(sums) > 5000
+    np.testing.assert_allclose(sums, 1.0, atol=1e-4)
+
+
+def test_strategy_images_add_up_to_the_image():
+    # Same seed and samples: each strategy image holds exactly its share of the same paths.
+    scene = lit_room(with_glass=True)
+    settings = {"width": 16, "height": 16, "spp": 4, "integrator": "bidir", "max_depth": 3}
+    whole = fiiray.render_chunk(scene, settings).image()
+    parts = sum(
+        fiiray.render_chunk(scene, {**settings, "strategy": (s, length + 1 - s)}).image()
+        for length in range(1, 4)
+        for s in range(length + 1)
+    )
+    np.testing.assert_allclose(parts, whole, rtol=1e-4, atol=1e-6)

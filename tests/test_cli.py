@@ -175,3 +175,14 @@ def test_render_writes_every_output_from_one_render(tmp_path: Path) -> None:
     assert read_image(png).shape == read_image(exr).shape == (8, 8, 3)
     # One render, both files named in its one summary line.
     assert f"wrote {png}, {exr}" in proc.stderr
+
+
+def test_strategy_images(tmp_path: Path) -> None:
+    folder = tmp_path / "strategies"
+    args = ["render", str(CORNELL), "-o", str(tmp_path / "c.exr"), "--resolution", "8x8"]
+    proc = fiiray(*args, "--spp", "1", "--integrator", "bidir", "--strategy-images", str(folder))
+    assert proc.returncode == 0, proc.stderr
+    # Path lengths 1 to 5: 2 + 3 + 4 + 5 + 6 strategies.
+    names = sorted(p.name for p in folder.iterdir())
+    assert len(names) == 20 and "s0-t2.exr" in names and "s5-t1.exr" in names
+    _assert_clean_error(fiiray(*args, "--strategy-images", str(folder)), "bidir")

@@ -25,6 +25,8 @@ EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+# Strategy images per path length grow as length + 1; beyond this few are worth looking at.
+STRATEGY_IMAGE_MAX_LENGTH = 5
 
 
 class CliError(Exception):
@@ -106,6 +108,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=_non_negative_int, help="random seed")
     r.add_argument(
         "--exposure", type=float, default=0.0, help="exposure in stops applied when writing"
+    )
+    r.add_argument(
+        "--strategy-images",
+        type=Path,
+        metavar="DIR",
+        help="bidir: also write each (s, t) strategy's weighted image, for path lengths up to "
+        f"{STRATEGY_IMAGE_MAX_LENGTH}, to DIR/s<s>-t<t>.exr",
     )
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_render)
@@ -258,6 +267,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         settings = resolve_settings(scene, overrides)
     except ValueError as e:
         raise CliError(_one_line(e)) from e
+    if args.strategy_images is not None and settings.integrator != "bidir":
+        raise CliError("--strategy-images needs --integrator bidir")
     # With --time alone the budget decides; --spp (or the scene's spp without --time) caps it.
     spp = args.spp if args.time is not None else settings.spp
 
@@ -288,6 +299,8 @@ def cmd_render(args: argparse.Namespace) -> int:
             write_image(output, image, exposure=args.exposure)
     except (OSError, ValueError) as e:
         raise CliError(_one_line(e), EXIT_FAILURE) from e
+    if args.strategy_images is not None and not interrupted:
+        _write_strategy_images(scene, settings, done, args.strategy_images, args.exposure)
     status = "interrupted, wrote" if interrupted else "wrote"
     written = ", ".join(str(o) for o in args.output)
     print(
@@ -296,6 +309,26 @@ def cmd_render(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     return EXIT_INTERRUPTED if interrupted else EXIT_OK
+
+
+def _write_strategy_images(
+    scene: Any, settings: Any, spp: int, folder: Path, exposure: float
+) -> None:
+    """Veach's per-strategy images: each (s, t) of every path length, with its MIS weight, so
+    the images of one length add up to that length's light."""
+    from fiiray.imageio import write_image
+    from fiiray.render import render_chunk
+
+    longest = STRATEGY_IMAGE_MAX_LENGTH
+    if settings.max_depth > 0:
+        longest = min(longest, settings.max_depth)
+    folder.mkdir(parents=True, exist_ok=True)
+    for length in range(1, longest + 1):
+        for s in range(length + 1):
+            t = length + 1 - s
+            chunk = render_chunk(scene, settings.replace(strategy=(s, t)), samples=(0, spp))
+            write_image(folder / f"s{s}-t{t}.exr", chunk.image(), exposure=exposure)
+    print(f"fiiray: wrote strategy images to {folder}", file=sys.stderr)
 
 
 def _format_count(value: Any) -> str:

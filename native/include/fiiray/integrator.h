@@ -6,6 +6,7 @@
 #pragma once
 #include <memory>
 #include <string>
+#include <vector>
 #include "fiiray/camera.h"
 #include "fiiray/ray.h"
 #include "fiiray/sampler.h"
@@ -86,5 +87,10 @@ struct StrategyFilter {
 // "bidir": bidirectional path tracing, every strategy weighted by the power heuristic.
 std::unique_ptr<Integrator> make_bidir_integrator(StrategyFilter filter = {});
 std::unique_ptr<Integrator> make_integrator(const std::string& name, StrategyFilter filter = {});
+// For tests of bidirectional MIS: traces `samples` pairs of subpaths and, for every full path a
+// connection of theirs makes, returns the sum of the weights of all strategies able to make
+// that path (each computed as the integrator does), which must be 1.
+std::vector<float> bidir_mis_weight_sums(const Scene& scene, const Camera& camera, int width, int height,
+                                         int max_depth, int samples, uint64_t seed);
 
 }  // namespace fiiray

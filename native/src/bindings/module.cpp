@@ -449,4 +449,17 @@ PYBIND11_MODULE(_native, m) {
         py::arg("sampler"), py::arg("seed"), py::arg("px"), py::arg("py"), py::arg("first"), py::arg("count"),
         py::arg("pairs"));
     m.def("make_bsdf", &make_bsdf_py, py::arg("type"), py::arg("params") = py::dict());
+    m.def(
+        "bidir_mis_weight_sums",
+        [](const Scene& scene, int width, int height, int max_depth, int samples, uint64_t seed) {
+            std::unique_ptr<Camera> camera = make_camera(scene.camera(), width, height);
+            std::vector<float> sums;
+            {
+                py::gil_scoped_release release;
+                sums = bidir_mis_weight_sums(scene, *camera, width, height, max_depth, samples, seed);
+            }
+            return py::array_t<float>(static_cast<ssize_t>(sums.size()), sums.data());
+        },
+        py::arg("scene"), py::arg("width"), py::arg("height"), py::arg("max_depth"), py::arg("samples"),
+        py::arg("seed"));
 }

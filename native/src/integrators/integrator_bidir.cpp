@@ -137,6 +137,11 @@ struct Subpaths {
     std::vector<Vertex> light, camera;
 };
 
+// The random numbers a connection draws for itself: a lens point (t = 1), a light point (s = 1).
+struct ConnectionSamples {
+    Vec2 lens, light_pick, light_point;
+};
+
 // The power-heuristic weight of strategy (s, t). A strategy may sample an end vertex itself
 // instead of taking its subpath's: the light point of next-event estimation (`own_light`, s = 1)
 // or the lens point of a camera connection (`own_camera`, t = 1).
@@ -258,9 +263,17 @@ public:
                 // Next-event estimation samples its own light point; a camera connection needs
                 // the light subpath's vertex.
                 if (s > n_light && !(s == 1 && t >= 2)) continue;
+                // Drawn whether or not the strategy is rendered, so that a strategy filter
+                // leaves every other strategy's random numbers as they were.
+                ConnectionSamples u;
+                if (t == 1) u.lens = sampler.next_2d();
+                if (s == 1 && t >= 2) {
+                    u.light_pick = sampler.next_2d();
+                    u.light_point = sampler.next_2d();
+                }
                 if (!filter_.keeps(s, t)) continue;
                 Vec2 ndc;
-                Spectrum l = connect(ctx, paths, s, t, sampler, ndc);
+                Spectrum l = connect(ctx, paths, s, t, u, ndc);
                 if (is_black(l)) continue;
                 if (t == 1) {
                     if (splats) splats->splat(ndc, l);
@@ -273,7 +286,8 @@ public:
     }
 
 private:
-    Spectrum connect(const RenderContext& ctx, const Subpaths& paths, int s, int t, Sampler& sampler, Vec2& ndc) const {
+    Spectrum connect(const RenderContext& ctx, const Subpaths& paths, int s, int t, const ConnectionSamples& u,
+                     Vec2& ndc) const {
         const Scene& scene = ctx.scene;
         const LightSampler& lights = scene.lights();
         Vertex sampled;
@@ -286,7 +300,7 @@ private:
         } else if (t == 1) {
             const Vertex& qs = paths.light[s - 1];
             if (!qs.connectible()) return {};
-            std::optional<CameraConnection> c = ctx.camera.connect(qs.p, sampler.next_2d());
+            std::optional<CameraConnection> c = ctx.camera.connect(qs.p, u.lens);
             if (!c) return {};
             sampled.kind = Kind::Camera;
             sampled.p = c->p_lens;
@@ -304,7 +318,7 @@ private:
         } else if (s == 1) {
             const Vertex& pt = paths.camera[t - 1];
             if (!pt.connectible()) return {};
-            LightSample ls = lights.sample(fine_uniform(sampler.next_2d()), sampler.next_2d());
+            LightSample ls = lights.sample(fine_uniform(u.light_pick), u.light_point);
             sampled.kind = Kind::Light;
             sampled.p = ls.p;
             sampled.n = ls.n;
@@ -342,7 +356,95 @@ private:
     StrategyFilter filter_;
 };
 
+// Area densities of every vertex of a full path x[0] (on a light) ... x[n-1] (the camera) as
+// the light side and the camera side would generate it: what each split s of the path into
+// subpaths uses as forward and reverse densities. Delta bounces count as 1, as in random_walk.
+void full_path_pdfs(const RenderContext& ctx, std::vector<Vertex>& x, std::vector<float>& from_light,
+                    std::vector<float>& from_camera) {
+    int n = int(x.size());
+    from_light.assign(n, 0);
+    from_camera.assign(n, 0);
+    auto delta = [&](int i) { return x[i].kind == Kind::Surface && !x[i].connectible(); };
+    from_light[0] = ctx.scene.lights().light(x[0].light).pdf_area;
+    for (int i = 1; i < n; ++i)
+        from_light[i] = delta(i - 1) ? 1.0f : pdf_next(ctx, x[i - 1], i >= 2 ? &x[i - 2] : nullptr, x[i]);
+    from_camera[n - 1] = 1;
+    for (int i = n - 2; i >= 0; --i)
+        from_camera[i] = delta(i + 1) ? 1.0f : pdf_next(ctx, x[i + 1], i + 2 < n ? &x[i + 2] : nullptr, x[i]);
+    for (int i = 0; i < n; ++i) x[i].delta = delta(i);
+}
+
 }  // namespace
+
+std::vector<float> bidir_mis_weight_sums(const Scene& scene, const Camera& camera, int width, int height,
+                                         int max_depth, int samples, uint64_t seed) {
+    RenderContext ctx{scene, camera, width, height, max_depth};
+    const LightSampler& lights = scene.lights();
+    std::vector<float> sums;
+    if (lights.empty()) return sums;
+    IndependentSampler sampler(seed);
+    for (int i = 0; i < samples; ++i) {
+        sampler.start_sample(uint32_t(i % width), uint32_t(i / width % height), uint64_t(i));
+        Vec2 ndc = sampler.next_2d();
+        Subpaths paths;
+        Vertex cam;
+        cam.kind = Kind::Camera;
+        Ray primary = camera.generate_ray(ndc, sampler.next_2d());
+        cam.p = primary.o;
+        paths.camera.push_back(cam);
+        random_walk(ctx, primary, Spectrum(1.0f), 1.0f, TransportMode::Radiance, sampler, paths.camera, max_depth,
+                    nullptr);
+        EmissionSample e =
+            lights.sample_emission(fine_uniform(sampler.next_2d()), sampler.next_2d(), sampler.next_2d(), sampler.next_1d());
+        if (!(e.pdf_dir > 0) || !(dot(e.n, e.ray.d) > 0)) continue;
+        Vertex lv;
+        lv.kind = Kind::Light;
+        lv.p = e.p;
+        lv.n = e.n;
+        lv.p_error = e.p_error;
+        lv.light = e.light;
+        paths.light.push_back(lv);
+        random_walk(ctx, e.ray, Spectrum(1.0f), e.pdf_dir, TransportMode::Importance, sampler, paths.light,
+                    max_depth - 1, nullptr);
+        // Every full path the two subpaths make by an unoccluded connection of connectible ends.
+        for (int s = 1; s <= int(paths.light.size()); ++s)
+            for (int t = 2; t <= int(paths.camera.size()); ++t) {
+                if (s + t - 1 > max_depth) continue;
+                const Vertex &qs = paths.light[s - 1], &pt = paths.camera[t - 1];
+                if (!qs.connectible() || !pt.connectible() || !unoccluded(scene, qs, pt)) continue;
+                // Only connections that carry light make paths (as connect() requires).
+                Spectrum fq = s == 1 ? LightSampler::emitted(lights.light(qs.light), qs.n, normalize(pt.p - qs.p))
+                                     : surface_f(qs, paths.light[s - 2].p, pt.p, TransportMode::Importance);
+                Spectrum fp = surface_f(pt, paths.camera[t - 2].p, qs.p, TransportMode::Radiance);
+                if (is_black(fq) || is_black(fp)) continue;
+                std::vector<Vertex> x(paths.light.begin(), paths.light.begin() + s);
+                for (int j = t - 1; j >= 0; --j) x.push_back(paths.camera[j]);
+                std::vector<float> from_light, from_camera;
+                full_path_pdfs(ctx, x, from_light, from_camera);
+                int n = int(x.size());
+                double sum = 0;
+                for (int split = 0; split < n; ++split) {
+                    // The strategy joining x[split - 1] and x[split] (split = 0: the camera
+                    // path reaches the light; split = n - 1: a camera connection).
+                    if (split > 0 && (x[split - 1].delta || x[split].delta)) continue;
+                    Subpaths sub;
+                    for (int j = 0; j < split; ++j) {
+                        sub.light.push_back(x[j]);
+                        sub.light.back().pdf_fwd = from_light[j];
+                        sub.light.back().pdf_rev = from_camera[j];
+                    }
+                    for (int j = n - 1; j >= split; --j) {
+                        sub.camera.push_back(x[j]);
+                        sub.camera.back().pdf_fwd = from_camera[j];
+                        sub.camera.back().pdf_rev = from_light[j];
+                    }
+                    sum += mis_weight(ctx, sub, nullptr, nullptr, split, n - split);
+                }
+                sums.push_back(float(sum));
+            }
+    }
+    return sums;
+}
 
 std::unique_ptr<Integrator> make_bidir_integrator(StrategyFilter filter) {
     return std::make_unique<BidirIntegrator>(filter);
