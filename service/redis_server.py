@@ -14,6 +14,7 @@ import importlib.util
 import ipaddress
 import logging
 import os
+import re
 import shutil
 import signal
 import socket
@@ -35,6 +36,18 @@ LOG_NAME = "redis.log"
 _PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
 _START_ATTEMPTS = 3
 _LOG_TAIL_LINES = 20
+
+
+VERSION_FILE = "server-major-version"  # in data_dir: which Redis wrote the files there
+
+
+def server_major_version(executable: str) -> int:
+    """The major version of a redis-server binary ('Redis server v=7.0.15 ...' -> 7)."""
+    out = subprocess.run([executable, "--version"], capture_output=True, text=True, timeout=10)
+    match = re.search(r"v=(\d+)\.", out.stdout)
+    if match is None:
+        raise RuntimeError(f"{executable} --version printed no version: {out.stdout!r}")
+    return int(match.group(1))
 
 
 def find_redis_server() -> str:
@@ -189,6 +202,7 @@ class RedisServer:
             return
         executable = self.executable or find_redis_server()
         self.data_dir.mkdir(parents=True, exist_ok=True)
+        self._check_data_version(executable)
         for attempt in range(1, _START_ATTEMPTS + 1):
             if self._pick_port:
                 self.port = _free_port(self.host)
@@ -197,6 +211,7 @@ class RedisServer:
             try:
                 self._wait_ready(timeout)
                 self._pick_port = False
+                (self.data_dir / VERSION_FILE).write_text(f"{server_major_version(executable)}\n")
                 return
             except RuntimeError as error:
                 self.kill()
@@ -209,6 +224,21 @@ class RedisServer:
                 raise RuntimeError(
                     f"{error}; {executable} log ({self.log_path}):\n{tail}"
                 ) from None
+
+    def _check_data_version(self, executable: str) -> None:
+        # Redis reads the append-only files of older versions but not of newer ones (7 keeps
+        # them in a folder 6.2 does not know): an older server would start empty and the
+        # farm's jobs would be gone.
+        marker = self.data_dir / VERSION_FILE
+        if not marker.exists():
+            return
+        written_by, available = int(marker.read_text()), server_major_version(executable)
+        if available < written_by:
+            raise RuntimeError(
+                f"the Redis data in {self.data_dir} was written by Redis {written_by}, and "
+                f"{executable} is Redis {available}, which cannot read it: install Redis "
+                f"{written_by} or newer (put it on PATH), or use another data folder"
+            )
 
     def _command(self, executable: str) -> list[str]:
         # The same options work for 6.2 and 7.x. Empty `save` turns RDB snapshots off.

@@ -172,3 +172,22 @@ def test_server_dies_with_its_parent(tmp_path: Path) -> None:
             parent.wait()
         if redis_pid and _pid_alive(redis_pid):
             os.kill(redis_pid, signal.SIGKILL)  # do not leak a server when the test fails
+
+
+def test_an_older_redis_refuses_data_a_newer_one_wrote(tmp_path):
+    # Redis reads older versions' files but not newer ones': an older server would start on an
+    # empty queue. The data folder remembers which major version wrote it.
+    from fiiray.service.redis_server import VERSION_FILE, server_major_version
+
+    executable = find_redis_server()
+    major = server_major_version(executable)
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / VERSION_FILE).write_text(f"{major + 1}\n")
+    with pytest.raises(RuntimeError, match="cannot read it"):
+        RedisServer(data, executable=executable).start()
+    (data / VERSION_FILE).write_text(f"{major - 1}\n")  # older data: upgraded on start
+    server = RedisServer(data, executable=executable)
+    server.start()
+    server.stop()
+    assert (data / VERSION_FILE).read_text().strip() == str(major)
