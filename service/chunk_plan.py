@@ -125,6 +125,3 @@ class RoundRobinIssuer:
 
     def at_round_boundary(self) -> bool:
         return self.issued % self.region_count == 0
-
-    def all_converged(self) -> bool:
-        return all(self.converged)

@@ -60,7 +60,6 @@ class Worker:
         self._current: dict[int, fp.ChunkTask] = {}  # slot thread id -> its chunk
         self._finished: deque[tuple[float, float, int]] = deque()  # (start, end, pixel samples)
         self._stats_lock = threading.Lock()
-        self.chunks_done = 0
         self._stopping = threading.Event()
         self._stop_deadline = float("inf")
         self._heartbeat_stop = threading.Event()
@@ -237,7 +236,6 @@ class Worker:
         x0, y0, x1, y1 = task.rect
         with self._stats_lock:
             self._finished.append((start, end, (x1 - x0) * (y1 - y0) * task.samples[1]))
-            self.chunks_done += 1
         return report(fp.REPORT_DONE, buffers=fp.encode_buffers(buffers), seconds=seconds)
 
     def _progress_check(self, task: fp.ChunkTask, entry_id: str) -> Any:
