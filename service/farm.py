@@ -12,7 +12,6 @@ import shutil
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -38,10 +37,11 @@ REPORTS_PER_READ = 256
 TIMEOUT_CHECK_INTERVAL = 0.5
 
 
-@dataclass
-class WorkerView:
-    worker_id: str
-    fields: dict[str, str]
+def _acknowledge(pipe: Any, stream: str, group: str, entry_ids: list[str]) -> None:
+    """Acknowledge entries and delete them: the streams hold only what is still pending."""
+    if entry_ids:
+        pipe.xack(stream, group, *entry_ids)
+        pipe.xdel(stream, *entry_ids)
 
 
 class Farm:
@@ -268,8 +268,7 @@ class Farm:
         pipe = self.redis.pipeline(transaction=True)
         pipe.xadd(fp.CHUNK_STREAM, self._task(job, chunk, attempt).to_fields())
         if old_entry:
-            pipe.xack(fp.CHUNK_STREAM, fp.CHUNK_GROUP, old_entry)
-            pipe.xdel(fp.CHUNK_STREAM, old_entry)
+            _acknowledge(pipe, fp.CHUNK_STREAM, fp.CHUNK_GROUP, [old_entry])
         if not new_attempt:
             store.save_chunks(pipe, job.job_id, [chunk])
         entry_id = pipe.execute()[0].decode()
@@ -286,8 +285,7 @@ class Farm:
     def _retire_entries(self, entry_ids: list[str]) -> None:
         if entry_ids:
             pipe = self.redis.pipeline(transaction=False)
-            pipe.xack(fp.CHUNK_STREAM, fp.CHUNK_GROUP, *entry_ids)
-            pipe.xdel(fp.CHUNK_STREAM, *entry_ids)
+            _acknowledge(pipe, fp.CHUNK_STREAM, fp.CHUNK_GROUP, entry_ids)
             pipe.execute()
 
     def live_workers(self, now: float) -> dict[str, float]:
@@ -306,8 +304,9 @@ class Farm:
         return {w: float(t) for w, t in zip(ids, pipe.execute(), strict=True) if t is not None}
 
     def _in_flight_cap(self, job: Job, now: float) -> int:
-        # Adaptive progressive jobs have one region: let every worker have a pass of it.
-        if job.spec.mode == "progressive":
+        """Rounds of one region a target-error job may have out at once (the cap means nothing
+        to other jobs). Progressive ones have a single region: every worker gets a pass."""
+        if job.spec.target_error is not None and job.spec.mode == "progressive":
             return max(1, len(self.live_workers(now)))
         return 1
 
@@ -330,10 +329,10 @@ class Farm:
             if j.may_issue(now) and not (j.chunks_done == 0 and j.in_flight > 0)
         ]
         queued = 0
-        caps = {j.job_id: self._in_flight_cap(j, now) for j in candidates if j.spec.target_error}
+        caps = {j.job_id: self._in_flight_cap(j, now) for j in candidates}
         while room > 0 and candidates:
             job = min(candidates, key=lambda j: (-j.spec.priority, j.in_flight, j.spec.created_at))
-            chunk = job.next_chunk(now, caps.get(job.job_id, 1))
+            chunk = job.next_chunk(now, caps[job.job_id])
             if chunk is None:
                 candidates.remove(job)
                 continue
@@ -429,8 +428,7 @@ class Farm:
     def _ack_reports(self, report_ids: list[str]) -> None:
         if report_ids:
             pipe = self.redis.pipeline(transaction=False)
-            pipe.xack(fp.REPORT_STREAM, fp.REPORT_GROUP, *report_ids)
-            pipe.xdel(fp.REPORT_STREAM, *report_ids)
+            _acknowledge(pipe, fp.REPORT_STREAM, fp.REPORT_GROUP, report_ids)
             pipe.execute()
 
     # --- timeouts -----------------------------------------------------------------------------
@@ -479,12 +477,8 @@ class Farm:
                 self.job_dir(job_id).mkdir(parents=True, exist_ok=True)
                 image.save(self._checkpoint_path(job_id))
         pipe = self.redis.pipeline(transaction=True)
-        if self._unsaved_reports:
-            pipe.xack(fp.REPORT_STREAM, fp.REPORT_GROUP, *self._unsaved_reports)
-            pipe.xdel(fp.REPORT_STREAM, *self._unsaved_reports)
-        if self._unsaved_entries:
-            pipe.xack(fp.CHUNK_STREAM, fp.CHUNK_GROUP, *self._unsaved_entries)
-            pipe.xdel(fp.CHUNK_STREAM, *self._unsaved_entries)
+        _acknowledge(pipe, fp.REPORT_STREAM, fp.REPORT_GROUP, self._unsaved_reports)
+        _acknowledge(pipe, fp.CHUNK_STREAM, fp.CHUNK_GROUP, self._unsaved_entries)
         for job_id, chunks in self._dirty_chunks.items():
             store.save_chunks(pipe, job_id, list(chunks.values()))
         for job_id in self._dirty_jobs:
