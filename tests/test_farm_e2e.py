@@ -90,18 +90,30 @@ def test_both_workers_render_and_are_listed(shared, cornell_id):
 
 
 def test_events_stream_progress_image_and_finished(shared, cornell_id):
-    job = shared.submit(cornell_id, width=32, height=32, mode="progressive", stop={"spp": 32})
-    kinds = []
+    # Long enough (16 passes of a few hundred ms on one thread) for the stream to be open
+    # while passes merge.
+    job = shared.submit(
+        cornell_id,
+        width=64,
+        height=64,
+        mode="progressive",
+        samples_per_chunk=16,
+        stop={"spp": 256},
+    )
+    kinds, versions = [], []
     with shared.client.stream("GET", f"/api/v1/jobs/{job['id']}/events", timeout=60) as r:
         assert r.headers["content-type"].startswith("text/event-stream")
         for line in r.iter_lines():
             if line.startswith("event:"):
                 kinds.append(line.split(":", 1)[1].strip())
-            if line.startswith("data:") and kinds and kinds[-1] == "finished":
+            elif line.startswith("data:") and kinds[-1] == "image":
+                versions.append(json.loads(line[5:])["image_version"])
+            elif line.startswith("data:") and kinds[-1] == "finished":
                 assert json.loads(line[5:])["state"] == "finished"
                 break
     assert kinds[0] == "progress" and kinds[-1] == "finished"
-    assert "image" in kinds or kinds.count("progress") >= 1
+    # The preview changed while the job ran, each time with a newer image.
+    assert len(versions) >= 2 and versions == sorted(versions) and versions[0] > 0
 
 
 def test_auth_is_required_to_change_anything(shared, cornell_id):
