@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -14,15 +13,10 @@ from typing import Any
 
 import httpx
 
+from fiiray.service.redis_server import free_port
 from fiiray.submit import zip_folder
 
 TOKEN = "bench-token"
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class LocalFarm:
@@ -30,7 +24,7 @@ class LocalFarm:
 
     def __init__(self, data: Path, workers: int, **settings: str) -> None:
         shutil.rmtree(data, ignore_errors=True)  # every run starts from an empty farm
-        self.port = _free_port()
+        self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         env = {**os.environ, "FIIRAY_API_TOKEN": TOKEN, **settings}
         env.pop("FIIRAY_REDIS_URL", None)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -16,6 +15,7 @@ import httpx
 import numpy as np
 
 import fiiray
+from fiiray.service.redis_server import free_port
 from fiiray.submit import zip_folder
 
 REPO = Path(__file__).resolve().parents[1]
@@ -27,12 +27,6 @@ FAST_TIMEOUTS = {
     "FIIRAY_STARTUP_GRACE": "1",
     "FIIRAY_CHECKPOINT_INTERVAL": "0.2",
 }
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class FarmHarness:

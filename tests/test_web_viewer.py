@@ -7,7 +7,6 @@ import contextlib
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -20,6 +19,7 @@ import pytest
 from playwright.sync_api import Browser, ConsoleMessage, Page, expect, sync_playwright
 
 from fiiray.imageio import read_image
+from fiiray.service.redis_server import free_port
 
 REPO = Path(__file__).resolve().parents[1]
 CORNELL_DIR = REPO / "scenes" / "cornell-box"
@@ -27,14 +27,6 @@ CHROMIUM = Path("/usr/bin/chromium")
 TOKEN = "viewer-test-token"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
 RENDER_TIMEOUT_MS = 120_000
-
-pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason=f"needs Chromium at {CHROMIUM}")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _stop(proc: subprocess.Popen[bytes]) -> None:
@@ -57,7 +49,7 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
 def farm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """Base URL of a running farm whose API token is TOKEN."""
     root = tmp_path_factory.mktemp("farm")
-    port = _free_port()
+    port = free_port()
     env = {**os.environ, "FIIRAY_API_TOKEN": TOKEN}
     env.pop("FIIRAY_REDIS_URL", None)  # the farm then starts a Redis of its own
     cmd = [sys.executable, "-m", "fiiray.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
