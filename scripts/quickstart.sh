@@ -5,8 +5,8 @@
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 venv=${FIIRAY_VENV:-$repo/.venv}
-[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-"$venv/bin/python" -m pip install --quiet --upgrade pip
+source "$repo/scripts/venv.sh"
+ensure_venv "$venv"
 "$venv/bin/python" -m pip install --quiet "$repo"
 scene="$repo/scenes/cornell-box/cornell-box.xml"
 "$venv/bin/fiiray" info "$scene"

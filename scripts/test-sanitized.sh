@@ -5,8 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=.venv-sanitize
-[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-"$venv/bin/python" -m pip install --quiet --upgrade pip
+source scripts/venv.sh
+ensure_venv "$venv"
 FIIRAY_SANITIZE=ON "$venv/bin/python" -m pip install --quiet ".[test]" \
   -Cbuild-dir=build/sanitize -Ccmake.build-type=RelWithDebInfo
 # Python itself is not instrumented, so the runtime is preloaded and leak checks (which would

@@ -4,8 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=${FIIRAY_VENV:-.venv}
-[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-"$venv/bin/python" -m pip install --quiet --upgrade pip
+source scripts/venv.sh
+ensure_venv "$venv"
 "$venv/bin/python" -m pip install --quiet ".[test]"
 # The viewer's browser test drives Debian's Chromium.
 if [ ! -x /usr/bin/chromium ] && command -v apt-get >/dev/null; then
