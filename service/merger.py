@@ -7,6 +7,8 @@ in the checkpoint and skips every one that is: nothing is lost and nothing is co
 
 The frame's image is radiance / weight plus the splats scaled by pixels / pixel-samples: with
 every pixel at n samples that is splat / n, exactly what one `render_chunk` call returns.
+Metropolis chunks also carry the brightness sums of their uniform points; the splats are then
+scaled by the mean brightness over every chunk merged so far (see fiiray.render.ChunkBuffers).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fiiray.render import ChunkBuffers, Rect
+from fiiray.render import ChunkBuffers, Rect, add_brightness
 
 
 class JobImage:
@@ -31,6 +33,7 @@ class JobImage:
         self.splat = np.zeros((height, width, 3)) if splatting else None
         self.pixel_samples = 0
         self.nonfinite_samples = 0
+        self.brightness: tuple[float, int] | None = None
         self.merged: set[str] = set()
 
     def add(self, chunk_id: str, buffers: ChunkBuffers) -> bool:
@@ -50,6 +53,7 @@ class JobImage:
             self.splat += buffers.splat
         self.pixel_samples += (x1 - x0) * (y1 - y0) * buffers.samples[1]
         self.nonfinite_samples += buffers.nonfinite_samples
+        self.brightness = add_brightness(self.brightness, buffers.brightness)
         self.merged.add(chunk_id)
         return True
 
@@ -63,7 +67,8 @@ class JobImage:
         with np.errstate(invalid="ignore", divide="ignore"):
             rgb = np.where(w > 0.0, self.radiance / w, 0.0)
         if self.splat is not None and self.pixel_samples > 0:
-            rgb = rgb + self.splat * (self.width * self.height / self.pixel_samples)
+            scale = ChunkBuffers.brightness_scale(self.brightness)
+            rgb = rgb + self.splat * (scale * self.width * self.height / self.pixel_samples)
         return rgb.astype(np.float32)
 
     def relative_error(self, rect: Rect | None = None) -> float | None:
@@ -114,6 +119,7 @@ class JobImage:
             "merged": sorted(self.merged),
             "pixel_samples": self.pixel_samples,
             "nonfinite_samples": self.nonfinite_samples,
+            "brightness": self.brightness,
         }
         with open(tmp, "wb") as f:
             np.savez(f, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
@@ -141,4 +147,6 @@ class JobImage:
         image.merged = set(meta["merged"])
         image.pixel_samples = int(meta["pixel_samples"])
         image.nonfinite_samples = int(meta["nonfinite_samples"])
+        raw = meta.get("brightness")
+        image.brightness = None if raw is None else (float(raw[0]), int(raw[1]))
         return image

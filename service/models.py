@@ -7,9 +7,10 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from fiiray.settings import INTEGRATORS
+from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
 
 Integrator = Literal[INTEGRATORS]  # type: ignore[valid-type]
+PssmltIntegrator = Literal[PSSMLT_INTEGRATORS]  # type: ignore[valid-type]
 JobState = Literal["queued", "running", "paused", "finished", "failed", "cancelled"]
 
 
@@ -37,6 +38,18 @@ class StopRule(BaseModel):
     )
 
 
+class PssmltOptions(BaseModel):
+    """Metropolis light transport (integrator `pssmlt`)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    integrator: PssmltIntegrator = Field("path", description="What the chains drive")
+    large_step: float = Field(
+        0.3, gt=0, le=1, description="Probability of a mutation drawing every number afresh"
+    )
+    chains: int = Field(16, ge=1, le=4096, description="Independent chains per chunk")
+
+
 class JobCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
@@ -47,7 +60,11 @@ class JobCreate(BaseModel):
     integrator: Integrator | None = Field(None, description="Default: the scene's")
     max_depth: int | None = Field(None, ge=-1, le=1024, description="-1 unbounded; not 0")
     seed: int | None = Field(None, ge=0, lt=2**64)
-    mode: Literal["tiles", "progressive"] = "tiles"
+    pssmlt: PssmltOptions | None = Field(None, description="Options of integrator pssmlt")
+    mode: Literal["tiles", "progressive"] | None = Field(
+        None,
+        description="Default tiles; pssmlt renders whole frames, so progressive (its only mode)",
+    )
     tile_size: int = Field(64, ge=4, le=4096)
     samples_per_chunk: int | None = Field(
         None, ge=1, le=65536, description="Samples per tile chunk or per pass (default 16 / 4)"

@@ -221,7 +221,8 @@ function jobRequest() {
     max_depth: numberField("max-depth"),
     // Seeds go up to 2**64, past a double's exact integers: send the digits as they are typed.
     seed: seed ? (JSON.rawJSON?.(BigInt(seed).toString()) ?? Number(seed)) : undefined,
-    mode: $("mode").value,
+    pssmlt: $("integrator").value === "pssmlt" ? { integrator: $("pssmlt-integrator").value } : undefined,
+    mode: $("mode").value || undefined,
     tile_size: numberField("tile-size"),
     samples_per_chunk: numberField("samples-per-chunk"),
     stop,
@@ -673,7 +674,7 @@ function start() {
   $("upload-button").addEventListener("click", uploadScene);
   $("scene-select").addEventListener("change", showSceneDefaults);
   $("mode").addEventListener("change", () => {
-    $("samples-per-chunk").placeholder = $("mode").value === "tiles" ? "16" : "4"; // the API's defaults
+    $("samples-per-chunk").placeholder = $("mode").value === "progressive" ? "4" : "16"; // the API's defaults
   });
   $("job-form").addEventListener("submit", submitJob);
   $("job-list").addEventListener("click", (e) => {

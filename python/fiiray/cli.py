@@ -19,7 +19,7 @@ from types import FrameType
 from typing import Any
 
 from fiiray.scene_info import scene_info
-from fiiray.settings import INTEGRATORS
+from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -104,6 +104,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--threads", type=_non_negative_int, help="worker threads (0 = all cores)")
     r.add_argument("--integrator", choices=INTEGRATORS, help="light transport algorithm")
+    r.add_argument(
+        "--pssmlt-integrator",
+        choices=PSSMLT_INTEGRATORS,
+        help="pssmlt: the integrator whose random numbers Metropolis mutates (default path)",
+    )
+    r.add_argument(
+        "--pssmlt-large-step",
+        type=float,
+        metavar="P",
+        help="pssmlt: probability of a mutation drawing every number afresh (default 0.3)",
+    )
+    r.add_argument(
+        "--pssmlt-chains", type=_positive_int, help="pssmlt: independent chains per pass"
+    )
     r.add_argument("--resolution", type=_resolution, metavar="WxH", help="image size, e.g. 640x480")
     r.add_argument("--seed", type=_non_negative_int, help="random seed")
     r.add_argument(
@@ -257,6 +271,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         overrides["spp"] = args.spp
     if args.integrator is not None:
         overrides["integrator"] = args.integrator
+    for name in ("pssmlt_integrator", "pssmlt_large_step", "pssmlt_chains"):
+        if getattr(args, name) is not None:
+            overrides[name] = getattr(args, name)
     if args.resolution is not None:
         overrides["width"], overrides["height"] = args.resolution
     if args.threads is not None:

@@ -149,6 +149,7 @@ def encode_buffers(buffers: ChunkBuffers) -> bytes:
             "rect": list(buffers.rect),
             "samples": list(buffers.samples),
             "nonfinite": buffers.nonfinite_samples,
+            "brightness": buffers.brightness,
             "shapes": [list(a.shape) for a in arrays],
         }
     ).encode()
@@ -173,7 +174,9 @@ def decode_buffers(data: bytes) -> ChunkBuffers:
         h, w = y1 - y0, x1 - x0
         if arrays[0].shape != (h, w, 3) or arrays[1].shape != (h, w):
             raise ValueError("buffer shapes do not match the rectangle")
-    except (struct.error, KeyError, TypeError, json.JSONDecodeError) as e:
+        raw = header.get("brightness")
+        brightness = None if raw is None else (float(raw[0]), int(raw[1]))
+    except (struct.error, KeyError, TypeError, IndexError, json.JSONDecodeError) as e:
         raise ValueError(f"malformed chunk buffers: {e}") from None
     return ChunkBuffers(
         radiance=arrays[0],
@@ -183,4 +186,5 @@ def decode_buffers(data: bytes) -> ChunkBuffers:
         samples=(int(header["samples"][0]), int(header["samples"][1])),
         nonfinite_samples=int(header["nonfinite"]),
         splat=arrays[3] if len(arrays) == 4 else None,
+        brightness=brightness,
     )

@@ -42,6 +42,18 @@ class ChunkBuffers:
     # Whole-frame sums of splatted contributions (light tracing), (H, W, 3) float64, else None.
     # The frame's image is radiance / weight + splat / samples per pixel.
     splat: np.ndarray | None = None
+    # Metropolis (pssmlt) only: (sum, count) of the brightness of the uniform points its chains
+    # saw; the splats are scaled by their mean, so buffers add these up too.
+    brightness: tuple[float, int] | None = None
+
+    @staticmethod
+    def brightness_scale(brightness: tuple[float, int] | None) -> float:
+        """What splat sums are multiplied by, besides 1 / samples per pixel: the mean
+        brightness for Metropolis, else 1."""
+        if brightness is None:
+            return 1.0
+        total, count = brightness
+        return total / count if count > 0 else 0.0
 
     def image(self) -> np.ndarray:
         """The pixel estimate as float32 (h, w, 3): radiance / weight (0 where no weight landed),
@@ -51,7 +63,8 @@ class ChunkBuffers:
             rgb = np.where(w > 0.0, self.radiance / w, 0.0)
         if self.splat is not None:
             x0, y0, x1, y1 = self.rect
-            rgb = rgb + self.splat[y0:y1, x0:x1] / self.samples[1]
+            scale = self.brightness_scale(self.brightness) / self.samples[1]
+            rgb = rgb + self.splat[y0:y1, x0:x1] * scale
         return rgb.astype(np.float32)
 
     def accumulate(self, other: ChunkBuffers) -> ChunkBuffers:
@@ -74,7 +87,17 @@ class ChunkBuffers:
             samples=(first, count + other.samples[1]),
             nonfinite_samples=self.nonfinite_samples + other.nonfinite_samples,
             splat=None if self.splat is None or other.splat is None else self.splat + other.splat,
+            brightness=add_brightness(self.brightness, other.brightness),
         )
+
+
+def add_brightness(
+    a: tuple[float, int] | None, b: tuple[float, int] | None
+) -> tuple[float, int] | None:
+    """The brightness sums of two sets of Metropolis chains together."""
+    if a is None or b is None:
+        return a or b
+    return (a[0] + b[0], a[1] + b[1])
 
 
 def resolve_settings(
@@ -198,6 +221,9 @@ def render_chunk(
         samples=smp,
         nonfinite_samples=int(out.get("nonfinite_samples", 0)),
         splat=np.asarray(out["splat"], dtype=np.float64) if "splat" in out else None,
+        brightness=(float(out["brightness"][0]), int(out["brightness"][1]))
+        if "brightness" in out
+        else None,
     )
 
 

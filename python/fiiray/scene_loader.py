@@ -131,8 +131,8 @@ FILTER_NAMES = {
     "mitchell": "mitchell",
     "blackman-harris": "blackman-harris",
 }
-# Integrators of the original that this renderer does not have; version 1 files fall back.
-_RETIRED_INTEGRATORS = ("mlt",)
+# Integrators of the original under their names here (the original's MLT was Kelemen's).
+_ORIGINAL_INTEGRATORS = {"mlt": "pssmlt"}
 
 _SETTINGS_ELEMENTS = (
     "imageWidth",
@@ -677,13 +677,8 @@ class _SceneParser:
 
     def integrator(self, element: XmlElement) -> str:
         name = self.text_of(element)
-        if self.version == 1 and name in _RETIRED_INTEGRATORS:
-            self.warn(
-                self.origin(element),
-                f"integrator '{name}' of the original fiiRay is not available; using 'path' "
-                "(path tracing with direct light sampling)",
-            )
-            return "path"
+        if self.version == 1 and name in _ORIGINAL_INTEGRATORS:
+            return _ORIGINAL_INTEGRATORS[name]
         return self.choice(element, name, INTEGRATORS, "integrator")
 
     def filter(self, element: XmlElement) -> dict[str, Any]:

@@ -22,6 +22,7 @@ __all__ = [
     "MAX_IMAGE_SIDE",
     "MAX_SAMPLES",
     "MAX_THREADS",
+    "PSSMLT_INTEGRATORS",
     "RENDERING_TYPES",
     "RenderSettings",
     "SAMPLERS",
@@ -35,9 +36,11 @@ MAX_IMAGE_PIXELS = 2**28
 MAX_SAMPLES = 2**31 - 1
 MAX_THREADS = 65536
 
-INTEGRATORS = ("path", "simple", "light", "bidir")
+INTEGRATORS = ("path", "simple", "light", "bidir", "pssmlt")
 # Integrators that deposit part of their estimate on other pixels (ChunkBuffers.splat).
-SPLATTING_INTEGRATORS = ("light", "bidir")
+SPLATTING_INTEGRATORS = ("light", "bidir", "pssmlt")
+# What Metropolis (pssmlt) can drive: it mutates the random numbers of one of these.
+PSSMLT_INTEGRATORS = ("path", "bidir")
 FILTERS = ("gaussian", "box", "tent", "mitchell", "blackman-harris")
 SAMPLERS = ("sobol", "independent")
 MAX_FILTER_RADIUS = 16.0  # pixels; the native filter tables stop there
@@ -74,6 +77,9 @@ class RenderSettings:
     strategy: (s, t) to render only that bidirectional strategy (s light vertices, t camera
     vertices; bidir only), strategy_weighted False to leave out its MIS weight: for looking at
     what each strategy contributes, as in Veach's thesis.
+    pssmlt_integrator: what Metropolis drives (one of PSSMLT_INTEGRATORS); pssmlt_large_step:
+    the probability of a mutation that draws every random number afresh; pssmlt_chains:
+    independent chains per chunk (each pass of progressive rendering, each farm chunk).
     """
 
     width: int = 640
@@ -90,11 +96,15 @@ class RenderSettings:
     sampler: str = "sobol"
     strategy: tuple[int, int] | None = None
     strategy_weighted: bool = True
+    pssmlt_integrator: str = "path"
+    pssmlt_large_step: float = 0.3
+    pssmlt_chains: int = 16
 
     def __post_init__(self) -> None:
         # Overrides arrive from command lines and JSON, so coerce integral numbers (numpy ints
         # included) and refuse anything else here rather than deep inside the renderer.
-        for name in ("width", "height", "spp", "max_depth", "seed", "threads", "sspp"):
+        integral = ("width", "height", "spp", "max_depth", "seed", "threads", "sspp")
+        for name in (*integral, "pssmlt_chains"):
             value = getattr(self, name)
             if isinstance(value, bool):
                 raise ValueError(f"{name} must be an integer, not {value!r}")
@@ -111,6 +121,7 @@ class RenderSettings:
             ("max_depth", -1, 1024),
             ("threads", 0, MAX_THREADS),
             ("seed", 0, 2**64 - 1),
+            ("pssmlt_chains", 1, 2**20),
         ):
             value = getattr(self, name)
             if not low <= value <= high:
@@ -120,6 +131,7 @@ class RenderSettings:
             ("filter", FILTERS),
             ("rendering_type", RENDERING_TYPES),
             ("sampler", SAMPLERS),
+            ("pssmlt_integrator", PSSMLT_INTEGRATORS),
         ):
             if getattr(self, name) not in allowed:
                 raise ValueError(
@@ -139,6 +151,12 @@ class RenderSettings:
                     f"strategy (s, t) needs s >= 0, t >= 1 and s + t >= 2, not {self.strategy!r}"
                 )
             object.__setattr__(self, "strategy", st)
+        large_step = float(self.pssmlt_large_step)
+        if not 0 < large_step <= 1:
+            raise ValueError(
+                f"pssmlt_large_step must lie in (0, 1], not {self.pssmlt_large_step!r}"
+            )
+        object.__setattr__(self, "pssmlt_large_step", large_step)
         if self.max_depth == 0:
             raise ValueError("max_depth must be -1 (unbounded) or at least 1, not 0")
         if self.filter_radius is not None:
@@ -164,6 +182,10 @@ class RenderSettings:
         if self.strategy is not None:
             settings["strategy_s"], settings["strategy_t"] = self.strategy
             settings["strategy_weighted"] = int(self.strategy_weighted)
+        if self.integrator == "pssmlt":
+            settings["pssmlt_integrator"] = self.pssmlt_integrator
+            settings["pssmlt_large_step"] = self.pssmlt_large_step
+            settings["pssmlt_chains"] = self.pssmlt_chains
         return settings
 
     def replace(self, **overrides: Any) -> RenderSettings:

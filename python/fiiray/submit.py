@@ -14,7 +14,7 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from fiiray.settings import INTEGRATORS
+from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
 
 POLL_SECONDS = 0.5
 FINAL_STATES = ("finished", "failed", "cancelled")
@@ -30,7 +30,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--seed", type=int)
     s.add_argument("--integrator", choices=INTEGRATORS)
     s.add_argument("--resolution", metavar="WxH")
-    s.add_argument("--mode", choices=("tiles", "progressive"), default="tiles")
+    s.add_argument(
+        "--pssmlt-integrator",
+        choices=PSSMLT_INTEGRATORS,
+        help="with --integrator pssmlt: what Metropolis drives (default path)",
+    )
+    s.add_argument(
+        "--mode", choices=("tiles", "progressive"), help="default tiles (pssmlt: progressive)"
+    )
     s.add_argument("--priority", type=int, default=0)
     s.add_argument("--server", required=True, metavar="URL", help="e.g. http://localhost:8000")
     s.add_argument("--token", default=os.environ.get("FIIRAY_API_TOKEN"))
@@ -93,7 +100,11 @@ def cmd_submit(args: argparse.Namespace) -> int:
         filename, data = bundle_scene(args.scene)
     except (ValueError, OSError) as e:
         raise CliError(f"cannot bundle '{args.scene}': {e}") from None
-    body: dict[str, Any] = {"mode": args.mode, "priority": args.priority, "stop": {}}
+    body: dict[str, Any] = {"priority": args.priority, "stop": {}}
+    if args.mode:
+        body["mode"] = args.mode
+    if args.pssmlt_integrator:
+        body["pssmlt"] = {"integrator": args.pssmlt_integrator}
     if args.spp:
         body["stop"]["spp"] = args.spp
     if args.time:

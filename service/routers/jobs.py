@@ -50,6 +50,12 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
         "seed": body.seed,
         "spp": stop.spp or spp_default,
     }
+    if body.pssmlt is not None:
+        overrides.update(
+            pssmlt_integrator=body.pssmlt.integrator,
+            pssmlt_large_step=body.pssmlt.large_step,
+            pssmlt_chains=body.pssmlt.chains,
+        )
     try:
         render = RenderSettings(**scene_settings).merge(overrides)
     except (TypeError, ValueError) as e:
@@ -70,14 +76,22 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
             f"stop.target_error needs per-pixel variances, which the {render.integrator} "
             "integrator's splats do not carry: give stop.spp or stop.time_limit instead"
         )
-    per_chunk = body.samples_per_chunk or DEFAULT_SAMPLES_PER_CHUNK[body.mode]
+    if body.pssmlt is not None and render.integrator != "pssmlt":
+        raise _unprocessable(f"pssmlt options given for integrator {render.integrator!r}")
+    mode = body.mode or ("progressive" if render.integrator == "pssmlt" else "tiles")
+    if render.integrator == "pssmlt" and mode != "progressive":
+        raise _unprocessable(
+            "integrator pssmlt renders whole frames (its chains wander over every pixel): "
+            "use mode progressive"
+        )
+    per_chunk = body.samples_per_chunk or DEFAULT_SAMPLES_PER_CHUNK[mode]
     job_id = secrets.token_hex(8)
     return JobSpec(
         job_id=job_id,
         name=body.name or f"{info['filename']} {render.width}x{render.height}",
         scene_id=body.scene_id,
         settings=dataclasses.asdict(render.replace(spp=spp_cap)),
-        mode=body.mode,
+        mode=mode,
         tile_size=body.tile_size,
         samples_per_chunk=min(per_chunk, spp_cap),
         spp_cap=spp_cap,

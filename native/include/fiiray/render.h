@@ -12,6 +12,13 @@
 
 namespace fiiray {
 
+// Metropolis light transport in primary sample space ("pssmlt"), see metropolis.h.
+struct MetropolisSettings {
+    std::string integrator = "path";  // the integrator whose random numbers the chains mutate
+    float large_step = 0.3f;          // probability that a mutation draws every number afresh
+    int chains = 16;                  // independent chains per chunk
+};
+
 struct RenderSettings {
     int width = 512, height = 512;
     int max_depth = 8;
@@ -20,6 +27,7 @@ struct RenderSettings {
     std::string sampler = "sobol";
     float filter_radius = 0;  // 0: the filter's usual radius
     StrategyFilter strategies;  // bidir only: which strategies to render, weighted or not
+    MetropolisSettings metropolis;  // pssmlt only
 };
 
 struct PixelRect {
@@ -40,6 +48,10 @@ struct ChunkBuffers {
     // radiance / weight + splat / (samples per pixel): chunks' splats add like their other sums.
     std::vector<double> splat;
     uint64_t nonfinite_samples = 0;   // samples discarded because they were NaN or infinite
+    // Metropolis only: the brightness of the uniform points its chains saw, summed, and their
+    // count. Their mean (over all chunks) scales the splats: see metropolis.h.
+    double brightness_sum = 0;
+    uint64_t brightness_samples = 0;
 };
 
 class RenderCancelled : public std::runtime_error {

@@ -17,6 +17,10 @@ public:
     virtual ~Sampler() = default;
     // Positions the sampler at the start of one sample.
     virtual void start_sample(uint32_t px, uint32_t py, uint64_t sample_index) = 0;
+    // Integrators that draw several sequences of numbers per sample (bidirectional: camera
+    // subpath, light subpath, connections) announce each one, so that a Metropolis sampler keeps
+    // a sequence's numbers aligned when another sequence changes length. Others ignore it.
+    virtual void start_stream(int stream) {}
     virtual float next_1d() = 0;
     // A pair drawn together; stratified samplers keep pairs stratified in 2D.
     virtual Vec2 next_2d() {

@@ -197,13 +197,14 @@ py::array_t<float> light_pdf(const Scene& s, const FloatArray& refs, const Float
     return out;
 }
 
-py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tuple<int, int, int, int> rect,
-                         std::tuple<uint64_t, uint64_t> samples, uint64_t seed, int threads, CancelToken* cancel,
-                         py::object progress) {
+RenderSettings parse_render_settings(const py::dict& settings) {
     RenderSettings rs;
     ParamMap p("render settings");
     std::map<std::string, std::string*> names = {
-        {"integrator", &rs.integrator}, {"filter", &rs.filter}, {"sampler", &rs.sampler}};
+        {"integrator", &rs.integrator},
+        {"filter", &rs.filter},
+        {"sampler", &rs.sampler},
+        {"pssmlt_integrator", &rs.metropolis.integrator}};
     for (auto [key, value] : settings) {
         std::string name = py::str(key);
         auto text = names.find(name);
@@ -222,7 +223,7 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
         }
     }
     auto integer = [&](const char* name, int fallback, double lo, double hi) {
-        if (settings.contains(name) && settings[name].is_none()) return fallback;
+        if (settings.contains(name) && settings[name].is_none()) return p.number(name, 0, -kInf, kInf), fallback;
         double v = p.number(name, fallback, lo, hi);
         if (v != std::floor(v)) throw std::invalid_argument(std::string("render settings: '") + name + "' must be a whole number");
         return static_cast<int>(v);
@@ -233,10 +234,23 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     rs.strategies.s = integer("strategy_s", -1, -1, 1024);
     rs.strategies.t = integer("strategy_t", -1, -1, 1024);
     rs.strategies.weighted = integer("strategy_weighted", 1, 0, 1) != 0;
+    auto real = [&](const char* name, double fallback, double lo, double hi) {
+        if (settings.contains(name) && settings[name].is_none()) return p.number(name, 0, -kInf, kInf), fallback;
+        return p.number(name, fallback, lo, hi);
+    };
+    rs.metropolis.large_step = static_cast<float>(real("pssmlt_large_step", rs.metropolis.large_step, 1e-6, 1));
+    rs.metropolis.chains = integer("pssmlt_chains", rs.metropolis.chains, 1, 1 << 20);
     bool radius_given = settings.contains("filter_radius") && !settings["filter_radius"].is_none();
     rs.filter_radius = radius_given ? static_cast<float>(p.number("filter_radius", 0, 0, 16)) : 0.0f;
     for (const auto& [name, field] : names) p.number(name, 0, -kInf, kInf);  // known names
     p.reject_unknown();
+    return rs;
+}
+
+py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tuple<int, int, int, int> rect,
+                         std::tuple<uint64_t, uint64_t> samples, uint64_t seed, int threads, CancelToken* cancel,
+                         py::object progress) {
+    RenderSettings rs = parse_render_settings(settings);
     auto [x0, y0, x1, y1] = rect;
     auto [first, count] = samples;
 
@@ -272,6 +286,7 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     out["weight"] = to_array(b.weight, {b.height, b.width});
     out["radiance_sq"] = to_array(b.radiance_sq, {b.height, b.width, 3});
     out["nonfinite_samples"] = b.nonfinite_samples;
+    if (rs.integrator == "pssmlt") out["brightness"] = py::make_tuple(b.brightness_sum, b.brightness_samples);
     if (!b.splat.empty()) out["splat"] = to_array(b.splat, {rs.height, rs.width, 3});
     return out;
 }

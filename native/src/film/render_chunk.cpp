@@ -1,10 +1,8 @@
-#include <chrono>
-#include <exception>
-#include <future>
-#include <mutex>
-#include <thread>
 #include "fiiray/filter.h"
+#include "fiiray/frame_splats.h"
 #include "fiiray/integrator.h"
+#include "fiiray/metropolis.h"
+#include "fiiray/parallel_render.h"
 #include "fiiray/render.h"
 #include "fiiray/threads.h"
 
@@ -13,45 +11,6 @@ namespace {
 
 constexpr int kBlock = 8;  // pixels per side of the unit of work handed to a thread
 
-// A whole-frame buffer that one thread splats into, through the pixel filter: a splat counts
-// toward every pixel whose filter covers it, weighted as a camera sample there would be.
-class FrameSplats final : public SplatSink {
-public:
-    FrameSplats(int width, int height, const Filter& filter)
-        : width_(width), height_(height), filter_(filter), sums_(size_t(width) * height * 3, 0.0) {}
-    void splat(Vec2 ndc, const Spectrum& v) override {
-        if (!is_finite(v)) {
-            ++nonfinite_;
-            return;
-        }
-        if (filter_.is_box() && filter_.radius() == 0.5f) {
-            add(std::min(static_cast<int>(ndc.x * width_), width_ - 1),
-                std::min(static_cast<int>(ndc.y * height_), height_ - 1), v);
-            return;
-        }
-        // Continuous pixel coordinates, pixel centres at whole numbers.
-        float px = ndc.x * width_ - 0.5f, py = ndc.y * height_ - 0.5f, r = filter_.radius();
-        int x0 = std::max(0, static_cast<int>(std::ceil(px - r))), x1 = std::min(width_ - 1, static_cast<int>(std::floor(px + r)));
-        int y0 = std::max(0, static_cast<int>(std::ceil(py - r))), y1 = std::min(height_ - 1, static_cast<int>(std::floor(py + r)));
-        for (int y = y0; y <= y1; ++y)
-            for (int x = x0; x <= x1; ++x) {
-                float w = filter_.eval({px - x, py - y});
-                if (w != 0) add(x, y, v * w);
-            }
-    }
-    const std::vector<double>& sums() const { return sums_; }
-    uint64_t nonfinite() const { return nonfinite_; }
-
-private:
-    void add(int x, int y, const Spectrum& v) {
-        double* p = &sums_[(size_t(y) * width_ + x) * 3];
-        for (int c = 0; c < 3; ++c) p[c] += v[c];
-    }
-    int width_, height_;
-    const Filter& filter_;
-    std::vector<double> sums_;
-    uint64_t nonfinite_ = 0;
-};
 constexpr int kMaxResolution = 65536;
 
 void validate(const RenderSettings& s, const PixelRect& r) {
@@ -73,6 +32,8 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     if (sample_count == 0 || sample_count > (1ull << 40) || first_sample > (1ull << 48))
         throw std::invalid_argument("sample range (" + std::to_string(first_sample) + ", " + std::to_string(sample_count) +
                                     ") is out of range; the count must lie in [1, 2^40]");
+    if (settings.integrator == "pssmlt")
+        return render_metropolis_chunk(scene, settings, rect, first_sample, sample_count, seed, threads, cancel, progress);
     Filter filter(settings.filter, settings.filter_radius);
     std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator, settings.strategies);
     // Camera samples reach radius - 1/2 pixels beyond the film; connections must reach as far.
@@ -92,16 +53,9 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     int blocks = blocks_x * blocks_y;
     std::atomic<int> next_block{0};
     std::atomic<uint64_t> done_samples{0}, done_pixels{0}, nonfinite{0};
-    std::atomic<bool> stop{false};
-    // The first exception of any thread (or of the progress callback) stops every thread.
-    std::mutex error_mutex;
-    std::exception_ptr error;
-    auto fail = [&](std::exception_ptr e) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = e;
-        stop = true;
-    };
-    auto stopped = [&] { return stop.load(std::memory_order_relaxed) || (cancel && cancel->load(std::memory_order_relaxed)); };
+    ParallelRun run;
+    run.cancel = cancel;
+    auto stopped = [&] { return run.stopped(); };
     const double inv_w = 1.0 / settings.width, inv_h = 1.0 / settings.height;
 
     auto work = [&](Sampler& sampler, SplatSink* splats) {
@@ -152,41 +106,15 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     std::vector<std::unique_ptr<FrameSplats>> splats;
     if (integrator->splats())
         for (int t = 0; t < threads; ++t) splats.push_back(std::make_unique<FrameSplats>(settings.width, settings.height, filter));
-    std::vector<std::future<void>> workers;
-    for (int t = 0; t < threads; ++t) {
-        workers.push_back(std::async(std::launch::async, [&, t] {
-            try {
-                work(*samplers[t], splats.empty() ? nullptr : splats[t].get());
-            } catch (...) {
-                fail(std::current_exception());
-            }
-        }));
-    }
-    // The calling thread reports progress and relays cancellation while the workers run.
-    for (auto& w : workers) {
-        while (w.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready) {
-            if (!progress || stopped()) continue;
-            double fraction = static_cast<double>(done_samples.load()) / (static_cast<double>(pixels) * sample_count);
-            try {
-                if (!progress(std::min(fraction, 1.0))) stop = true;
-            } catch (...) {
-                fail(std::current_exception());
-            }
-        }
-    }
-    for (auto& w : workers) w.get();
-    if (error) std::rethrow_exception(error);
+    run_parallel(
+        run, threads, [&](int t) { work(*samplers[t], splats.empty() ? nullptr : splats[t].get()); },
+        [&] { return static_cast<double>(done_samples.load()) / (static_cast<double>(pixels) * sample_count); },
+        progress);
     // A cancel that arrives after the last pixel finished cancels nothing.
     if (done_pixels.load() < pixels) throw RenderCancelled();
     if (progress) progress(1.0);
     out.nonfinite_samples = nonfinite.load();
-    if (!splats.empty()) {
-        out.splat.assign(splats[0]->sums().size(), 0.0);
-        for (const auto& s : splats) {
-            for (size_t i = 0; i < out.splat.size(); ++i) out.splat[i] += s->sums()[i];
-            out.nonfinite_samples += s->nonfinite();
-        }
-    }
+    if (!splats.empty()) out.splat = sum_splats(splats, out.nonfinite_samples);
     return out;
 }
 

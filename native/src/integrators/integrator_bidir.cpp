@@ -231,6 +231,7 @@ public:
         if (paths.camera.size() > 1) paths.camera[1].pdf_fwd = ctx.camera.pdf_point(cam.p, paths.camera[1].p, paths.camera[1].n);
 
         const LightSampler& lights = scene.lights();
+        sampler.start_stream(1);
         if (!lights.empty() && max_segments >= 1) {
             double u_pick = fine_uniform(sampler.next_2d());
             Vec2 u_point = sampler.next_2d(), u_dir = sampler.next_2d();
@@ -252,6 +253,7 @@ public:
             }
         }
 
+        sampler.start_stream(2);
         Spectrum radiance = escaped;
         const int n_camera = int(paths.camera.size()), n_light = int(paths.light.size());
         const int s_max = std::max(n_light, lights.empty() ? 0 : 1);
