@@ -86,13 +86,14 @@ def error_curve(
     max_spp: int,
     reference: np.ndarray,
     max_seconds: float = float("inf"),
+    **extra: Any,
 ) -> list[tuple[int, float, float]]:
     """(spp, cumulative seconds, relMSE) after passes of 1, 1, 2, 4, ... samples, until
-    max_spp samples or max_seconds of rendering."""
+    max_spp samples or max_seconds of rendering; `extra` are more render settings."""
     from fiiray.render import render_chunk
 
     width, height = size
-    settings = {"width": width, "height": height, "integrator": integrator}
+    settings = {"width": width, "height": height, "integrator": integrator, **extra}
     points: list[tuple[int, float, float]] = []
     total = None
     done, seconds = 0, 0.0

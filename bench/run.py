@@ -25,7 +25,7 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "skips": ("(e) What skipped features save", skips.run),
     "farm": ("(f) Farm overhead and time to first preview", farm.run),
     "stress": ("(g) Scheduler stress", stress.run),
-    "transport": ("(h) Light transport: path vs bidir", transport.run),
+    "transport": ("(h) Light transport: path, bidir, pssmlt", transport.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

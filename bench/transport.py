@@ -1,10 +1,11 @@
-"""(h) Light transport: error versus time of `path` and `bidir` on scenes that favour each.
+"""(h) Light transport: error versus time of `path`, `bidir` and Metropolis (`pssmlt` over
+either) on scenes that favour each.
 
 Scenes: the Cornell box (direct light dominates: `path` is at home), a caustic (a glass sphere
 focusing a small light onto the floor), an indirect-only room (lit through a narrow gap) and
 Veach's MIS scene (glossy plates and lights of every size). Error is relative MSE against a
 converged `bidir` reference (cached under bench/results/tmp/); equal-time ratios are read off
-log-log interpolations of the two curves at the last time both reached.
+log-log interpolations of the curves at the last time all of them reached.
 """
 
 from __future__ import annotations
@@ -16,9 +17,15 @@ from bench.convergence import error_curve, reference_image
 from bench.report import new_figure, save_figure, table
 
 SCENES = ("cornell-box", "caustic", "indirect-only", "veach-mis")
-INTEGRATORS = ("path", "bidir")
-# Targets of the light-transport issue: bidir at most half of path's error at equal time on
-# these two, and at most twice path's on the Cornell box.
+# Curve label -> render settings.
+INTEGRATORS: dict[str, dict[str, str]] = {
+    "path": {"integrator": "path"},
+    "bidir": {"integrator": "bidir"},
+    "pssmlt(path)": {"integrator": "pssmlt", "pssmlt_integrator": "path"},
+    "pssmlt(bidir)": {"integrator": "pssmlt", "pssmlt_integrator": "bidir"},
+}
+# Targets of the light-transport issue: bidir or pssmlt at most half of path's error at equal
+# time on these two, and bidir at most twice path's on the Cornell box.
 FAVOURING_BIDIR = ("caustic", "indirect-only")
 
 
@@ -43,24 +50,19 @@ def run(cfg: BenchConfig) -> Section:
         size = (width, max(1, round(width * s.height / s.width)))
         reference, ref_seconds, _ = reference_image(cfg, scene, path, size, ref_spp, "bidir")
         curves = {
-            i: error_curve(scene, i, size, 1 << 20, reference, max_seconds=budget)
-            for i in INTEGRATORS
+            label: error_curve(scene, "path", size, 1 << 20, reference, budget, **settings)
+            for label, settings in INTEGRATORS.items()
         }
         common = min(c[-1][1] for c in curves.values())
         errors = {i: _error_at(c, common) for i, c in curves.items()}
-        ratio = errors["bidir"] / errors["path"]
-        target = "<= 0.5" if name in FAVOURING_BIDIR else ("<= 2" if name == "cornell-box" else "")
-        rows.append(
-            [
-                name,
-                f"{size[0]}x{size[1]}",
-                common,
-                f"{errors['path']:.3e}",
-                f"{errors['bidir']:.3e}",
-                ratio,
-                target,
-            ]
-        )
+        ratios = [errors[i] / errors["path"] for i in INTEGRATORS if i != "path"]
+        # The ratio the target is about: the best method's on the scenes favouring bidir and
+        # pssmlt, bidir's elsewhere.
+        checked = min(ratios) if name in FAVOURING_BIDIR else ratios[0]
+        target = "best <= 0.5" if name in FAVOURING_BIDIR else ""
+        target = "bidir <= 2" if name == "cornell-box" else target
+        size_text = f"{size[0]}x{size[1]}"
+        rows.append([name, size_text, common, f"{errors['path']:.3e}", *ratios, checked, target])
         for i, points in curves.items():
             ax.loglog([p[1] for p in points], [p[2] for p in points], "o-", ms=3, label=i)
         ax.set_title(name)
@@ -80,12 +82,12 @@ def run(cfg: BenchConfig) -> Section:
                     "size",
                     "equal time (s)",
                     "path relMSE",
-                    "bidir relMSE",
-                    "bidir / path",
+                    *(f"{i} / path" for i in INTEGRATORS if i != "path"),
+                    "checked ratio",
                     "target",
                 ],
                 rows,
             ),
         ]
     )
-    return Section("(h) Light transport: path vs bidir", markdown, plots)
+    return Section("(h) Light transport: path, bidir, pssmlt", markdown, plots)

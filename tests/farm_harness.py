@@ -183,6 +183,18 @@ class FarmHarness:
 
 
 def reference_image(scene_file: Path, job: dict[str, Any]) -> np.ndarray:
-    """`fiiray render` of the job's scene with the job's settings, in this process."""
+    """`fiiray render` of the job's scene with the job's settings, in this process. Metropolis
+    chains belong to their pass, so a pssmlt job is compared with its passes added up."""
     settings = {k: v for k, v in job["settings"].items() if k != "threads"}
-    return fiiray.render_chunk(fiiray.load_scene(scene_file), settings).image()
+    scene = fiiray.load_scene(scene_file)
+    if settings["integrator"] != "pssmlt":
+        return fiiray.render_chunk(scene, settings).image()
+    spp, step = settings["spp"], job["samples_per_chunk"]
+    passes = [
+        fiiray.render_chunk(scene, settings, samples=(first, min(step, spp - first)))
+        for first in range(0, spp, step)
+    ]
+    total = passes[0]
+    for p in passes[1:]:
+        total = total.accumulate(p)
+    return total.image()

@@ -26,7 +26,11 @@ def frame(scene: _native.Scene, integrator: str, spp: int, seed: int, **settings
 
 def image(b: dict, spp: int) -> np.ndarray:
     img = b["radiance"] / b["weight"][..., None]
-    return img + b["splat"] / spp if "splat" in b else img
+    if "splat" not in b:
+        return img
+    # Metropolis splats are scaled by the mean brightness of their uniform points.
+    total, count = b.get("brightness", (1.0, 1))
+    return img + b["splat"] * (total / count) / spp
 
 
 def blocks(a: np.ndarray) -> np.ndarray:

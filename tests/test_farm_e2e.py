@@ -64,8 +64,9 @@ def cornell_id(shared: FarmHarness) -> str:
         {"mode": "tiles", "tile_size": 16, "samples_per_chunk": 4},
         {"mode": "progressive", "samples_per_chunk": 3},
         {"mode": "tiles", "tile_size": 20, "samples_per_chunk": 5, "integrator": "light"},
+        {"samples_per_chunk": 5, "integrator": "pssmlt", "pssmlt": {"integrator": "bidir"}},
     ],
-    ids=["tiles", "progressive", "light-tiles"],
+    ids=["tiles", "progressive", "light-tiles", "pssmlt-bidir"],
 )
 def test_merged_image_equals_the_native_render(shared, cornell_id, body):
     job = shared.submit(cornell_id, width=48, height=32, seed=7, stop={"spp": 16}, **body)
@@ -202,6 +203,9 @@ def test_bad_job_settings_are_refused(shared, cornell_id):
         ({"scene_id": cornell_id, "width": 100000}, "limit"),
         ({"scene_id": cornell_id, "integrator": "light", "stop": {"target_error": 0.1}}, "light"),
         ({"scene_id": cornell_id, "mode": "spiral"}, "mode"),
+        ({"scene_id": cornell_id, "integrator": "pssmlt", "mode": "tiles"}, "progressive"),
+        ({"scene_id": cornell_id, "pssmlt": {"integrator": "bidir"}}, "pssmlt options"),
+        ({"scene_id": cornell_id, "integrator": "pssmlt", "pssmlt": {"large_step": 2}}, "large"),
     ]
     for body, mentioned in cases:
         r = shared.client.post("/api/v1/jobs", json=body)

@@ -48,6 +48,27 @@ def test_merged_chunks_equal_one_render(scene, integrator, mode):
     assert float(reference.mean()) > 0.01
 
 
+def test_metropolis_passes_merge_with_their_brightness(scene, tmp_path):
+    # Each pass runs chains of its own, so the frame is the plan's passes added up (splats and
+    # brightness sums alike), whatever order they arrive in, and survives a checkpoint.
+    settings = {"width": 24, "height": 16, "spp": 8, "integrator": "pssmlt", "seed": 3}
+    plan = ChunkPlan(24, 16, "progressive", tile_size=10, samples_per_chunk=3, spp_cap=8)
+    image = merge_plan(scene, settings, plan, splatting=True)
+    passes = [
+        fiiray.render_chunk(scene, settings, samples=plan.samples_of_round(r), threads=1)
+        for r in range(plan.rounds)
+    ]
+    total = passes[0]
+    for p in passes[1:]:
+        total = total.accumulate(p)
+    np.testing.assert_allclose(image.image(), total.image(), rtol=1e-5, atol=1e-6)
+    assert image.brightness == pytest.approx(total.brightness)
+    image.save(tmp_path / "checkpoint.npz")
+    loaded = JobImage.load(tmp_path / "checkpoint.npz")
+    assert loaded.brightness == image.brightness
+    np.testing.assert_array_equal(loaded.image(), image.image())
+
+
 def test_a_chunk_counts_once_and_checkpoints_round_trip(scene, tmp_path):
     settings = {"width": 8, "height": 8, "spp": 4}
     b = fiiray.render_chunk(scene, settings, rect=(0, 0, 8, 4), samples=(0, 4), threads=1)

@@ -194,7 +194,7 @@ def scenes(draw: st.DrawFn) -> dict[str, Any]:
     }
 
 
-integrators = st.sampled_from(["path", "simple", "light", "bidir"])
+integrators = st.sampled_from(["path", "simple", "light", "bidir", "pssmlt"])
 # Only non-negative filters: Mitchell's negative lobes make negative pixel sums legitimate.
 filters = st.sampled_from(["box", "tent", "gaussian"])
 

@@ -247,14 +247,13 @@ def test_version_1_file_from_the_original(tmp_path: Path) -> None:
     assert d.version == 1
     assert (d.settings.width, d.settings.height, d.settings.sspp) == (400, 300, 2)
     assert (d.settings.threads, d.settings.max_depth, d.settings.filter) == (4, 6, "gaussian")
-    assert d.settings.integrator == "path"  # mlt is not available: falls back, with a warning
+    assert d.settings.integrator == "pssmlt"  # the original's Kelemen-style MLT
     assert d.camera.params["fov"] == pytest.approx(56.14497)
     assert d.materials["white"].type == "perfectSpecular"
     warnings = "\n".join(d.warnings)
     assert (
         f"line {line_of(path, '<binaryFile')}" in warnings and "<binaryFile> is ignored" in warnings
     )
-    assert "integrator 'mlt'" in warnings
     assert "mesh 'quad' is not used" in warnings
     assert "no light" in warnings
     # The same elements are errors in a version 2 file: there they are mistakes, not history.
@@ -558,10 +557,10 @@ ERROR_CASES: dict[str, tuple[dict[str, str | None], str | None, list[str]]] = {
         "<filter",
         ["unknown filter type 'gaus'", "did you mean 'gauss'?"],
     ),
-    "retired integrator in version 2": (
+    "the original's integrator name in version 2": (
         _settings("<integrator>mlt</integrator>"),
         "<integrator>",
-        ["unknown integrator 'mlt'", "use one of: path, simple, light, bidir"],
+        ["unknown integrator 'mlt'", "use one of: path, simple, light, bidir, pssmlt"],
     ),
     "undefined mesh": (
         _objects("<obj name='o'>\n<prim name='tir' type='mesh'/></obj>"),

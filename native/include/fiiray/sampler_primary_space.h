@@ -59,4 +59,12 @@ private:
     uint32_t next_[kStreams] = {0, 0, 0};
 };
 
+// For tests of the chain itself: runs `chains` independent chains of `steps` mutations on the
+// density f(u) = g(u0) * (u0 < 1/2 ? h(u1) : 1), with g(x) = 1 + 0.8 cos(2 pi x) and
+// h(x) = 1 + 0.8 sin(2 pi x), u1 read from stream 1 only when u0 < 1/2 (as a path that got
+// longer reads more numbers). Returns every chain's final (u0, u1), u1 NaN where unread. The
+// final states are independent draws from f once the chains have mixed: u0 follows g, and u1
+// follows h where it is read.
+std::vector<float> primary_space_test_chains(uint64_t seed, float large_step, int chains, int steps);
+
 }  // namespace fiiray

@@ -9,6 +9,7 @@
 #include "fiiray/bsdfs.h"
 #include "fiiray/render.h"
 #include "fiiray/sampler.h"
+#include "fiiray/sampler_primary_space.h"
 #include "fiiray/scene_builder.h"
 #include "fiiray/threads.h"
 
@@ -389,6 +390,14 @@ PYBIND11_MODULE(_native, m) {
             },
             py::arg("threads") = 0);
 
+    m.def(
+        "primary_space_test_chains",
+        [](uint64_t seed, float large_step, int chains, int steps) {
+            std::vector<float> v = primary_space_test_chains(seed, large_step, chains, steps);
+            return py::array_t<float>({ssize_t(chains), ssize_t(2)}, v.data());
+        },
+        py::arg("seed"), py::arg("large_step"), py::arg("chains"), py::arg("steps"),
+        "Test hook: final states of Metropolis chains on a known density (see sampler_primary_space.h).");
     m.def("render_chunk", &render_chunk_py, py::arg("scene"), py::arg("settings"), py::arg("rect"), py::arg("samples"),
           py::arg("seed") = 0, py::arg("threads") = 0, py::arg("cancel") = nullptr, py::arg("progress") = py::none());
 

@@ -85,4 +85,39 @@ float PrimarySampleSpaceSampler::next_1d() {
     return c.value;
 }
 
+std::vector<float> primary_space_test_chains(uint64_t seed, float large_step, int chains, int steps) {
+    struct State {
+        float u0, u1, f;
+    };
+    auto evaluate = [](PrimarySampleSpaceSampler& x) {
+        constexpr float kTwoPi = 6.2831853f;
+        State s{x.next_1d(), std::nanf(""), 0};
+        s.f = 1 + 0.8f * std::cos(kTwoPi * s.u0);
+        if (s.u0 < 0.5f) {
+            x.start_stream(1);
+            s.u1 = x.next_1d();
+            s.f *= 1 + 0.8f * std::sin(kTwoPi * s.u1);
+        }
+        return s;
+    };
+    std::vector<float> out;
+    for (int c = 0; c < chains; ++c) {
+        PrimarySampleSpaceSampler x(mix64(seed + 0x9E3779B97F4A7C15ULL * uint64_t(c + 1)), large_step);
+        State current = evaluate(x);
+        for (int i = 0; i < steps; ++i) {
+            x.start_iteration();
+            State proposed = evaluate(x);
+            if (x.uniform() < std::min(1.0f, proposed.f / current.f)) {
+                x.accept();
+                current = proposed;
+            } else {
+                x.reject();
+            }
+        }
+        out.push_back(current.u0);
+        out.push_back(current.u1);
+    }
+    return out;
+}
+
 }  // namespace fiiray
