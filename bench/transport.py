@@ -17,12 +17,12 @@ from bench.convergence import error_curve, reference_image
 from bench.report import new_figure, save_figure, table
 
 SCENES = ("cornell-box", "caustic", "indirect-only", "veach-mis")
-# Curve label -> render settings.
-INTEGRATORS: dict[str, dict[str, str]] = {
-    "path": {"integrator": "path"},
-    "bidir": {"integrator": "bidir"},
-    "pssmlt(path)": {"integrator": "pssmlt", "pssmlt_integrator": "path"},
-    "pssmlt(bidir)": {"integrator": "pssmlt", "pssmlt_integrator": "bidir"},
+# Curve label -> (integrator, further render settings).
+INTEGRATORS: dict[str, tuple[str, dict[str, str]]] = {
+    "path": ("path", {}),
+    "bidir": ("bidir", {}),
+    "pssmlt(path)": ("pssmlt", {"pssmlt_integrator": "path"}),
+    "pssmlt(bidir)": ("pssmlt", {"pssmlt_integrator": "bidir"}),
 }
 # Targets of the light-transport issue: bidir or pssmlt at most half of path's error at equal
 # time on these two, and bidir at most twice path's on the Cornell box.
@@ -50,8 +50,8 @@ def run(cfg: BenchConfig) -> Section:
         size = (width, max(1, round(width * s.height / s.width)))
         reference, ref_seconds, _ = reference_image(cfg, scene, path, size, ref_spp, "bidir")
         curves = {
-            label: error_curve(scene, "path", size, 1 << 20, reference, budget, **settings)
-            for label, settings in INTEGRATORS.items()
+            label: error_curve(scene, integrator, size, 1 << 20, reference, budget, **extra)
+            for label, (integrator, extra) in INTEGRATORS.items()
         }
         common = min(c[-1][1] for c in curves.values())
         errors = {i: _error_at(c, common) for i, c in curves.items()}

@@ -1,4 +1,4 @@
-// Primary-sample-space Metropolis light transport: bootstrap, chains, and the chunk they fill.
+// Primary-sample-space Metropolis light transport: the start pool, the chains, and the chunk they fill.
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
