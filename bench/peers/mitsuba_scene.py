@@ -196,17 +196,16 @@ def to_mitsuba(
 ) -> dict[str, Any]:
     """The Mitsuba scene dict of ``description`` (``mi`` with its variant already set).
 
-    width, height, spp, max_depth default to the scene's render settings. The scene's filter
-    and sampler are not taken over: the comparison always uses box and independent (the only
-    pair with an exact counterpart).
+    width, height, spp, max_depth default to the scene's render settings. The scene's filter,
+    sampler and integrator are not taken over: the comparison always uses box, independent and
+    Mitsuba's path tracer (the exact counterparts of fiiRay's box filter, independent sampler
+    and `path`; other fiiRay integrators estimate the same image).
     """
     settings = description.settings
     width = settings.width if width is None else width
     height = settings.height if height is None else height
     spp = settings.spp if spp is None else spp
     max_depth = settings.max_depth if max_depth is None else max_depth
-    if settings.integrator != "path":
-        raise UnsupportedFeature(f"integrator '{settings.integrator}'; only path converts")
 
     scene: dict[str, Any] = {"type": "scene"}
     lows, highs = [], []
