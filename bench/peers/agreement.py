@@ -1,12 +1,14 @@
-"""Do fiiRay and Mitsuba 3 render the same images? ``python -m bench.peers.agreement [--spp N]``.
+"""Do fiiRay, Mitsuba 3 and LuxCore render the same images? ``python -m bench.peers.agreement``.
 
-Renders the two Cornell boxes with both renderers (box filter, independent sampler, the same
-max_depth, a small image at many samples) and writes bench/results/peers-agreement.md with
-per-channel image means, relative MSE and side-by-side PNGs.
+Renders the two Cornell boxes with fiiRay and each peer (box filter, independent sampler, the
+same max_depth, a small image at many samples) and writes bench/results/peers-agreement.md with
+per-channel image means, relative MSE and side-by-side PNGs. LuxCore runs at max_depth 64 (its
+depth limits count specular chains differently, so only a depth where truncation loses nothing
+means the same paths), with its PATHCPU and BIDIRCPU engines.
 
 Noise is measured, not guessed, so that "agree" has a meaning: fiiRay's variance of each
-pixel's mean comes from its radiance_sq sums; Mitsuba renders in independent batches (different
-seeds) and the spread of the batch means gives its variance. The image mean's standard error
+pixel's mean comes from its radiance_sq sums; the peers render in independent batches (different
+seeds) and the spread of the batch means gives their variance. The image mean's standard error
 follows from the per-pixel variances (pixels are independent with an independent sampler), so
 every difference is also given in standard errors (z).
 """
@@ -14,6 +16,9 @@ every difference is also given in standard errors (z).
 from __future__ import annotations
 
 import argparse
+import subprocess
+import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -23,6 +28,7 @@ from typing import Any
 import numpy as np
 
 import fiiray
+from bench.peers.luxcore_scene import ENGINES, write_luxcore_scene
 from bench.peers.mitsuba_scene import DEFAULT_VARIANT, import_mitsuba, to_mitsuba
 from fiiray.scene_loader import parse_scene
 
@@ -90,6 +96,26 @@ def render_mitsuba(
     return Estimate(mean, var, seconds)
 
 
+def render_luxcore(config: Path, spp: int, batches: int, first_seed: int = 1) -> Estimate:
+    """LuxCore's image in ``batches`` independent runs (each its own process and seed)."""
+    images = []
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        for b in range(batches):
+            out = Path(tmp) / f"batch{b}.npz"
+            subprocess.run(
+                [sys.executable, "-m", "bench.peers.luxcore_render", str(config), str(out)]
+                + ["--spp", str(max(1, spp // batches)), "--seed", str(first_seed + b)],
+                check=True,
+                capture_output=True,
+                cwd=ROOT,
+            )
+            images.append(np.load(out)["images"][0].astype(np.float64))
+    seconds = time.perf_counter() - start
+    stack = np.stack(images)
+    return Estimate(stack.mean(axis=0), stack.var(axis=0, ddof=1) / batches, seconds)
+
+
 def check_orientation(a: np.ndarray, b: np.ndarray) -> str:
     """Which flip of ``b`` matches ``a`` best: 'none' unless the camera conversion mirrors.
 
@@ -113,35 +139,36 @@ class Comparison:
     size: int
     max_depth: int
     fiiray: Estimate
-    mitsuba: Estimate
+    peer: Estimate
+    peer_name: str
     orientation: str
 
     def channel_rows(self) -> list[tuple[str, float, float, float, float, float]]:
-        """Per channel: fiiRay mean, Mitsuba mean, relative difference, its standard error, z."""
+        """Per channel: fiiRay mean, peer mean, relative difference, its standard error, z."""
         rows = []
         pixels = self.fiiray.mean.shape[0] * self.fiiray.mean.shape[1]
         for c, label in enumerate(CHANNELS):
             f = float(self.fiiray.mean[..., c].mean())
-            m = float(self.mitsuba.mean[..., c].mean())
-            se = float(np.sqrt(self.fiiray.var[..., c].sum() + self.mitsuba.var[..., c].sum()))
+            m = float(self.peer.mean[..., c].mean())
+            se = float(np.sqrt(self.fiiray.var[..., c].sum() + self.peer.var[..., c].sum()))
             se /= pixels
             rows.append((label, f, m, f / m - 1, se / m, (f - m) / se))
         return rows
 
     def rel_mse(self) -> tuple[float, float]:
         """relMSE between the images, and what noise alone would give (its expectation)."""
-        m = self.mitsuba.mean
+        m = self.peer.mean
         denom = m**2 + REL_MSE_EPS
         measured = float(np.mean((self.fiiray.mean - m) ** 2 / denom))
-        noise = float(np.mean((self.fiiray.var + self.mitsuba.var) / denom))
+        noise = float(np.mean((self.fiiray.var + self.peer.var) / denom))
         return measured, noise
 
     def mean_z2(self) -> float:
         """Mean over pixels and channels of the squared per-pixel z-score (1 when they agree)."""
-        floor = (ROUNDING_FLOOR * np.abs(self.mitsuba.mean)) ** 2
-        var = self.fiiray.var + self.mitsuba.var + floor
+        floor = (ROUNDING_FLOOR * np.abs(self.peer.mean)) ** 2
+        var = self.fiiray.var + self.peer.var + floor
         ok = var > 0  # black in both, exactly
-        z2 = (self.fiiray.mean - self.mitsuba.mean) ** 2
+        z2 = (self.fiiray.mean - self.peer.mean) ** 2
         return float(np.mean(z2[ok] / var[ok]))
 
 
@@ -163,7 +190,29 @@ def compare(
     mi = import_mitsuba(variant)
     scene_dict = to_mitsuba(mi, description, width=size, height=size, spp=spp, max_depth=max_depth)
     mt = render_mitsuba(mi, scene_dict, spp, batches, first_seed=1000 * seed)
-    return Comparison(path.stem, spp, size, max_depth, fi, mt, check_orientation(fi.mean, mt.mean))
+    return Comparison(
+        path.stem, spp, size, max_depth, fi, mt, "Mitsuba", check_orientation(fi.mean, mt.mean)
+    )
+
+
+LUXCORE_DEPTH = 64
+
+
+def compare_luxcore(path: Path, size: int, spp: int, batches: int, engine: str) -> Comparison:
+    """fiiRay `path` against a LuxCore engine at max_depth LUXCORE_DEPTH, on the rows LuxCore
+    returns (all but the bottom one, see luxcore_render)."""
+    description = parse_scene(path)
+    fi = render_fiiray(fiiray.load_scene(path), size, spp, LUXCORE_DEPTH, seed=2)
+    with tempfile.TemporaryDirectory() as tmp:
+        config = write_luxcore_scene(
+            description, Path(tmp), width=size, height=size, max_depth=LUXCORE_DEPTH, engine=engine
+        )
+        lx = render_luxcore(config, spp, batches)
+    rows = lx.mean.shape[0]
+    fi = Estimate(fi.mean[:rows], fi.var[:rows], fi.seconds)
+    name = f"{path.stem}-luxcore-{engine.lower()}"
+    orientation = check_orientation(fi.mean, lx.mean)
+    return Comparison(name, spp, size, LUXCORE_DEPTH, fi, lx, f"LuxCore {engine}", orientation)
 
 
 # Short paths isolate the path-length convention: 1 = emitters seen directly, 2 = direct light
@@ -191,10 +240,10 @@ def depth_check(variant: str, batches: int) -> list[Comparison]:
 
 
 def side_by_side(comparison: Comparison, scale: int = 4) -> np.ndarray:
-    """fiiRay | Mitsuba | 4 x |difference|, each upscaled ``scale`` times (nearest)."""
-    gap = np.ones((comparison.size, 2, 3))
-    diff = 4 * np.abs(comparison.fiiray.mean - comparison.mitsuba.mean)
-    row = np.concatenate([comparison.fiiray.mean, gap, comparison.mitsuba.mean, gap, diff], axis=1)
+    """fiiRay | peer | 4 x |difference|, each upscaled ``scale`` times (nearest)."""
+    gap = np.ones((comparison.fiiray.mean.shape[0], 2, 3))
+    diff = 4 * np.abs(comparison.fiiray.mean - comparison.peer.mean)
+    row = np.concatenate([comparison.fiiray.mean, gap, comparison.peer.mean, gap, diff], axis=1)
     return np.repeat(np.repeat(row, scale, axis=0), scale, axis=1)
 
 
@@ -203,15 +252,17 @@ def report(
 ) -> str:
     mi = import_mitsuba(variant)
     lines = [
-        "# fiiRay against Mitsuba 3",
+        "# fiiRay against Mitsuba 3 and LuxCore",
         "",
-        "Written by `python -m bench.peers.agreement`. Both renderers: box filter, independent "
-        f"sampler, the scene's max_depth, Russian roulette from depth 3. Mitsuba {mi.__version__}"
-        f" (`{variant}`), fiiRay `path` integrator. The converter is "
-        "`bench/peers/mitsuba_scene.py`.",
+        "Written by `python -m bench.peers.agreement`. All renderers: box filter, independent "
+        "sampler, Russian roulette from depth 3; fiiRay's `path` integrator. Mitsuba "
+        f"{mi.__version__} (`{variant}`) at the scene's max_depth; LuxCore "
+        f"(PATHCPU and BIDIRCPU) at max_depth {LUXCORE_DEPTH}, compared without the image's "
+        "bottom row (LuxCore's picture sits one row lower). The converters are "
+        "`bench/peers/mitsuba_scene.py` and `bench/peers/luxcore_scene.py`.",
         "",
-        "z = difference / standard error (from fiiRay's radiance_sq and the spread of Mitsuba's "
-        "batch means); |z| < 3 is agreement within the noise. relMSE = mean((f - m)^2 / "
+        "z = difference / standard error (from fiiRay's radiance_sq and the spread of the "
+        "peer's batch means); |z| < 3 is agreement within the noise. relMSE = mean((f - m)^2 / "
         f"(m^2 + {REL_MSE_EPS})); 'noise' is what it would be from the two images' noise alone. "
         "Mean z^2 is over pixels and channels (1 when the images differ only by noise). The "
         "three channels' z move together (the same paths carry all three), so each table is "
@@ -220,14 +271,15 @@ def report(
     ]
     for c in comparisons:
         measured, noise = c.rel_mse()
+        peer = c.peer_name
         lines += [
-            f"## {c.name}",
+            f"## {c.name}: fiiRay against {peer}",
             "",
             f"{c.size}x{c.size}, {c.spp} spp, max_depth {c.max_depth}; fiiRay "
-            f"{c.fiiray.seconds:.1f} s, Mitsuba {c.mitsuba.seconds:.1f} s. Orientation check "
-            f"(best-matching flip of Mitsuba's image): **{c.orientation}**.",
+            f"{c.fiiray.seconds:.1f} s, {peer} {c.peer.seconds:.1f} s. Orientation check "
+            f"(best-matching flip of {peer}'s image): **{c.orientation}**.",
             "",
-            "| channel | fiiRay mean | Mitsuba mean | fiiRay / Mitsuba − 1 | std. error | z |",
+            f"| channel | fiiRay mean | {peer} mean | fiiRay / {peer} − 1 | std. error | z |",
             "|---|---|---|---|---|---|",
         ]
         for label, f, m, rel, se, z in c.channel_rows():
@@ -239,9 +291,9 @@ def report(
             f"relMSE {measured:.3e} (noise alone: {noise:.3e}); mean per-pixel z^2 "
             f"{c.mean_z2():.3f}.",
             "",
-            f"![{c.name}: fiiRay | Mitsuba | 4x difference](peers-{c.name}.png)",
+            f"![{c.name}: fiiRay | {peer} | 4x difference](peers-{c.name}.png)",
             "",
-            "fiiRay | Mitsuba | 4 × |difference|",
+            f"fiiRay | {peer} | 4 × |difference|",
             "",
         ]
     lines += [
@@ -270,7 +322,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--spp", type=int, default=4096, help="samples per pixel (both)")
     parser.add_argument("--size", type=int, default=64, help="image side in pixels")
     parser.add_argument(
-        "--batches", type=int, default=16, help="Mitsuba batches, for its variance estimate"
+        "--batches", type=int, default=16, help="peer batches, for their variance estimates"
     )
     parser.add_argument("--variant", default=DEFAULT_VARIANT, help="Mitsuba variant")
     parser.add_argument("--out", type=Path, default=RESULTS / "peers-agreement.md")
@@ -282,6 +334,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         png = args.out.parent / f"peers-{comparison.name}.png"
         fiiray.write_image(png, side_by_side(comparison))
         comparisons.append(comparison)
+    for path in SCENES:
+        for engine in ENGINES:
+            comparison = compare_luxcore(path, args.size, args.spp, args.batches // 2, engine)
+            png = args.out.parent / f"peers-{comparison.name}.png"
+            fiiray.write_image(png, side_by_side(comparison))
+            comparisons.append(comparison)
     depths = depth_check(args.variant, args.batches)
     print(report(comparisons, depths, args.variant, args.out))
     # Exit status for scripts: 1 if an image is mirrored or a channel mean is off by more than

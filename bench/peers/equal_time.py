@@ -180,13 +180,26 @@ def flip(image: np.ndarray, ref: np.ndarray) -> float:
 
 
 def errors_at(curve: Curve, ref: np.ndarray, metric: Callable[..., float]) -> list[float]:
-    """The metric at each checkpoint: log-log interpolation between the measured times (the
-    last measured value where a renderer's run ended a little short of a checkpoint). Images
-    are compared on the rows every renderer returns (LuxCore's lack the bottom one)."""
+    """The metric at each checkpoint, interpolated log-log between the two measured images
+    around it (the last image where a run ended a little short of a checkpoint). Images are
+    compared on the rows every renderer returns (LuxCore's lack the bottom one)."""
     rows = ref.shape[0] - 1
-    t = np.log(curve.seconds)
-    e = np.log([max(metric(i[:rows], ref[:rows]), 1e-30) for i in curve.images])
-    return [float(np.exp(np.interp(np.log(c), t, e))) for c in CHECKPOINTS]
+    cache: dict[int, float] = {}
+
+    def value(i: int) -> float:
+        if i not in cache:
+            cache[i] = max(metric(curve.images[i][:rows], ref[:rows]), 1e-30)
+        return cache[i]
+
+    out = []
+    for c in CHECKPOINTS:
+        after = min(int(np.searchsorted(curve.seconds, c)), len(curve.seconds) - 1)
+        before = max(after - 1, 0)
+        t0, t1 = np.log(curve.seconds[before]), np.log(curve.seconds[after])
+        e0, e1 = np.log(value(before)), np.log(value(after))
+        w = 0.0 if t1 == t0 else float(np.clip((np.log(c) - t0) / (t1 - t0), 0.0, 1.0))
+        out.append(float(np.exp(e0 + w * (e1 - e0))))
+    return out
 
 
 def shared_scenes() -> list[tuple[Path, str | None]]:
