@@ -17,6 +17,10 @@ constexpr uint64_t kChainKey = 0x4F1BBCDCBFA53E0BULL;
 // kMinPoolPerChain per chain): they estimate the brightness and are where chains start.
 constexpr uint64_t kMutationsPerPoolPoint = 8;
 constexpr uint64_t kMinPoolPerChain = 64;
+// Bounds the pool's memory (12 bytes a point) on large frames at many samples per chunk.
+constexpr uint64_t kMaxPoolPoints = uint64_t(1) << 22;
+// Mutations per chunk, so that counts stay far from overflowing.
+constexpr uint64_t kMaxMutations = uint64_t(1) << 56;
 constexpr uint64_t kCancelCheckInterval = 256;  // mutations between checks of the stop flag
 
 struct Contribution {
@@ -166,11 +170,15 @@ ChunkBuffers render_metropolis_chunk(const Scene& scene, const RenderSettings& s
     const MetropolisSettings& m = settings.metropolis;
     const PathSpace space(scene, settings);
     const uint64_t pixels = uint64_t(settings.width) * settings.height;
+    if (sample_count > kMaxMutations / pixels)
+        throw std::invalid_argument("pssmlt: " + std::to_string(sample_count) + " samples per pixel of a " +
+                                    std::to_string(pixels) + "-pixel frame are too many for one chunk; split them");
     const uint64_t mutations = sample_count * pixels;
     const uint64_t chains = uint64_t(m.chains);
     const uint64_t chunk_key = mix64(mix64(seed ^ kChainKey) ^ mix64(first_sample + 0x632BE59BD9B4E019ULL));
-    const StartPool pool(chunk_key, std::max(mutations / kMutationsPerPoolPoint, chains * kMinPoolPerChain),
-                         double(settings.width) / settings.height);
+    const uint64_t pool_points =
+        std::min(kMaxPoolPoints, std::max(mutations / kMutationsPerPoolPoint, chains * kMinPoolPerChain));
+    const StartPool pool(chunk_key, pool_points, double(settings.width) / settings.height);
     const uint64_t total_work = pool.size() + mutations;
     threads = std::min<int>(resolve_threads(threads), int(chains));
     std::atomic<uint64_t> done{0};
