@@ -326,6 +326,9 @@ def run(budget: float, width: int, reference_spp: int) -> str:
         "",
         "![error versus time](peers-equal-time.png)",
         "",
+        "- LuxCore's BIDIRCPU converges to an image 3–7% brighter than every other estimator "
+        "here, LuxCore's own PATHCPU included, on the same scene files "
+        "(peers-agreement.md), so its error levels off at that bias.",
         *notes,
     ]
     return "\n".join(lines) + "\n"
