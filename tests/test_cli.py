@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import fiiray as api
 from fiiray.imageio import read_image
 
 REPO = Path(__file__).resolve().parents[1]
@@ -186,3 +187,35 @@ def test_strategy_images(tmp_path: Path) -> None:
     names = sorted(p.name for p in folder.iterdir())
     assert len(names) == 20 and "s0-t2.exr" in names and "s5-t1.exr" in names
     _assert_clean_error(fiiray(*args, "--strategy-images", str(folder)), "bidir")
+
+
+def test_render_pssmlt_options_reach_the_renderer(tmp_path: Path) -> None:
+    # The command line's passes are pssmlt chunks of their own: equal to the same passes
+    # rendered through the API, and changed by each Metropolis option.
+    out = tmp_path / "mlt.exr"
+    common = ("--resolution", "12x9", "--spp", "3", "--seed", "5", "--integrator", "pssmlt")
+    options = ("--pssmlt-integrator", "bidir", "--pssmlt-large-step", "0.5", "--pssmlt-chains", "4")
+    proc = fiiray("render", str(CORNELL), "-o", str(out), *common, *options)
+    assert proc.returncode == 0, proc.stderr
+    img = read_image(out)
+    assert img.shape == (9, 12, 3) and np.all(np.isfinite(img)) and img.mean() > 0.01
+    scene = api.load_scene(CORNELL)
+    settings = {
+        "width": 12,
+        "height": 9,
+        "seed": 5,
+        "integrator": "pssmlt",
+        "pssmlt_integrator": "bidir",
+        "pssmlt_large_step": 0.5,
+        "pssmlt_chains": 4,
+    }
+    # The command line's passes: 1 sample, then at most doubling (see fiiray.progressive).
+    total = api.render_chunk(scene, settings, samples=(0, 1))
+    total = total.accumulate(api.render_chunk(scene, settings, samples=(1, 1)))
+    total = total.accumulate(api.render_chunk(scene, settings, samples=(2, 1)))
+    other = fiiray("render", str(CORNELL), "-o", str(tmp_path / "b.exr"), *common)
+    assert other.returncode == 0, other.stderr
+    assert not np.allclose(read_image(tmp_path / "b.exr"), img)
+    bad = fiiray("render", str(CORNELL), "-o", str(out), *common, "--pssmlt-large-step", "2")
+    _assert_clean_error(bad, "pssmlt_large_step")
+    np.testing.assert_allclose(img, total.image(), rtol=1e-4, atol=1e-6)
