@@ -11,14 +11,15 @@
 // A chunk is a set of independent chains, whole frame, samples [first, first + count): its chains
 // make count mutations per pixel between them. Chain seeds derive from (seed, first, chain), so a
 // chunk plan renders the same image whichever worker runs which chunk, on any number of threads.
-// Each chain starts from a point drawn from uniform candidates in proportion to their
-// brightness, close to the chain's stationary distribution, so no start-up samples are dropped.
+// Each chunk first draws a pool of uniform points, stratified over the film (one per 8
+// mutations); chains start at pool points drawn in proportion to their brightness, close to the
+// chains' stationary distribution, so no start-up samples are dropped.
 //
-// b is estimated from every uniform point the chains see (their start candidates and their
-// large steps, as Kelemen et al. do): the chunk returns the sum and count of their brightness,
-// and whoever adds chunks up adds those too, so b's error shrinks as the render goes on (a
-// bootstrap computed once would leave a fixed error no number of mutations removes). The
-// result is a splat buffer like light tracing's: image = splat * b / samples per pixel.
+// b is the pool's mean brightness: the chunk returns the sum and count of its pool's
+// brightness, and whoever adds chunks up adds those too, so b's error shrinks as the render
+// goes on (a bootstrap computed once would leave a fixed error no number of mutations removes),
+// and stratification keeps it far below that of unstratified samples. The result is a splat
+// buffer like light tracing's: image = splat * b / samples per pixel.
 #pragma once
 #include "fiiray/render.h"
 

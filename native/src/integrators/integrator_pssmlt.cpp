@@ -245,7 +245,7 @@ ChunkBuffers render_metropolis_chunk(const Scene& scene, const RenderSettings& s
     out.brightness_sum = total;
     out.brightness_samples = pool.size();
     for (uint64_t n : nonfinite) out.nonfinite_samples += n;
-    out.splat = films.empty() ? std::vector<double>(pixels * 3, 0.0) : sum_splats(films, out.nonfinite_samples);
+    out.splat = sum_splats(films, out.nonfinite_samples);
     return out;
 }
 
