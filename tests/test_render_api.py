@@ -157,13 +157,15 @@ def test_render_returns_linear_float32_image(scene: object) -> None:
     assert np.all(np.isfinite(img)) and np.all(img >= 0) and img.max() > 0
 
 
-def test_cancel_stops_quickly(scene: object) -> None:
+@pytest.mark.parametrize("integrator", ["path", "pssmlt"])
+def test_cancel_stops_quickly(scene: object, integrator: str) -> None:
     token = _native.CancelToken()
     outcome: dict[str, object] = {}
+    settings = {"width": 64, "height": 64, "integrator": integrator}
 
     def run() -> None:
         try:
-            render_chunk(scene, {"width": 64, "height": 64}, samples=(0, 1_000_000), cancel=token)
+            render_chunk(scene, settings, samples=(0, 1_000_000), cancel=token)
             outcome["result"] = "finished"
         except BaseException as e:  # examined by the test thread
             outcome["error"] = e
