@@ -50,12 +50,12 @@ inline int intersect_children(const BvhNode& n, const RayBoxData& r, float tmax,
 }
 
 // Visits leaves front to back. leaf(first, count, tmax&) tests a leaf and may shrink tmax;
-// with AnyHit it returns true to stop at the first hit.
+// with AnyHit it returns true to stop at the first hit. Takes the ray's box-test data, so that
+// traversals of several BVHs by one ray set it up once.
 template <bool AnyHit, typename LeafFn>
-inline bool traverse_bvh(const Bvh& bvh, const Ray& ray, float& tmax, LeafFn&& leaf) {
+inline bool traverse_bvh(const Bvh& bvh, const RayBoxData& rb, float& tmax, LeafFn&& leaf) {
     if (bvh.nodes.empty()) return false;
     const BvhNode* nodes = bvh.nodes.data();
-    RayBoxData rb(ray);
     struct Entry {
         uint32_t node;
         float t;
@@ -107,6 +107,11 @@ inline bool traverse_bvh(const Bvh& bvh, const Ray& ray, float& tmax, LeafFn&& l
         } while (stack[sp].t > tmax);
         current = stack[sp].node;
     }
+}
+
+template <bool AnyHit, typename LeafFn>
+inline bool traverse_bvh(const Bvh& bvh, const Ray& ray, float& tmax, LeafFn&& leaf) {
+    return traverse_bvh<AnyHit>(bvh, RayBoxData(ray), tmax, leaf);
 }
 
 }  // namespace fiiray

@@ -63,42 +63,53 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
 template <bool AnyHit>
 bool Scene::trace(const Ray& world_ray, Hit& hit) const {
     float tmax = world_ray.tmax;
+    // Identity instances see the world ray itself: its traversal data is set up once per ray.
+    const RayBoxData world_box(world_ray);
+    const WatertightRay world_wr(world_ray);
     auto leaf = [&](uint32_t first, uint32_t count, float& t_limit) {
         bool found = false;
         for (uint32_t k = first; k < first + count; ++k) {
             uint32_t inst_index = traced_[tlas_.prim_order[k]];
             const Instance& inst = instances_[inst_index];
             const Mesh& mesh = *meshes_[inst.mesh];
-            // The direction is transformed unnormalised, so t means the same in both spaces. The
-            // transformed origin is moved forward past its own rounding error (as pbrt does), so a
-            // ray leaving a surface cannot land back behind it; dt keeps t in world terms.
-            Ray r = world_ray;
-            float dt = 0;
-            if (!inst.identity) {
+            auto trace_mesh = [&](const WatertightRay& wr, const RayBoxData& box, float dt) {
+                TriangleHit best{t_limit - dt, 0, 0, 0};
+                auto mesh_leaf = [&](uint32_t packet, uint32_t n, float& t_mesh) {
+                    if (!intersect_packet(wr, mesh.packets()[packet], n, best)) return false;
+                    t_mesh = best.t;
+                    return true;
+                };
+                float t_mesh = t_limit - dt;
+                if (!traverse_bvh<AnyHit>(mesh.bvh(), box, t_mesh, mesh_leaf)) return false;
+                t_limit = best.t + dt;
+                hit = {t_limit, best.b1, best.b2, best.prim, inst_index};
+                return true;
+            };
+            bool hit_here;
+            if (inst.identity) {
+                hit_here = trace_mesh(world_wr, world_box, 0.0f);
+            } else {
+                // The direction is transformed unnormalised, so t means the same in both spaces.
+                // The transformed origin is moved forward past its own rounding error (as pbrt
+                // does), so a ray leaving a surface cannot land back behind it; dt keeps t in
+                // world terms.
+                Ray r = world_ray;
                 r.o = inst.transform.inv_point(world_ray.o);
                 r.d = inst.transform.inv_vector(world_ray.d);
+                float dt = 0;
                 float len2 = length_squared(r.d);
                 if (len2 > 0) dt = dot(vabs(r.d), inst.transform.inv_point_error(world_ray.o)) / len2;
                 r.o = r.o + r.d * dt;
+                hit_here = trace_mesh(WatertightRay(r), RayBoxData(r), dt);
             }
-            WatertightRay wr(r);
-            TriangleHit best{t_limit - dt, 0, 0, 0};
-            auto mesh_leaf = [&](uint32_t packet, uint32_t n, float& t_mesh) {
-                if (!intersect_packet(wr, mesh.packets()[packet], n, best)) return false;
-                t_mesh = best.t;
-                return true;
-            };
-            float t_mesh = t_limit - dt;
-            if (traverse_bvh<AnyHit>(mesh.bvh(), r, t_mesh, mesh_leaf)) {
-                t_limit = best.t + dt;
-                hit = {t_limit, best.b1, best.b2, best.prim, inst_index};
+            if (hit_here) {
                 found = true;
                 if constexpr (AnyHit) return true;
             }
         }
         return found;
     };
-    return traverse_bvh<AnyHit>(tlas_, world_ray, tmax, leaf);
+    return traverse_bvh<AnyHit>(tlas_, world_box, tmax, leaf);
 }
 
 bool Scene::intersect(const Ray& ray, Hit& hit) const { return trace<false>(ray, hit); }
