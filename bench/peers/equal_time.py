@@ -218,12 +218,12 @@ def shared_scenes() -> list[tuple[Path, str | None]]:
     return out
 
 
-def run(budget: float, width: int, reference_spp: int) -> str:
+def run(budget: float, width: int, reference_spp: int, plot: Path, only: Sequence[str] = ()) -> str:
     mi = import_mitsuba()
     import drjit
 
     drjit.set_thread_count(THREADS)
-    scenes = shared_scenes()
+    scenes = [(p, why) for p, why in shared_scenes() if not only or p.stem in only]
     used = [p for p, why in scenes if why is None]
     rows_error, rows_rate, rows_target, notes = [], [], [], []
     fig, axes = new_figure(4.2 * len(used), 3.8, ncols=len(used))
@@ -285,7 +285,7 @@ def run(budget: float, width: int, reference_spp: int) -> str:
         ax.grid(True, which="both", linewidth=0.3)
     axes[0].set_ylabel("relative MSE")
     axes[0].legend(fontsize=7)
-    save_figure(fig, RESULTS / "peers-equal-time.png")
+    save_figure(fig, plot)
     for path, why in scenes:
         if why is not None:
             notes.append(f"- `{path.relative_to(ROOT)}` is left out: {why}.")
@@ -324,7 +324,7 @@ def run(budget: float, width: int, reference_spp: int) -> str:
         "",
         table(["scene", "renderer", "Msamples/s"], rows_rate),
         "",
-        "![error versus time](peers-equal-time.png)",
+        f"![error versus time]({plot.name})",
         "",
         "- LuxCore's BIDIRCPU converges to an image 3–7% brighter than every other estimator "
         "here, LuxCore's own PATHCPU included, on the same scene files "
@@ -341,9 +341,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--width", type=int, default=WIDTH, help="image width in pixels")
     parser.add_argument("--reference-spp", type=int, default=REFERENCE_SPP)
+    parser.add_argument(
+        "--scenes", default="", help="comma-separated scene names (default: every shared one)"
+    )
     parser.add_argument("--out", type=Path, default=RESULTS / "peers.md")
     args = parser.parse_args(argv)
-    report = run(args.budget, args.width, args.reference_spp)
+    only = [n.strip() for n in args.scenes.split(",") if n.strip()]
+    plot = args.out.with_name(f"{args.out.stem}-equal-time.png")
+    report = run(args.budget, args.width, args.reference_spp, plot, only)
     args.out.write_text(report)
     print(f"wrote {args.out}")
     return 0
