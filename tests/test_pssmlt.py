@@ -80,7 +80,8 @@ def test_pssmlt_agrees_through_glass_and_mirrors():
 def test_pssmlt_with_a_wide_filter_weighs_its_splats_right():
     # A Gaussian filter gathers camera samples from beyond the film's edge: the chains' film
     # reaches that far, while bidir's own splats are normalised per camera sample on the film.
-    # Weighing both alike brightened the frame by the margin's area (13% here).
+    # Weighing both alike brightened the frame by about the margin's area (10% on the 32x32
+    # Cornell box).
     scene = example("cornell-box")
     wide = {"filter": "gaussian", "max_depth": -1}
     mlt = frame_estimate(scene, "pssmlt", 64, pssmlt_integrator="bidir", **wide)

@@ -16,8 +16,6 @@ every difference is also given in standard errors (z).
 from __future__ import annotations
 
 import argparse
-import subprocess
-import sys
 import tempfile
 import time
 from collections.abc import Sequence
@@ -28,6 +26,7 @@ from typing import Any
 import numpy as np
 
 import fiiray
+from bench.peers.luxcore_render import render_in_subprocess
 from bench.peers.luxcore_scene import ENGINES, write_luxcore_scene
 from bench.peers.mitsuba_scene import DEFAULT_VARIANT, import_mitsuba, to_mitsuba
 from fiiray.scene_loader import parse_scene
@@ -98,19 +97,13 @@ def render_mitsuba(
 
 def render_luxcore(config: Path, spp: int, batches: int, first_seed: int = 1) -> Estimate:
     """LuxCore's image in ``batches`` independent runs (each its own process and seed)."""
-    images = []
     start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        for b in range(batches):
-            out = Path(tmp) / f"batch{b}.npz"
-            subprocess.run(
-                [sys.executable, "-m", "bench.peers.luxcore_render", str(config), str(out)]
-                + ["--spp", str(max(1, spp // batches)), "--seed", str(first_seed + b)],
-                check=True,
-                capture_output=True,
-                cwd=ROOT,
-            )
-            images.append(np.load(out)["images"][0].astype(np.float64))
+    images = [
+        render_in_subprocess(
+            config, "--spp", str(max(1, spp // batches)), "--seed", str(first_seed + b)
+        )["images"][0].astype(np.float64)
+        for b in range(batches)
+    ]
     seconds = time.perf_counter() - start
     stack = np.stack(images)
     return Estimate(stack.mean(axis=0), stack.var(axis=0, ddof=1) / batches, seconds)

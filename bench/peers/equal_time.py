@@ -22,8 +22,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import subprocess
-import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -35,6 +33,7 @@ import numpy as np
 
 import fiiray
 from bench.convergence import relative_mse
+from bench.peers.luxcore_render import render_in_subprocess
 from bench.peers.luxcore_scene import write_luxcore_scene
 from bench.peers.mitsuba_scene import UnsupportedFeature, import_mitsuba, to_mitsuba
 from bench.report import new_figure, save_figure, table
@@ -81,6 +80,13 @@ def _fiiray_settings(size: tuple[int, int]) -> dict[str, Any]:
     }
 
 
+def _next_pass(done: int, count: int, pass_seconds: float, time_left: float) -> int:
+    """Samples of the next pass: double, but at most MAX_PASS_SECONDS and not far past the
+    budget."""
+    per_sample = pass_seconds / count
+    return max(1, min(done, int(min(MAX_PASS_SECONDS, time_left + 0.05) / per_sample)))
+
+
 def render_fiiray(
     scene: fiiray.Scene, size: tuple[int, int], extra: dict[str, str], budget: float
 ) -> Curve:
@@ -98,10 +104,7 @@ def render_fiiray(
         done += count
         seconds.append(elapsed)
         images.append(total.image())
-        # Next pass: double, but at most MAX_PASS_SECONDS and not far past the budget.
-        per_sample = pass_seconds / count
-        fits = max(1, int(min(MAX_PASS_SECONDS, budget - elapsed + 0.05) / per_sample))
-        count = max(1, min(done, fits))
+        count = _next_pass(done, count, pass_seconds, budget - elapsed)
     return Curve(seconds, images, done * size[0] * size[1] / elapsed)
 
 
@@ -122,27 +125,16 @@ def render_mitsuba(mi: Any, scene_dict: dict[str, Any], budget: float, pixels: i
         batch += 1
         seconds.append(elapsed)
         images.append((total / done).astype(np.float32))
-        per_sample = pass_seconds / count
-        count = max(1, min(done, int(min(MAX_PASS_SECONDS, budget - elapsed + 0.05) / per_sample)))
+        count = _next_pass(done, count, pass_seconds, budget - elapsed)
     return Curve(seconds, images, done * pixels / elapsed)
 
 
 def render_luxcore(config: Path, budget: float, pixels: int) -> Curve:
     times = [t for t in LUXCORE_SNAPSHOTS if t <= budget]
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "luxcore.npz"
-        subprocess.run(
-            [sys.executable, "-m", "bench.peers.luxcore_render", str(config), str(out)]
-            + ["--snapshots", ",".join(f"{t:g}" for t in times)],
-            check=True,
-            capture_output=True,
-            cwd=ROOT,
-        )
-        data = np.load(out)
-        images = [np.asarray(i, dtype=np.float32) for i in data["images"]]
-        seconds = [float(s) for s in data["seconds"]]
-        passes = int(data["samples"][-1])
-    return Curve(seconds, images, passes * pixels / seconds[-1])
+    data = render_in_subprocess(config, "--snapshots", ",".join(f"{t:g}" for t in times))
+    images = [np.asarray(i, dtype=np.float32) for i in data["images"]]
+    seconds = [float(s) for s in data["seconds"]]
+    return Curve(seconds, images, int(data["samples"][-1]) * pixels / seconds[-1])
 
 
 def reference(scene: fiiray.Scene, path: Path, size: tuple[int, int], spp: int) -> np.ndarray:

@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
+import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,6 +25,21 @@ import numpy as np
 
 # A snapshot is read within this long of its time.
 POLL_SECONDS = 0.02
+
+
+def render_in_subprocess(config: Path, *options: str) -> dict[str, np.ndarray]:
+    """Run this module on `config` with `options` (--spp N or --snapshots ...) in a process of
+    its own; returns what it wrote (images, seconds, samples)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "luxcore.npz"
+        subprocess.run(
+            [sys.executable, "-m", "bench.peers.luxcore_render", str(config), str(out), *options],
+            check=True,
+            capture_output=True,
+            cwd=Path(__file__).resolve().parents[2],
+        )
+        with np.load(out) as data:
+            return {name: data[name] for name in data.files}
 
 
 def _film_image(session, width: int, height: int, pyluxcore) -> np.ndarray:
