@@ -43,7 +43,10 @@ def test_one_sided_light_is_dark_behind() -> None:
     n = 10000
     ref = np.tile(np.array([[0.0, 0.0, 3.0]], np.float32), (n, 1))  # behind the quad light
     u = np.random.default_rng(1).random((n, 3), dtype=np.float32)
-    dirs, dist, _, radiance = scene.sample_light(ref, u)
-    on_quad = np.abs(ref[:, 2] + dirs[:, 2] * dist - 2.0) < 1e-4
-    assert on_quad.any()
+    dirs, dist, pdf, radiance = scene.sample_light(ref, u)
+    # Samples on the quad see its back: no light, so no sample (zero density and radiance).
+    on_quad = pdf == 0
+    assert 0.5 < on_quad.mean() < 1
     assert not radiance[on_quad].any()
+    # The rest are on the two-sided triangle, lit from either side.
+    assert np.all(radiance[~on_quad] > 0)

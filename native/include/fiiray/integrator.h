@@ -36,6 +36,19 @@ inline std::optional<Bounce> sample_bounce(const SurfaceInteraction& si, const B
     return Bounce{*bs, wi_world};
 }
 
+// The shadow ray from a surface point to a light sample: unbounded toward lights at infinity,
+// to the point itself for lights without a surface, else between the two offset surface points.
+inline Ray shadow_ray(const Vec3& p, const Vec3& p_error, const Vec3& ng, const LightLiSample& ls) {
+    if (ls.at_infinity) return spawn_ray(p, p_error, ng, ls.wi);
+    if (is_black(ls.n)) {
+        Vec3 o = offset_ray_origin(p, p_error, ng, ls.wi);
+        return {o, ls.p - o, 1.0f - 1e-4f};
+    }
+    return spawn_ray_to(p, p_error, ng, ls.p, ls.p_error, ls.n);
+}
+
+inline LightSampleContext light_context(const SurfaceInteraction& si) { return {si.p, si.p_error, si.ng}; }
+
 // Paths are subject to Russian roulette from this many segments on.
 constexpr int kRouletteDepth = 3;
 
@@ -71,6 +84,8 @@ public:
     // Whether li() deposits contributions through the SplatSink (they are then divided by the
     // samples per pixel, where li()'s return value is divided by the filter weight).
     virtual bool splats() const { return false; }
+    // Throws std::invalid_argument when the integrator cannot render the scene correctly.
+    virtual void check_scene(const Scene&) const {}
 };
 
 // "path": next-event estimation with MIS. "simple": the original's pure path tracer.

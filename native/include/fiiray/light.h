@@ -1,77 +1,100 @@
-// Area lights: every instance whose material emits. One light is picked in proportion to its
-// power and one of its triangles in proportion to its area — folded into one distribution over
-// all emitting triangles, so the area density of a point depends only on which light it is on.
+// The Light interface, shaped like pbrt-v4's and Mitsuba 3's: every light (emissive meshes,
+// point and spot lamps, directional suns, environments) answers the same questions, and the
+// integrators reach lights only through it and through the LightSampler that picks one.
+//
+// Densities: sample_li's pdf is per unit solid angle at the shading point (1 for delta lights:
+// the sample is certain given the light). sample_le's pdf_pos is per unit area of the emitting
+// point (per unit area of the disk light paths start on for infinite lights; 1 for a delta
+// position) and pdf_dir per unit solid angle (1 for a delta direction). None include the
+// probability of choosing the light; the LightSampler gives that.
 #pragma once
-#include <vector>
+#include <optional>
 #include "fiiray/ray.h"
 #include "fiiray/vec.h"
 
 namespace fiiray {
 
-struct AreaLight {
-    Spectrum radiance;
-    bool two_sided;
-    float pdf_area;  // density per unit area of sampling a point on this light
+enum class LightType {
+    DeltaPosition,   // a point: point and spot lamps
+    DeltaDirection,  // one direction: a directional light without angular size
+    Area,            // a surface: emissive meshes
+    Infinite,        // arrives from infinitely far: environments, a sun with angular size
 };
 
-struct LightSample {
-    Vec3 p, n;     // point and its (front-side) geometric normal
-    Vec3 p_error;  // absolute error bound of p
-    Spectrum radiance;
-    float pdf_area;
-    int light;
+inline bool is_delta(LightType t) { return t == LightType::DeltaPosition || t == LightType::DeltaDirection; }
+// Lights whose emission comes from infinitely far and whose light paths start on a disk.
+inline bool is_at_infinity(LightType t) { return t == LightType::DeltaDirection || t == LightType::Infinite; }
+
+// The point that light is sampled for: its position, error bound and geometric normal (zero
+// when there is no surface), so the shadow ray can leave it robustly.
+struct LightSampleContext {
+    Vec3 p, p_error, n;
 };
 
-// A ray leaving a light, for paths that start on lights.
-struct EmissionSample {
-    Ray ray;
-    Vec3 p, n, p_error;  // n: the normal on the side the ray leaves through
-    Spectrum radiance;
-    float pdf_area;  // of the point
-    float pdf_dir;   // solid-angle density of the direction
-    int light;
+struct LightLiSample {
+    Spectrum radiance;  // arriving at the shading point along -wi (before the pdf)
+    Vec3 wi;            // unit, from the shading point toward the light
+    float pdf = 0;      // solid angle at the shading point; 1 for delta lights
+    Vec3 p, n, p_error;  // the light point (n zero where the light has no surface)
+    bool at_infinity = false;  // the shadow ray is unbounded
 };
 
-class LightSampler {
+struct LightLeSample {
+    Ray ray;            // unit direction; its origin is offset from the surface the ray leaves
+    Vec3 p;             // the emitting point itself
+    Vec3 n;             // surface normal on the side the ray leaves; zero where there is no surface
+    Vec3 p_error;
+    Spectrum radiance;  // carried along the ray (radiance, or intensity for delta positions)
+    float pdf_pos = 0, pdf_dir = 0;
+};
+
+// The random numbers a light sample uses: `pick` chooses among a light's parts (a mesh light's
+// triangles) with double resolution, `u` places the point or direction.
+struct LightU {
+    double pick;
+    Vec2 u;
+};
+
+class Light {
 public:
-    struct Triangle {
-        Vec3 v0, v1, v2;
-        Vec3 error;  // bound on the vertices' error (from the instance transform)
-        int light;
-    };
-    LightSampler() = default;
-    LightSampler(std::vector<AreaLight> lights, const std::vector<Triangle>& triangles);
+    explicit Light(LightType type) : type_(type) {}
+    virtual ~Light() = default;
+    LightType type() const { return type_; }
+    // The scene format's name for the kind of light ("area", "point", "image", ...).
+    virtual const char* name() const = 0;
 
-    bool empty() const { return lights_.empty(); }
-    size_t size() const { return lights_.size(); }
-    const AreaLight& light(int i) const { return lights_[i]; }
-    // u_pick in [0, 1) with double resolution, so a million triangles are still picked exactly
-    // in proportion to their power.
-    LightSample sample(double u_pick, Vec2 u_point) const;
-    // A point as sample() picks it and a cosine-distributed direction from it (u_side picks the
-    // side of a two-sided emitter).
-    EmissionSample sample_emission(double u_pick, Vec2 u_point, Vec2 u_dir, float u_side) const;
-    // Radiance leaving a light point toward `w` (zero behind a one-sided emitter).
-    static Spectrum emitted(const AreaLight& l, const Vec3& n, const Vec3& w) {
-        return (l.two_sided || dot(n, w) > 0) ? l.radiance : Spectrum();
-    }
-    // Converts an area density at a point seen at distance^2 `dist2` under |cos| `cos_light`
-    // into a solid-angle density at the viewer.
-    static float solid_angle_pdf(float pdf_area, float dist2, float cos_light) {
-        return cos_light > 0 ? pdf_area * dist2 / cos_light : 0.0f;
-    }
+    // Called once the scene's bounds are known (lights at infinity size their disk by them).
+    virtual void preprocess(const Vec3& scene_center, float scene_radius) {}
+
+    virtual std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU& u) const = 0;
+    // Solid-angle density of sample_li choosing direction wi; for area lights `p_light`/`n_light`
+    // are where the ray along wi meets the light. Zero for delta lights.
+    virtual float pdf_li(const LightSampleContext& ctx, const Vec3& wi, const Vec3& p_light, const Vec3& n_light) const = 0;
+
+    // Area lights: radiance leaving surface point (p, n) toward unit w.
+    virtual Spectrum radiance(const Vec3& n, const Vec3& w) const { return {}; }
+    // Lights at infinity: radiance arriving along a ray that escapes the scene in unit direction d.
+    virtual Spectrum le(const Vec3& d) const { return {}; }
+
+    virtual std::optional<LightLeSample> sample_le(const LightU& u_pos, Vec2 u_dir, float u_side) const = 0;
+    // Densities of sample_le producing a ray from (p, n) in unit direction d (for lights at
+    // infinity d is the travel direction and p is ignored).
+    virtual void pdf_le(const Vec3& p, const Vec3& n, const Vec3& d, float& pdf_pos, float& pdf_dir) const = 0;
+
+    // Emitted power (luminance, watts up to a constant), for choosing lights in proportion to it.
+    virtual float power() const = 0;
+    virtual size_t memory_bytes() const { return 0; }
 
 private:
-    struct StoredTriangle {
-        Vec3 v0, v1, v2, n, error;
-        int light;
-    };
-    std::vector<AreaLight> lights_;
-    std::vector<StoredTriangle> triangles_;
-    std::vector<double> cdf_;  // over triangles, by power
+    LightType type_;
 };
 
-// Two uniform floats combined into one uniform double with 48 bits of resolution.
-inline double fine_uniform(Vec2 u) { return double(u.x) + double(u.y) * 0x1p-24; }
+// Lights at infinity start their light paths on a disk of the scene's bounding sphere, facing
+// the direction they travel: the disk's area density, and the ray through the disk's point `u`
+// for light arriving from unit direction `wi`.
+inline float infinity_disk_pdf(float radius) { return 1.0f / (kPi * radius * radius); }
+Ray infinity_disk_ray(const Vec3& center, float radius, const Vec3& wi, Vec2 u);
+// A point standing in for a light at infinity in direction wi: beyond everything in the scene.
+inline Vec3 point_at_infinity(const Vec3& center, float radius, const Vec3& wi) { return center + wi * (4 * radius); }
 
 }  // namespace fiiray

@@ -58,3 +58,24 @@ inline float fresnel_dielectric(float cos_i, float eta) {
 inline Vec3 reflect(const Vec3& w, const Vec3& n) { return -w + n * (2 * dot(w, n)); }
 
 }  // namespace fiiray
+
+namespace fiiray {
+
+inline Vec3 sample_uniform_sphere(Vec2 u) {
+    float z = 1 - 2 * u.x;
+    float r = std::sqrt(std::max(0.0f, 1 - z * z));
+    float phi = 2 * kPi * u.y;
+    return {r * std::cos(phi), r * std::sin(phi), z};
+}
+inline float uniform_sphere_pdf() { return 1 / (4 * kPi); }
+
+// Uniform direction in the cone of directions within angle acos(cos_max) of +z.
+inline Vec3 sample_uniform_cone(Vec2 u, float cos_max) {
+    float cos_t = (1 - u.x) + u.x * cos_max;
+    float sin_t = std::sqrt(std::max(0.0f, 1 - cos_t * cos_t));
+    float phi = 2 * kPi * u.y;
+    return {sin_t * std::cos(phi), sin_t * std::sin(phi), cos_t};
+}
+inline float uniform_cone_pdf(float cos_max) { return 1 / (2 * kPi * (1 - cos_max)); }
+
+}  // namespace fiiray

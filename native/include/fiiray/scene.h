@@ -5,6 +5,7 @@
 #include <vector>
 #include "fiiray/camera.h"
 #include "fiiray/light.h"
+#include "fiiray/light_sampler.h"
 #include "fiiray/material.h"
 #include "fiiray/mesh.h"
 
@@ -15,7 +16,7 @@ struct Instance {
     uint32_t material;
     Transform transform;
     bool identity = true;  // skips the ray transform entirely
-    int light = -1;        // index into the scene's area lights when the material emits
+    int light = -1;        // index into the scene's lights when the material emits
 };
 
 // A closest hit, before shading data is computed.
@@ -39,21 +40,25 @@ struct SurfaceInteraction {
 
 struct SceneFeatures {
     bool area_lights = false, instancing = false, transforms = false, vertex_normals = false, uvs = false,
-         delta_bsdfs = false, environment = false;
+         delta_bsdfs = false, environment = false, delta_lights = false;
 };
 
 class Scene {
 public:
+    // `lights`: every light but the emissive meshes, which the scene finds among its instances.
     Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instance> instances,
-          std::vector<Material> materials, CameraDesc camera, Spectrum environment, int threads);
+          std::vector<Material> materials, CameraDesc camera, std::vector<std::shared_ptr<Light>> lights, int threads);
 
     bool intersect(const Ray& ray, Hit& hit) const;
     bool occluded(const Ray& ray) const;
     SurfaceInteraction interaction(const Ray& ray, const Hit& hit) const;
 
-    const LightSampler& lights() const { return lights_; }
+    const std::vector<std::shared_ptr<const Light>>& lights() const { return lights_; }
+    const Light& light(int i) const { return *lights_[size_t(i)]; }
+    const LightSampler& light_sampler() const { return light_sampler_; }
+    // The lights a ray that leaves the scene sees (environments, suns with a disk).
+    const std::vector<int>& infinite_lights() const { return infinite_lights_; }
     const CameraDesc& camera() const { return camera_; }
-    const Spectrum& environment() const { return environment_; }
     const SceneFeatures& features() const { return features_; }
     const Bounds3& bounds() const { return tlas_.bounds; }
     const std::vector<std::shared_ptr<const Mesh>>& meshes() const { return meshes_; }
@@ -70,10 +75,11 @@ private:
     std::vector<Instance> instances_;
     std::vector<Material> materials_;
     CameraDesc camera_;
-    Spectrum environment_;
     Bvh tlas_;                     // over traced_
     std::vector<uint32_t> traced_;  // indices of the instances with geometry
-    LightSampler lights_;
+    std::vector<std::shared_ptr<const Light>> lights_;
+    std::vector<int> infinite_lights_;
+    LightSampler light_sampler_;
     SceneFeatures features_;
 };
 

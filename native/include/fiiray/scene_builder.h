@@ -1,7 +1,9 @@
 // Collects meshes, materials, instances and the camera, validating each as it arrives, and
 // builds the immutable Scene.
 #pragma once
+#include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 #include "fiiray/scene.h"
 
@@ -16,7 +18,12 @@ public:
     // matrix: 4x4 row-major, acting on column vectors; the last row must be (0, 0, 0, 1).
     uint32_t add_instance(uint32_t mesh, const double matrix[16], uint32_t material);
     void set_camera(const std::string& type, const ParamMap& params) { camera_ = make_camera_desc(type, params); }
+    // A point, spot or directional light ("point", "spot", "directional").
+    void add_light(const std::string& type, const ParamMap& params);
+    // The environment: a constant radiance (black: none), or a lat-long image of linear RGB
+    // texels (row 0 at the top) scaled by `scale` and turned by the 3x3 row-major `rotation`.
     void set_environment(const Spectrum& radiance);
+    void set_environment_image(std::vector<float> rgb, int width, int height, float scale, const double rotation[9]);
     std::shared_ptr<const Scene> build(int threads);
 
 private:
@@ -24,7 +31,9 @@ private:
     std::vector<Material> materials_;
     std::vector<Instance> instances_;
     CameraDesc camera_;
-    Spectrum environment_;
+    // Lights are made afresh for every scene built: they size themselves by its bounds.
+    std::vector<std::function<std::shared_ptr<Light>()>> lights_;
+    std::function<std::shared_ptr<Light>()> environment_;
 };
 
 }  // namespace fiiray

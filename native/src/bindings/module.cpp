@@ -95,6 +95,12 @@ py::dict scene_info(const Scene& s) {
     d["meshes"] = s.meshes().size();
     d["instances"] = s.instances().size();
     d["lights"] = s.lights().size();
+    py::dict light_types;
+    for (const auto& l : s.lights()) {
+        const char* name = l->name();
+        light_types[name] = (light_types.contains(name) ? light_types[name].cast<int>() : 0) + 1;
+    }
+    d["light_types"] = light_types;
     d["materials"] = s.materials().size();
     const Bounds3& b = s.bounds();
     d["bounds"] = py::make_tuple(py::make_tuple(b.lo.x, b.lo.y, b.lo.z), py::make_tuple(b.hi.x, b.hi.y, b.hi.z));
@@ -111,6 +117,7 @@ py::dict scene_info(const Scene& s) {
     add(f.uvs, "uvs");
     add(f.delta_bsdfs, "delta_bsdfs");
     add(f.environment, "environment");
+    add(f.delta_lights, "delta_lights");
     d["features"] = features;
     return d;
 }
@@ -151,8 +158,11 @@ py::array_t<bool> occluded(const Scene& s, const FloatArray& origins, const Floa
     return out;
 }
 
+// Test hooks for light sampling as path tracing does it from a point without a surface: the
+// direction, distance (inf for lights at infinity), density (choice of light included; the
+// choice alone for delta lights) and incident radiance of each sample.
 py::tuple sample_light(const Scene& s, const FloatArray& refs, const FloatArray& u) {
-    if (s.lights().empty()) throw std::invalid_argument("the scene has no lights");
+    if (s.light_sampler().empty()) throw std::invalid_argument("the scene has no lights");
     const Vec3* r = vec3_rows(refs, "ref", -1);
     ssize_t n = refs.shape(0);
     const Vec3* uu = vec3_rows(u, "u", n);
@@ -160,22 +170,23 @@ py::tuple sample_light(const Scene& s, const FloatArray& refs, const FloatArray&
     auto dp = dirs.mutable_unchecked<2>();
     auto rp = rad.mutable_unchecked<2>();
     for (ssize_t i = 0; i < n; ++i) {
-        LightSample ls = s.lights().sample(uu[i].x, {uu[i].y, uu[i].z});  // 24-bit pick suffices here
-        Vec3 dv = ls.p - r[i];
-        float dd = length(dv);
-        Vec3 w = dv / dd;
-        float cos_l = std::fabs(dot(ls.n, w));
-        Spectrum le = LightSampler::emitted(s.lights().light(ls.light), ls.n, -w);
+        LightSampleContext ctx{r[i], Vec3(), Vec3()};
+        SampledLight chosen = s.light_sampler().sample(ctx, uu[i].x);  // 24-bit pick suffices here
+        std::optional<LightLiSample> ls = s.light(chosen.light).sample_li(ctx, {chosen.u_rest, {uu[i].y, uu[i].z}});
+        Vec3 w = ls ? ls->wi : Vec3();
+        Spectrum le = ls ? ls->radiance : Spectrum();
         for (int c = 0; c < 3; ++c) {
             dp(i, c) = w[c];
             rp(i, c) = le[c];
         }
-        dist.mutable_at(i) = dd;
-        pdf.mutable_at(i) = LightSampler::solid_angle_pdf(ls.pdf_area, dd * dd, cos_l);
+        dist.mutable_at(i) = !ls ? 0.0f : ls->at_infinity ? kInf : length(ls->p - r[i]);
+        pdf.mutable_at(i) = ls ? chosen.pmf * ls->pdf : 0.0f;
     }
     return py::make_tuple(dirs, dist, pdf, rad);
 }
 
+// The density sample_light gives to each direction from each point: the light it meets first
+// (or, where it escapes, every light at infinity).
 py::array_t<float> light_pdf(const Scene& s, const FloatArray& refs, const FloatArray& dirs) {
     const Vec3* r = vec3_rows(refs, "ref", -1);
     ssize_t n = refs.shape(0);
@@ -185,16 +196,59 @@ py::array_t<float> light_pdf(const Scene& s, const FloatArray& refs, const Float
         Hit hit;
         float p = 0;
         Vec3 w = normalize(d[i]);
+        LightSampleContext ctx{r[i], Vec3(), Vec3()};
         if (s.intersect({r[i], w, kInf}, hit)) {
             int light = s.instances()[hit.instance].light;
             if (light >= 0) {
                 SurfaceInteraction si = s.interaction({r[i], w, kInf}, hit);
-                p = LightSampler::solid_angle_pdf(s.lights().light(light).pdf_area, hit.t * hit.t,
-                                                  std::fabs(dot(si.ng, w)));
+                p = s.light_sampler().pmf(ctx, light) * s.light(light).pdf_li(ctx, w, si.p, si.ng);
             }
+        } else {
+            for (int light : s.infinite_lights()) p += s.light_sampler().pmf(ctx, light) * s.light(light).pdf_li(ctx, w, {}, {});
         }
         out.mutable_at(i) = p;
     }
+    return out;
+}
+
+// Test hook for light paths: emission samples (u: pick, 2 position, 2 direction, side) and the
+// densities pdf_le gives back for the same ray, per sample: origin, direction, radiance,
+// pdf_pos, pdf_dir (both with the light's choice), and pdf_le's pdf_pos, pdf_dir.
+py::dict sample_light_emission(const Scene& s, const FloatArray& u) {
+    if (s.light_sampler().empty()) throw std::invalid_argument("the scene has no lights");
+    if (u.ndim() != 2 || u.shape(1) != 6) throw std::invalid_argument("u must have shape (n, 6)");
+    ssize_t n = u.shape(0);
+    auto uu = u.unchecked<2>();
+    py::array_t<float> origins({n, ssize_t(3)}), dirs({n, ssize_t(3)}), rad({n, ssize_t(3)}), pdfs({n, ssize_t(4)});
+    py::array_t<int32_t> lights(n);
+    auto op = origins.mutable_unchecked<2>();
+    auto dp = dirs.mutable_unchecked<2>();
+    auto rp = rad.mutable_unchecked<2>();
+    auto pp = pdfs.mutable_unchecked<2>();
+    for (ssize_t i = 0; i < n; ++i) {
+        SampledLight chosen = s.light_sampler().sample(uu(i, 0));
+        const Light& light = s.light(chosen.light);
+        std::optional<LightLeSample> e = light.sample_le({chosen.u_rest, {uu(i, 1), uu(i, 2)}}, {uu(i, 3), uu(i, 4)}, uu(i, 5));
+        LightLeSample le = e ? *e : LightLeSample{};
+        float back_pos = 0, back_dir = 0;
+        if (e) light.pdf_le(le.p, le.n, le.ray.d, back_pos, back_dir);
+        for (int c = 0; c < 3; ++c) {
+            op(i, c) = le.p[c];
+            dp(i, c) = le.ray.d[c];
+            rp(i, c) = le.radiance[c];
+        }
+        pp(i, 0) = chosen.pmf * le.pdf_pos;
+        pp(i, 1) = le.pdf_dir;
+        pp(i, 2) = chosen.pmf * back_pos;
+        pp(i, 3) = back_dir;
+        lights.mutable_at(i) = e ? chosen.light : -1;
+    }
+    py::dict out;
+    out["origins"] = origins;
+    out["directions"] = dirs;
+    out["radiance"] = rad;
+    out["pdfs"] = pdfs;
+    out["lights"] = lights;
     return out;
 }
 
@@ -334,7 +388,8 @@ PYBIND11_MODULE(_native, m) {
         .def("occluded", &occluded, py::arg("origins"), py::arg("directions"), py::arg("tmax") = kInf,
              py::arg("threads") = 0)
         .def("sample_light", &sample_light, py::arg("ref"), py::arg("u"))
-        .def("light_pdf", &light_pdf, py::arg("ref"), py::arg("dirs"));
+        .def("light_pdf", &light_pdf, py::arg("ref"), py::arg("dirs"))
+        .def("sample_light_emission", &sample_light_emission, py::arg("u"));
 
     // Not thread-safe: add_mesh releases the GIL while it builds, so one builder must not be
     // shared between Python threads.
@@ -382,6 +437,22 @@ PYBIND11_MODULE(_native, m) {
         .def("set_environment", [](SceneBuilder& b, std::tuple<float, float, float> c) {
             b.set_environment({std::get<0>(c), std::get<1>(c), std::get<2>(c)});
         })
+        .def(
+            "set_environment_image",
+            [](SceneBuilder& b, const FloatArray& rgb, float scale, const DoubleArray& rotation) {
+                if (rgb.ndim() != 3 || rgb.shape(2) != 3)
+                    throw std::invalid_argument("the environment image must have shape (height, width, 3)");
+                if (rotation.size() != 9) throw std::invalid_argument("rotation must be a 3x3 matrix");
+                std::vector<float> texels(rgb.data(), rgb.data() + rgb.size());
+                b.set_environment_image(std::move(texels), int(rgb.shape(1)), int(rgb.shape(0)), scale, rotation.data());
+            },
+            py::arg("rgb"), py::arg("scale") = 1.0f, py::arg("rotation") = py::array_t<double>(std::vector<ssize_t>{3, 3}, std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, 1}.data()))
+        .def(
+            "add_light",
+            [](SceneBuilder& b, const std::string& type, const py::dict& params) {
+                b.add_light(type, to_params(type + " light", params));
+            },
+            py::arg("type"), py::arg("params") = py::dict())
         .def(
             "build",
             [](SceneBuilder& b, int threads) {

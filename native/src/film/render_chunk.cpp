@@ -36,6 +36,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
         return render_metropolis_chunk(scene, settings, rect, first_sample, sample_count, seed, threads, cancel, progress);
     Filter filter(settings.filter, settings.filter_radius);
     std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator, settings.strategies);
+    integrator->check_scene(scene);
     // Camera samples reach radius - 1/2 pixels beyond the film; connections must reach as far.
     std::unique_ptr<Camera> camera =
         make_camera(scene.camera(), settings.width, settings.height, std::max(0.0f, filter.radius() - 0.5f));

@@ -9,8 +9,14 @@
 // Vertices reached through a delta lobe (mirror, glass) cannot be connected to: strategies that
 // would are left out of the weights, and the delta densities are stored as 1 so that they cancel
 // between the strategies that remain. Light subpaths carry importance and use Veach's adjoint
-// correction for shading normals, as the light tracer does. Camera paths that escape see the
-// environment (no other strategy samples it).
+// correction for shading normals, as the light tracer does.
+//
+// Lights at infinity follow pbrt-v3's conventions: a camera path that escapes ends in a vertex
+// at infinity (one per light at infinity when it is connected), whose "area" densities are
+// solid-angle densities of its direction; a light path from such a light starts with that
+// direction (density: choice of light times direction) and its first surface vertex has the
+// density of the start disk projected onto the surface. Delta lights (points, spots, directions
+// without an angle) cannot be reached by camera paths: the strategies that would are left out.
 #include <vector>
 #include "fiiray/integrator.h"
 #include "fiiray/sampling.h"
@@ -31,11 +37,18 @@ struct Vertex {
     float pdf_fwd = 0;      // area density of this vertex from its own subpath's direction
     float pdf_rev = 0;      // ... and from the other direction
     bool delta = false;     // the bounce sampled here was a delta lobe
-    int light = -1;         // the area light a light vertex or an emissive surface is on
+    int light = -1;         // the light a light vertex or an emissive surface is on
+    bool at_infinity = false;  // a light vertex standing for a direction, not a point
+    Vec3 wi;                // at infinity: unit direction from the scene toward the light
 
     // Whether a connection can end here: not on a surface whose every lobe is a delta.
     bool connectible() const { return kind != Kind::Surface || !si.material->bsdf->is_delta(); }
 };
+
+// The density of a light vertex of a light at infinity: its direction chosen by light sampling.
+float infinite_origin_pdf(const Scene& scene, int light, const Vec3& wi) {
+    return scene.light_sampler().pmf(light) * scene.light(light).pdf_li({}, wi, {}, {});
+}
 
 float adjoint_correction(const SurfaceInteraction& si, const Vec3& wo, const Vec3& wi) {
     const Vec3& ns = si.shading.n;
@@ -43,8 +56,10 @@ float adjoint_correction(const SurfaceInteraction& si, const Vec3& wo, const Vec
     return denom > 0 ? std::fabs(dot(wo, ns)) * std::fabs(dot(wi, si.ng)) / denom : 0.0f;
 }
 
-// A solid-angle density at `from` toward `to`, as an area density at `to`.
+// A solid-angle density at `from` toward `to`, as an area density at `to` (vertices at infinity
+// keep solid-angle densities).
 float to_area(float pdf_dir, const Vertex& from, const Vertex& to) {
+    if (to.at_infinity) return pdf_dir;
     Vec3 d = to.p - from.p;
     float dist2 = length_squared(d);
     if (!(dist2 > 0)) return 0;
@@ -52,23 +67,36 @@ float to_area(float pdf_dir, const Vertex& from, const Vertex& to) {
     return pdf_dir * std::fabs(dot(to.n, d)) / (dist2 * std::sqrt(dist2));
 }
 
-// Density of an area light at (p, front normal n) emitting toward `to`.
-float emission_pdf(const AreaLight& light, const Vec3& p, const Vec3& n, const Vertex& to) {
-    Vec3 d = to.p - p;
+// Density of choosing light vertex (or emissive surface vertex) v as a light path's start.
+float pdf_light_origin(const Scene& scene, const Vertex& v) {
+    if (v.at_infinity) return infinite_origin_pdf(scene, v.light, v.wi);
+    const Light& light = scene.light(v.light);
+    float pdf_pos, pdf_dir;
+    light.pdf_le(v.p, v.n, Vec3(0, 0, 1), pdf_pos, pdf_dir);
+    return scene.light_sampler().pmf(v.light) * pdf_pos;
+}
+
+// Area density at `to` of a light path starting at light vertex (or emissive surface vertex) v.
+float pdf_light_next(const Scene& scene, const Vertex& v, const Vertex& to) {
+    const Light& light = scene.light(v.light);
+    float pdf_pos, pdf_dir;
+    if (v.at_infinity) {
+        // The start disk's density, projected onto the surface the ray meets.
+        light.pdf_le(v.p, v.n, -v.wi, pdf_pos, pdf_dir);
+        return to.kind == Kind::Surface ? pdf_pos * std::fabs(dot(to.n, v.wi)) : pdf_pos;
+    }
+    Vec3 d = to.p - v.p;
     float dist = length(d);
     if (!(dist > 0)) return 0;
-    float c = dot(n, d) / dist;
-    float pdf_dir = light.two_sided ? 0.5f * std::fabs(c) * kInvPi : std::max(c, 0.0f) * kInvPi;
-    Vertex from;
-    from.p = p;
-    return to_area(pdf_dir, from, to);
+    light.pdf_le(v.p, v.n, d / dist, pdf_pos, pdf_dir);
+    return to_area(pdf_dir, v, to);
 }
 
 // Area density at `next` of vertex `v` sampling it, having been reached from `prev` (nullptr for
 // the first vertex of a subpath: the camera, or a point on a light).
 float pdf_next(const RenderContext& ctx, const Vertex& v, const Vertex* prev, const Vertex& next) {
     if (v.kind == Kind::Camera) return ctx.camera.pdf_point(v.p, next.p, next.n);
-    if (prev == nullptr) return emission_pdf(ctx.scene.lights().light(v.light), v.p, v.n, next);
+    if (prev == nullptr) return pdf_light_next(ctx.scene, v, next);
     const SurfaceInteraction& si = v.si;
     Vec3 wo_world = normalize(prev->p - v.p), wi_world = normalize(next.p - v.p);
     Vec3 wo = si.shading.to_local(wo_world), wi = si.shading.to_local(wi_world);
@@ -80,8 +108,9 @@ float pdf_next(const RenderContext& ctx, const Vertex& v, const Vertex* prev, co
 
 // Appends the vertices a random walk from `ray` reaches, at most `max_vertices` of them.
 // `pdf_dir` is the solid-angle density of the ray's direction at the path's last vertex.
+// A camera path that escapes ends in a vertex at infinity when the scene has lights there.
 void random_walk(const RenderContext& ctx, Ray ray, Spectrum beta, float pdf_dir, TransportMode mode,
-                 Sampler& sampler, std::vector<Vertex>& path, int max_vertices, Spectrum* escaped) {
+                 Sampler& sampler, std::vector<Vertex>& path, int max_vertices) {
     const Scene& scene = ctx.scene;
     float pdf_fwd = pdf_dir;
     bool after_delta = false;  // pdf_fwd is a delta lobe's, stored as 1 unconverted
@@ -89,7 +118,16 @@ void random_walk(const RenderContext& ctx, Ray ray, Spectrum beta, float pdf_dir
     for (int added = 0; added < max_vertices; ++added) {
         Hit hit;
         if (!scene.intersect(ray, hit)) {
-            if (escaped) *escaped += beta * scene.environment();
+            if (mode == TransportMode::Radiance && !scene.infinite_lights().empty()) {
+                Vertex v;
+                v.kind = Kind::Light;
+                v.at_infinity = true;
+                v.wi = normalize(ray.d);
+                v.p = ray.o + v.wi;  // only its direction from the previous vertex matters
+                v.beta = beta;
+                v.pdf_fwd = after_delta ? 1.0f : pdf_fwd;
+                path.push_back(v);
+            }
             return;
         }
         Vertex v;
@@ -144,9 +182,10 @@ struct ConnectionSamples {
 
 // The power-heuristic weight of strategy (s, t). A strategy may sample an end vertex itself
 // instead of taking its subpath's: the light point of next-event estimation (`own_light`, s = 1)
-// or the lens point of a camera connection (`own_camera`, t = 1).
+// or the lens point of a camera connection (`own_camera`, t = 1). A camera path that escaped is
+// weighted for one light at infinity at a time (`end_light`, s = 0).
 float mis_weight(const RenderContext& ctx, const Subpaths& paths, const Vertex* own_light, const Vertex* own_camera,
-                 int s, int t) {
+                 int s, int t, int end_light = -1) {
     struct Pdfs {
         float fwd, rev;
         bool delta;
@@ -160,6 +199,12 @@ float mis_weight(const RenderContext& ctx, const Subpaths& paths, const Vertex* 
         camera[i] = {paths.camera[i].pdf_fwd, paths.camera[i].pdf_rev, paths.camera[i].delta};
     const Vertex* qs = s > 0 ? (own_light ? own_light : &paths.light[s - 1]) : nullptr;
     const Vertex* pt = own_camera ? own_camera : &paths.camera[t - 1];
+    Vertex escaped;
+    if (end_light >= 0) {
+        escaped = *pt;
+        escaped.light = end_light;
+        pt = &escaped;
+    }
     const Vertex* qs_minus = s > 1 ? &paths.light[s - 2] : nullptr;
     const Vertex* pt_minus = t > 1 ? &paths.camera[t - 2] : nullptr;
     if (own_light) light[0] = {own_light->pdf_fwd, 0, false};
@@ -167,8 +212,7 @@ float mis_weight(const RenderContext& ctx, const Subpaths& paths, const Vertex* 
     if (s > 0) light[s - 1].delta = false;
     camera[t - 1].delta = false;
 
-    const LightSampler& lights = ctx.scene.lights();
-    camera[t - 1].rev = s > 0 ? pdf_next(ctx, *qs, qs_minus, *pt) : lights.light(pt->light).pdf_area;
+    camera[t - 1].rev = s > 0 ? pdf_next(ctx, *qs, qs_minus, *pt) : pdf_light_origin(ctx.scene, *pt);
     if (pt_minus)
         camera[t - 2].rev = s > 0 ? pdf_next(ctx, *pt, qs, *pt_minus) : pdf_next(ctx, *pt, nullptr, *pt_minus);
     if (qs) light[s - 1].rev = pdf_next(ctx, *pt, pt_minus, *qs);
@@ -181,10 +225,13 @@ float mis_weight(const RenderContext& ctx, const Subpaths& paths, const Vertex* 
         r *= ratio(camera[i].rev, camera[i].fwd);
         if (!camera[i].delta && !camera[i - 1].delta) sum += r;
     }
+    // A delta light cannot be reached from the camera side.
+    const Vertex* origin = s == 0 ? nullptr : (own_light ? own_light : &paths.light[0]);
+    const bool delta_light = origin && is_delta(ctx.scene.light(origin->light).type());
     r = 1;
     for (int i = s - 1; i >= 0; --i) {
         r *= ratio(light[i].rev, light[i].fwd);
-        if (!light[i].delta && !(i > 0 && light[i - 1].delta)) sum += r;
+        if (!light[i].delta && !(i > 0 ? light[i - 1].delta : delta_light)) sum += r;
     }
     return 1 / (1 + sum);
 }
@@ -193,15 +240,48 @@ bool unoccluded(const Scene& scene, const Vertex& a, const Vertex& b) {
     return !scene.occluded(spawn_ray_to(a.p, a.p_error, a.n, b.p, b.p_error, b.n));
 }
 
-// f * |cos| at a surface vertex toward `to`, having been reached from `from`.
-Spectrum surface_f(const Vertex& v, const Vec3& from, const Vec3& to, TransportMode mode) {
+// f * |cos| at a surface vertex toward unit direction wi_world, reached from unit wo_world.
+Spectrum surface_f_dir(const Vertex& v, const Vec3& wo_world, const Vec3& wi_world, TransportMode mode) {
     const SurfaceInteraction& si = v.si;
-    Vec3 wo_world = normalize(from - v.p), wi_world = normalize(to - v.p);
     Vec3 wo = si.shading.to_local(wo_world), wi = si.shading.to_local(wi_world);
     if (!consistent_side(si, wo_world, wo) || !consistent_side(si, wi_world, wi)) return {};
     Spectrum f = si.material->bsdf->eval(BSDFContext{mode, si.uv}, wo, wi);
     if (mode == TransportMode::Importance) f *= adjoint_correction(si, wo_world, wi_world);
     return f;
+}
+
+// f * |cos| at a surface vertex toward `to`, having been reached from `from`.
+Spectrum surface_f(const Vertex& v, const Vec3& from, const Vec3& to, TransportMode mode) {
+    return surface_f_dir(v, normalize(from - v.p), normalize(to - v.p), mode);
+}
+
+// Starts a light path: a light chosen by power, a ray from it, and the walk that follows.
+void trace_light_path(const RenderContext& ctx, Sampler& sampler, std::vector<Vertex>& path, int max_vertices) {
+    const Scene& scene = ctx.scene;
+    SampledLight chosen = scene.light_sampler().sample(fine_uniform(sampler.next_2d()));
+    Vec2 u_point = sampler.next_2d(), u_dir = sampler.next_2d();
+    const Light& light = scene.light(chosen.light);
+    std::optional<LightLeSample> e = light.sample_le({chosen.u_rest, u_point}, u_dir, sampler.next_1d());
+    if (!e || !(e->pdf_pos > 0) || !(e->pdf_dir > 0)) return;
+    float cos_dir = is_black(e->n) ? 1.0f : dot(e->n, e->ray.d);
+    if (!(cos_dir > 0)) return;
+    const float pdf_pos = chosen.pmf * e->pdf_pos;
+    Vertex lv;
+    lv.kind = Kind::Light;
+    lv.p = e->p;
+    lv.n = e->n;
+    lv.p_error = e->p_error;
+    lv.beta = e->radiance * (1 / pdf_pos);
+    lv.pdf_fwd = pdf_pos;
+    lv.light = chosen.light;
+    lv.at_infinity = is_at_infinity(light.type());
+    lv.wi = -e->ray.d;
+    if (lv.at_infinity) lv.pdf_fwd = light.type() == LightType::Infinite ? infinite_origin_pdf(scene, chosen.light, lv.wi) : chosen.pmf;
+    path.push_back(lv);
+    Spectrum beta = e->radiance * (cos_dir / (pdf_pos * e->pdf_dir));
+    random_walk(ctx, e->ray, beta, e->pdf_dir, TransportMode::Importance, sampler, path, max_vertices - 1);
+    // Past a light at infinity the first vertex's density is the start disk's, projected.
+    if (lv.at_infinity && path.size() > 1) path[1].pdf_fwd = e->pdf_pos * std::fabs(dot(path[1].n, e->ray.d));
 }
 
 class BidirIntegrator final : public Integrator {
@@ -223,38 +303,18 @@ public:
         cam.beta = Spectrum(1.0f);
         cam.pdf_fwd = 1;
         paths.camera.push_back(cam);
-        Spectrum escaped;
-        random_walk(ctx, primary, Spectrum(1.0f), 1.0f, TransportMode::Radiance, sampler, paths.camera, max_segments,
-                    &escaped);
+        random_walk(ctx, primary, Spectrum(1.0f), 1.0f, TransportMode::Radiance, sampler, paths.camera, max_segments);
         // The camera ray's own density cancels between strategies except where a light path
         // reaches the first camera vertex: use the camera's density there.
-        if (paths.camera.size() > 1) paths.camera[1].pdf_fwd = ctx.camera.pdf_point(cam.p, paths.camera[1].p, paths.camera[1].n);
+        if (paths.camera.size() > 1 && paths.camera[1].kind == Kind::Surface)
+            paths.camera[1].pdf_fwd = ctx.camera.pdf_point(cam.p, paths.camera[1].p, paths.camera[1].n);
 
-        const LightSampler& lights = scene.lights();
+        const LightSampler& lights = scene.light_sampler();
         sampler.start_stream(1);
-        if (!lights.empty() && max_segments >= 1) {
-            double u_pick = fine_uniform(sampler.next_2d());
-            Vec2 u_point = sampler.next_2d(), u_dir = sampler.next_2d();
-            EmissionSample e = lights.sample_emission(u_pick, u_point, u_dir, sampler.next_1d());
-            float cos_dir = dot(e.n, e.ray.d);
-            if (e.pdf_dir > 0 && cos_dir > 0 && e.pdf_area > 0) {
-                Vertex lv;
-                lv.kind = Kind::Light;
-                lv.p = e.p;
-                lv.n = e.n;
-                lv.p_error = e.p_error;
-                lv.beta = e.radiance * (1 / e.pdf_area);
-                lv.pdf_fwd = e.pdf_area;
-                lv.light = e.light;
-                paths.light.push_back(lv);
-                Spectrum beta = e.radiance * (cos_dir / (e.pdf_area * e.pdf_dir));
-                random_walk(ctx, e.ray, beta, e.pdf_dir, TransportMode::Importance, sampler, paths.light,
-                            max_segments - 1, nullptr);
-            }
-        }
+        if (!lights.empty() && max_segments >= 1) trace_light_path(ctx, sampler, paths.light, max_segments);
 
         sampler.start_stream(2);
-        Spectrum radiance = escaped;
+        Spectrum radiance;
         const int n_camera = int(paths.camera.size()), n_light = int(paths.light.size());
         const int s_max = std::max(n_light, lights.empty() ? 0 : 1);
         for (int t = 1; t <= n_camera; ++t) {
@@ -291,24 +351,28 @@ private:
     Spectrum connect(const RenderContext& ctx, const Subpaths& paths, int s, int t, const ConnectionSamples& u,
                      Vec2& ndc) const {
         const Scene& scene = ctx.scene;
-        const LightSampler& lights = scene.lights();
+        const Vertex& pt = paths.camera[t - 1];
+        // Only the camera path's own emission strategy (s = 0) may end on a vertex at infinity.
+        if (s > 0 && pt.kind == Kind::Light) return {};
         Vertex sampled;
         Spectrum l;
         if (s == 0) {
-            const Vertex& pt = paths.camera[t - 1];
+            if (pt.at_infinity) return escaped(ctx, paths, t);
             if (pt.kind != Kind::Surface || pt.light < 0) return {};
             Vec3 w = normalize(paths.camera[t - 2].p - pt.p);
-            l = pt.beta * LightSampler::emitted(lights.light(pt.light), pt.n, w);
+            l = pt.beta * scene.light(pt.light).radiance(pt.n, w);
         } else if (t == 1) {
             const Vertex& qs = paths.light[s - 1];
             if (!qs.connectible()) return {};
+            // Only area lights can be seen at a point.
+            if (qs.kind == Kind::Light && scene.light(qs.light).type() != LightType::Area) return {};
             std::optional<CameraConnection> c = ctx.camera.connect(qs.p, u.lens);
             if (!c) return {};
             sampled.kind = Kind::Camera;
             sampled.p = c->p_lens;
             if (qs.kind == Kind::Light) {
                 // A light vertex's beta already holds Le; it emits toward the lens or not.
-                if (is_black(LightSampler::emitted(lights.light(qs.light), qs.n, c->wi))) return {};
+                if (is_black(scene.light(qs.light).radiance(qs.n, c->wi))) return {};
                 l = qs.beta * std::fabs(dot(qs.n, c->wi));
             } else {
                 l = qs.beta * surface_f(qs, paths.light[s - 2].p, c->p_lens, TransportMode::Importance);
@@ -318,27 +382,27 @@ private:
             if (is_black(l) || !unoccluded(scene, qs, sampled)) return {};
             ndc = c->ndc;
         } else if (s == 1) {
-            const Vertex& pt = paths.camera[t - 1];
             if (!pt.connectible()) return {};
-            LightSample ls = lights.sample(fine_uniform(u.light_pick), u.light_point);
+            // Bidirectional MIS treats this sample as a light path's start, so the light is
+            // chosen as light paths choose it: by power, whatever the shading point.
+            SampledLight chosen = scene.light_sampler().sample(fine_uniform(u.light_pick));
+            const Light& light = scene.light(chosen.light);
+            LightSampleContext lctx = light_context(pt.si);
+            std::optional<LightLiSample> ls = light.sample_li(lctx, {chosen.u_rest, u.light_point});
+            if (!ls || !(ls->pdf > 0) || is_black(ls->radiance)) return {};
             sampled.kind = Kind::Light;
-            sampled.p = ls.p;
-            sampled.n = ls.n;
-            sampled.p_error = ls.p_error;
-            sampled.pdf_fwd = ls.pdf_area;
-            sampled.light = ls.light;
-            Vec3 d = ls.p - pt.p;
-            float dist2 = length_squared(d);
-            if (!(dist2 > 0) || !(ls.pdf_area > 0)) return {};
-            Vec3 w = d / std::sqrt(dist2);
-            Spectrum le = LightSampler::emitted(lights.light(ls.light), ls.n, -w);
-            if (is_black(le)) return {};
-            Spectrum f = surface_f(pt, paths.camera[t - 2].p, ls.p, TransportMode::Radiance);
-            l = pt.beta * f * le * (std::fabs(dot(ls.n, w)) / (dist2 * ls.pdf_area));
-            if (is_black(l) || !unoccluded(scene, pt, sampled)) return {};
+            sampled.p = ls->p;
+            sampled.n = ls->n;
+            sampled.p_error = ls->p_error;
+            sampled.light = chosen.light;
+            sampled.at_infinity = ls->at_infinity;
+            sampled.wi = ls->wi;
+            sampled.pdf_fwd = is_delta(light.type()) ? chosen.pmf : pdf_light_origin(scene, sampled);
+            Spectrum f = surface_f_dir(pt, normalize(paths.camera[t - 2].p - pt.p), ls->wi, TransportMode::Radiance);
+            l = pt.beta * f * ls->radiance / (chosen.pmf * ls->pdf);
+            if (is_black(l) || scene.occluded(shadow_ray(pt.p, pt.p_error, pt.n, *ls))) return {};
         } else {
             const Vertex& qs = paths.light[s - 1];
-            const Vertex& pt = paths.camera[t - 1];
             if (!qs.connectible() || !pt.connectible()) return {};
             Vec3 d = pt.p - qs.p;
             float dist2 = length_squared(d);
@@ -355,6 +419,18 @@ private:
         return l * mis_weight(ctx, paths, own_light, own_camera, s, t);
     }
 
+    // A camera path that escaped: every light at infinity it sees, each weighted on its own.
+    Spectrum escaped(const RenderContext& ctx, const Subpaths& paths, int t) const {
+        const Vertex& pt = paths.camera[t - 1];
+        Spectrum sum;
+        for (int i : ctx.scene.infinite_lights()) {
+            Spectrum l = pt.beta * ctx.scene.light(i).le(pt.wi);
+            if (is_black(l)) continue;
+            sum += filter_.weighted ? l * mis_weight(ctx, paths, nullptr, nullptr, 0, t, i) : l;
+        }
+        return sum;
+    }
+
     StrategyFilter filter_;
 };
 
@@ -367,7 +443,8 @@ void full_path_pdfs(const RenderContext& ctx, std::vector<Vertex>& x, std::vecto
     from_light.assign(n, 0);
     from_camera.assign(n, 0);
     auto delta = [&](int i) { return x[i].kind == Kind::Surface && !x[i].connectible(); };
-    from_light[0] = ctx.scene.lights().light(x[0].light).pdf_area;
+    const Light& light = ctx.scene.light(x[0].light);
+    from_light[0] = is_delta(light.type()) ? ctx.scene.light_sampler().pmf(x[0].light) : pdf_light_origin(ctx.scene, x[0]);
     for (int i = 1; i < n; ++i)
         from_light[i] = delta(i - 1) ? 1.0f : pdf_next(ctx, x[i - 1], i >= 2 ? &x[i - 2] : nullptr, x[i]);
     from_camera[n - 1] = 1;
@@ -381,9 +458,8 @@ void full_path_pdfs(const RenderContext& ctx, std::vector<Vertex>& x, std::vecto
 std::vector<float> bidir_mis_weight_sums(const Scene& scene, const Camera& camera, int width, int height,
                                          int max_depth, int samples, uint64_t seed) {
     RenderContext ctx{scene, camera, width, height, max_depth};
-    const LightSampler& lights = scene.lights();
     std::vector<float> sums;
-    if (lights.empty()) return sums;
+    if (scene.light_sampler().empty()) return sums;
     IndependentSampler sampler(seed);
     for (int i = 0; i < samples; ++i) {
         sampler.start_sample(uint32_t(i % width), uint32_t(i / width % height), uint64_t(i));
@@ -394,20 +470,12 @@ std::vector<float> bidir_mis_weight_sums(const Scene& scene, const Camera& camer
         Ray primary = camera.generate_ray(ndc, sampler.next_2d());
         cam.p = primary.o;
         paths.camera.push_back(cam);
-        random_walk(ctx, primary, Spectrum(1.0f), 1.0f, TransportMode::Radiance, sampler, paths.camera, max_depth,
-                    nullptr);
-        EmissionSample e =
-            lights.sample_emission(fine_uniform(sampler.next_2d()), sampler.next_2d(), sampler.next_2d(), sampler.next_1d());
-        if (!(e.pdf_dir > 0) || !(dot(e.n, e.ray.d) > 0)) continue;
-        Vertex lv;
-        lv.kind = Kind::Light;
-        lv.p = e.p;
-        lv.n = e.n;
-        lv.p_error = e.p_error;
-        lv.light = e.light;
-        paths.light.push_back(lv);
-        random_walk(ctx, e.ray, Spectrum(1.0f), e.pdf_dir, TransportMode::Importance, sampler, paths.light,
-                    max_depth - 1, nullptr);
+        random_walk(ctx, primary, Spectrum(1.0f), 1.0f, TransportMode::Radiance, sampler, paths.camera, max_depth);
+        // Full paths through lights at infinity do not end in a point this check can join.
+        if (paths.camera.back().at_infinity) paths.camera.pop_back();
+        trace_light_path(ctx, sampler, paths.light, max_depth);
+        if (paths.light.empty() || paths.light[0].at_infinity) continue;
+        const Light& light = scene.light(paths.light[0].light);
         // Every full path the two subpaths make by an unoccluded connection of connectible ends.
         for (int s = 1; s <= int(paths.light.size()); ++s)
             for (int t = 2; t <= int(paths.camera.size()); ++t) {
@@ -415,8 +483,9 @@ std::vector<float> bidir_mis_weight_sums(const Scene& scene, const Camera& camer
                 const Vertex &qs = paths.light[s - 1], &pt = paths.camera[t - 1];
                 if (!qs.connectible() || !pt.connectible() || !unoccluded(scene, qs, pt)) continue;
                 // Only connections that carry light make paths (as connect() requires).
-                Spectrum fq = s == 1 ? LightSampler::emitted(lights.light(qs.light), qs.n, normalize(pt.p - qs.p))
-                                     : surface_f(qs, paths.light[s - 2].p, pt.p, TransportMode::Importance);
+                Spectrum fq = s > 1                              ? surface_f(qs, paths.light[s - 2].p, pt.p, TransportMode::Importance)
+                              : light.type() == LightType::Area ? light.radiance(qs.n, normalize(pt.p - qs.p))
+                              : Spectrum(pdf_light_next(scene, qs, pt) > 0 ? 1.0f : 0.0f);
                 Spectrum fp = surface_f(pt, paths.camera[t - 2].p, qs.p, TransportMode::Radiance);
                 if (is_black(fq) || is_black(fp)) continue;
                 std::vector<Vertex> x(paths.light.begin(), paths.light.begin() + s);
@@ -429,6 +498,7 @@ std::vector<float> bidir_mis_weight_sums(const Scene& scene, const Camera& camer
                     // The strategy joining x[split - 1] and x[split] (split = 0: the camera
                     // path reaches the light; split = n - 1: a camera connection).
                     if (split > 0 && (x[split - 1].delta || x[split].delta)) continue;
+                    if (split == 0 && is_delta(light.type())) continue;
                     Subpaths sub;
                     for (int j = 0; j < split; ++j) {
                         sub.light.push_back(x[j]);

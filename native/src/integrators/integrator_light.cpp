@@ -1,7 +1,7 @@
 // Light tracing (particle tracing): paths start on lights, and every vertex is connected to the
 // camera, splatting its contribution on whatever pixel it lands. Good for caustics seen on
-// diffuse surfaces. Area lights only: a constant environment reaches the image only where camera
-// rays escape directly.
+// diffuse surfaces. Every light type starts light paths (lights at infinity from a disk covering
+// the scene); lights at infinity reach the image directly only where camera rays escape.
 //
 // Shading normals are made adjoint-consistent with Veach's correction (thesis, section 5.3):
 // importance transport through a vertex is scaled by |wo.ns| |wi.ng| / (|wo.ng| |wi.ns|).
@@ -29,30 +29,41 @@ public:
 
     Spectrum li(const RenderContext& ctx, const Ray& primary, Sampler& sampler, SplatSink* splats) const override {
         const Scene& scene = ctx.scene;
-        // Camera rays see the environment directly; everything else arrives as splats.
+        // Camera rays see lights at infinity directly; everything else arrives as splats.
         Spectrum direct;
-        if (!is_black(scene.environment()) && ctx.max_depth != 0) {
+        if (!scene.infinite_lights().empty() && ctx.max_depth != 0) {
             Hit hit;
-            if (!scene.intersect(primary, hit)) direct = scene.environment();
+            if (!scene.intersect(primary, hit))
+                for (int i : scene.infinite_lights()) direct += scene.light(i).le(primary.d);
         }
-        if (!splats || scene.lights().empty() || ctx.max_depth == 0) return direct;
+        const LightSampler& lights = scene.light_sampler();
+        if (!splats || lights.empty() || ctx.max_depth == 0) return direct;
 
-        double u_pick = fine_uniform(sampler.next_2d());
+        SampledLight chosen = lights.sample(fine_uniform(sampler.next_2d()));
         Vec2 u_point = sampler.next_2d(), u_dir = sampler.next_2d();
-        EmissionSample e = scene.lights().sample_emission(u_pick, u_point, u_dir, sampler.next_1d());
-        float cos_dir = dot(e.n, e.ray.d);
-        if (!(e.pdf_dir > 0) || !(cos_dir > 0)) return direct;
+        float u_side = sampler.next_1d();
+        const Light& light = scene.light(chosen.light);
+        std::optional<LightLeSample> e = light.sample_le({chosen.u_rest, u_point}, u_dir, u_side);
+        Vec2 u_lens = sampler.next_2d();
+        if (!e || !(e->pdf_pos > 0) || !(e->pdf_dir > 0)) return direct;
+        // Lights without a surface (points, the disk of a light at infinity) have no cosine.
+        float cos_dir = is_black(e->n) ? 1.0f : dot(e->n, e->ray.d);
+        if (!(cos_dir > 0)) return direct;
+        const float pdf_pos = chosen.pmf * e->pdf_pos;
 
-        // The light point itself, seen by the camera (a path of one segment).
-        if (auto c = ctx.camera.connect(e.p, sampler.next_2d())) {
-            float cos_light = dot(e.n, c->wi);
-            if (cos_light > 0 && sees_camera(scene, e.p, e.p_error, e.n, *c))
-                splats->splat(c->ndc, e.radiance * c->importance * (cos_light / e.pdf_area));
+        // The light point itself, seen by the camera (a path of one segment): area lights only,
+        // the others cannot be seen at a point.
+        if (light.type() == LightType::Area) {
+            if (auto c = ctx.camera.connect(e->p, u_lens)) {
+                float cos_light = dot(e->n, c->wi);
+                if (cos_light > 0 && sees_camera(scene, e->p, e->p_error, e->n, *c))
+                    splats->splat(c->ndc, e->radiance * c->importance * (cos_light / pdf_pos));
+            }
         }
 
         // Importance transport does not compress at refraction, so beta needs no eta scale.
-        Spectrum beta = e.radiance * (cos_dir / (e.pdf_area * e.pdf_dir));
-        Ray ray = e.ray;
+        Spectrum beta = e->radiance * (cos_dir / (pdf_pos * e->pdf_dir));
+        Ray ray = e->ray;
         for (int depth = 1; ctx.max_depth < 0 || depth < ctx.max_depth; ++depth) {
             Hit hit;
             if (!scene.intersect(ray, hit)) break;

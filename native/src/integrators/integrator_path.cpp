@@ -12,39 +12,47 @@ class PathIntegrator final : public Integrator {
 public:
     explicit PathIntegrator(bool nee) : nee_(nee) {}
 
+    void check_scene(const Scene& scene) const override {
+        if (!nee_ && scene.features().delta_lights)
+            throw std::invalid_argument(
+                "the 'simple' integrator cannot see point, spot or directional lights without an angle (paths hit "
+                "them with probability zero); use 'path', 'bidir', 'light' or 'pssmlt'");
+    }
+
     Spectrum li(const RenderContext& ctx, const Ray& primary, Sampler& sampler, SplatSink*) const override {
         const Scene& scene = ctx.scene;
-        const LightSampler& lights = scene.lights();
+        const LightSampler& lights = scene.light_sampler();
         const bool use_nee = nee_ && !lights.empty();
         Spectrum radiance, beta(1.0f);
         float eta_scale = 1;      // radiance compression by refraction, undone for Russian roulette
         bool after_delta = true;  // the previous bounce could not have been found by light sampling
         float prev_pdf = 0;
-        Vec3 prev_p;
+        LightSampleContext prev;
         Ray ray = primary;
         if (ctx.max_depth == 0) return radiance;
+
+        // Weight of light found by the bounce that left `prev`, against light sampling.
+        auto bsdf_weight = [&](int light, const Vec3& wi, const Vec3& p_light, const Vec3& n_light) {
+            if (!use_nee || after_delta) return 1.0f;
+            float pdf_light = lights.pmf(prev, light) * scene.light(light).pdf_li(prev, wi, p_light, n_light);
+            return power_heuristic(prev_pdf, pdf_light);
+        };
 
         for (int depth = 1;; ++depth) {
             Hit hit;
             if (!scene.intersect(ray, hit)) {
-                radiance += beta * scene.environment();
+                for (int i : scene.infinite_lights()) {
+                    Spectrum le = scene.light(i).le(ray.d);
+                    if (!is_black(le)) radiance += beta * le * bsdf_weight(i, ray.d, {}, {});
+                }
                 break;
             }
             SurfaceInteraction si = scene.interaction(ray, hit);
             Vec3 wo_world = -ray.d;  // unit: cameras and BSDF samples give unit directions
             const Material& mat = *si.material;
             if (si.light >= 0) {
-                const AreaLight& light = lights.light(si.light);
-                Spectrum le = LightSampler::emitted(light, si.ng, wo_world);
-                if (!is_black(le)) {
-                    float w = 1;
-                    if (use_nee && !after_delta) {
-                        float pdf_light = LightSampler::solid_angle_pdf(light.pdf_area, length_squared(si.p - prev_p),
-                                                                        std::fabs(dot(si.ng, wo_world)));
-                        w = power_heuristic(prev_pdf, pdf_light);
-                    }
-                    radiance += beta * le * w;
-                }
+                Spectrum le = scene.light(si.light).radiance(si.ng, wo_world);
+                if (!is_black(le)) radiance += beta * le * bsdf_weight(si.light, ray.d, si.p, si.ng);
             }
             if (ctx.max_depth > 0 && depth >= ctx.max_depth) break;
 
@@ -62,7 +70,7 @@ public:
             eta_scale *= bs.eta * bs.eta;
             after_delta = bs.delta;
             prev_pdf = bs.pdf;
-            prev_p = si.p;
+            prev = light_context(si);
             ray = spawn_ray(si.p, si.p_error, si.ng, bounce->wi_world);
             if (depth >= kRouletteDepth && !survives_roulette(beta, eta_scale, sampler)) break;
             if (is_black(beta)) break;
@@ -73,24 +81,21 @@ public:
 private:
     Spectrum direct_light(const Scene& scene, const SurfaceInteraction& si, const BSDF& bsdf, const BSDFContext& bctx,
                           const Vec3& wo, Sampler& sampler) const {
-        double u_pick = fine_uniform(sampler.next_2d());
-        Vec2 u_point = sampler.next_2d();
-        LightSample ls = scene.lights().sample(u_pick, u_point);
-        Vec3 d = ls.p - si.p;
-        float dist2 = length_squared(d);
-        if (!(dist2 > 0)) return {};
-        Vec3 wi_world = d / std::sqrt(dist2);
-        float cos_light = dot(ls.n, -wi_world);
-        Spectrum le = LightSampler::emitted(scene.lights().light(ls.light), ls.n, -wi_world);
-        if (is_black(le) || cos_light == 0) return {};
-        Vec3 wi = si.shading.to_local(wi_world);
-        if (!consistent_side(si, wi_world, wi)) return {};
+        LightSampleContext lctx = light_context(si);
+        SampledLight chosen = scene.light_sampler().sample(lctx, fine_uniform(sampler.next_2d()));
+        Vec2 u = sampler.next_2d();
+        const Light& light = scene.light(chosen.light);
+        std::optional<LightLiSample> ls = light.sample_li(lctx, {chosen.u_rest, u});
+        if (!ls || !(ls->pdf > 0) || is_black(ls->radiance)) return {};
+        Vec3 wi = si.shading.to_local(ls->wi);
+        if (!consistent_side(si, ls->wi, wi)) return {};
         Spectrum f = bsdf.eval(bctx, wo, wi);
         if (is_black(f)) return {};
-        if (scene.occluded(spawn_ray_to(si.p, si.p_error, si.ng, ls.p, ls.p_error, ls.n))) return {};
-        float pdf_light = LightSampler::solid_angle_pdf(ls.pdf_area, dist2, std::fabs(cos_light));
+        if (scene.occluded(shadow_ray(si.p, si.p_error, si.ng, *ls))) return {};
+        float pdf_light = chosen.pmf * ls->pdf;
+        if (is_delta(light.type())) return f * ls->radiance / pdf_light;
         float w = power_heuristic(pdf_light, bsdf.pdf(bctx, wo, wi));
-        return f * le * (w / pdf_light);
+        return f * ls->radiance * (w / pdf_light);
     }
 
     bool nee_;

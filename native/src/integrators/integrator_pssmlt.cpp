@@ -49,7 +49,9 @@ public:
           ctx_{scene, *camera_, settings.width, settings.height, settings.max_depth},
           lo_(-margin_ / settings.width, -margin_ / settings.height),
           extent_(1 + 2 * margin_ / settings.width, 1 + 2 * margin_ / settings.height),
-          splat_weight_(float(double(settings.width) * settings.height / film_area())) {}
+          splat_weight_(float(double(settings.width) * settings.height / film_area())) {
+        integrator_->check_scene(scene);
+    }
 
     // The film positions reach as far beyond the film as its filter gathers from: the area they
     // cover, in pixels.

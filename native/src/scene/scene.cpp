@@ -1,5 +1,6 @@
 #include "fiiray/scene.h"
 #include "fiiray/bvh_traverse.h"
+#include "fiiray/lights.h"
 #include "fiiray/triangle_intersect.h"
 
 namespace fiiray {
@@ -17,15 +18,13 @@ Bounds3 world_bounds(const Bounds3& b, const Transform& xf) {
 }  // namespace
 
 Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instance> instances,
-             std::vector<Material> materials, CameraDesc camera, Spectrum environment, int threads)
+             std::vector<Material> materials, CameraDesc camera, std::vector<std::shared_ptr<Light>> lights, int threads)
     : meshes_(std::move(meshes)),
       instances_(std::move(instances)),
       materials_(std::move(materials)),
-      camera_(camera),
-      environment_(environment) {
+      camera_(camera) {
     std::vector<Bounds3> bounds;
-    std::vector<AreaLight> lights;
-    std::vector<LightSampler::Triangle> light_tris;
+    std::vector<std::shared_ptr<Light>> area_lights;
     std::vector<int> mesh_uses(meshes_.size(), 0);
     for (size_t i = 0; i < instances_.size(); ++i) {
         Instance& inst = instances_[i];
@@ -43,21 +42,34 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
         mesh_uses[inst.mesh]++;
         const Material& mat = materials_[inst.material];
         if (!mat.is_emitter() || mesh.triangle_count() == 0) continue;
-        inst.light = static_cast<int>(lights.size());
+        std::vector<EmitterTriangle> triangles;
+        triangles.reserve(mesh.triangle_count());
         for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
             Vec3 a, b, c;
             mesh.triangle(t, a, b, c);
             Vec3 error = inst.identity ? Vec3() : vmax(inst.transform.point_error(a), vmax(inst.transform.point_error(b), inst.transform.point_error(c)));
-            LightSampler::Triangle lt{inst.transform.point(a), inst.transform.point(b), inst.transform.point(c), error, inst.light};
-            light_tris.push_back(lt);
+            triangles.push_back({inst.transform.point(a), inst.transform.point(b), inst.transform.point(c), error});
         }
-        lights.push_back({mat.emission, mat.two_sided, 0.0f});
+        inst.light = static_cast<int>(area_lights.size());
+        area_lights.push_back(make_area_light(triangles, mat.emission, mat.two_sided));
     }
     for (int uses : mesh_uses) features_.instancing |= uses > 1;
-    features_.area_lights = !lights.empty();
-    features_.environment = !is_black(environment_);
-    if (!lights.empty()) lights_ = LightSampler(std::move(lights), light_tris);
+    features_.area_lights = !area_lights.empty();
     tlas_ = build_bvh(bounds, threads);
+
+    // Area lights first, so an instance's light index is its place in lights_.
+    const Bounds3& b = tlas_.bounds;
+    Vec3 center = b.empty() ? Vec3() : b.center();
+    float radius = b.empty() ? 1.0f : std::max(0.5f * length(b.diagonal()), 1e-3f);
+    for (auto& light : lights) area_lights.push_back(std::move(light));
+    for (auto& light : area_lights) {
+        light->preprocess(center, radius);
+        if (light->type() == LightType::Infinite) infinite_lights_.push_back(int(lights_.size()));
+        features_.environment |= light->type() == LightType::Infinite;
+        features_.delta_lights |= is_delta(light->type());
+        lights_.push_back(std::move(light));
+    }
+    light_sampler_ = LightSampler(lights_);
 }
 
 template <bool AnyHit>
@@ -171,6 +183,7 @@ size_t Scene::triangle_count() const {
 size_t Scene::memory_bytes() const {
     size_t bytes = tlas_.memory_bytes() + instances_.size() * sizeof(Instance) + traced_.size() * 4;
     for (const auto& m : meshes_) bytes += m->memory_bytes();
+    for (const auto& l : lights_) bytes += l->memory_bytes();
     return bytes;
 }
 

@@ -1,6 +1,7 @@
 #include "fiiray/scene_builder.h"
 #include <cmath>
 #include <stdexcept>
+#include "fiiray/lights.h"
 
 namespace fiiray {
 
@@ -54,14 +55,49 @@ uint32_t SceneBuilder::add_instance(uint32_t mesh, const double m[16], uint32_t 
     return static_cast<uint32_t>(instances_.size() - 1);
 }
 
+void SceneBuilder::add_light(const std::string& type, const ParamMap& params) {
+    using Factory = std::shared_ptr<Light> (*)(const ParamMap&);
+    Factory make = type == "point" ? make_point_light
+                   : type == "spot" ? make_spot_light
+                   : type == "directional" ? make_directional_light
+                                           : nullptr;
+    if (!make) throw std::invalid_argument("unknown light type '" + type + "'; use one of: point, spot, directional");
+    make(params);  // validates now, where the caller can still say which element was wrong
+    lights_.push_back([make, params] { return make(params); });
+}
+
 void SceneBuilder::set_environment(const Spectrum& radiance) {
     if (!is_finite(radiance) || radiance.x < 0 || radiance.y < 0 || radiance.z < 0)
         throw std::invalid_argument("environment radiance must be finite and non-negative");
-    environment_ = radiance;
+    environment_ = nullptr;
+    if (!is_black(radiance)) environment_ = [radiance] { return make_constant_environment(radiance); };
+}
+
+void SceneBuilder::set_environment_image(std::vector<float> rgb, int width, int height, float scale,
+                                         const double rotation[9]) {
+    Transform to_world;
+    for (int r = 0; r < 3; ++r)
+        for (int col = 0; col < 3; ++col) to_world.m[r][col] = float(rotation[r * 3 + col]);
+    // Orientations only: a scale or shear would make the map's density disagree with its radiance.
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            double d = 0;
+            for (int k = 0; k < 3; ++k) d += rotation[i * 3 + k] * rotation[j * 3 + k];
+            if (!(std::fabs(d - (i == j ? 1.0 : 0.0)) < 1e-4))
+                throw std::invalid_argument("the environment's rotation must be a rotation (orthonormal, no scale)");
+        }
+    check_environment_image(rgb, width, height, scale);
+    auto texels = std::make_shared<const std::vector<float>>(std::move(rgb));
+    environment_ = [texels, width, height, scale, to_world] {
+        return make_image_environment(texels, width, height, scale, to_world);
+    };
 }
 
 std::shared_ptr<const Scene> SceneBuilder::build(int threads) {
-    return std::make_shared<const Scene>(meshes_, instances_, materials_, camera_, environment_, threads);
+    std::vector<std::shared_ptr<Light>> lights;
+    for (const auto& make : lights_) lights.push_back(make());
+    if (environment_) lights.push_back(environment_());
+    return std::make_shared<const Scene>(meshes_, instances_, materials_, camera_, std::move(lights), threads);
 }
 
 }  // namespace fiiray

@@ -1,0 +1,34 @@
+// Factories of the light implementations (one per file in src/lights/).
+#pragma once
+#include <memory>
+#include <vector>
+#include "fiiray/light.h"
+#include "fiiray/params.h"
+
+namespace fiiray {
+
+// An emissive mesh instance: its world-space triangles, emitting `radiance` from their front
+// (winding-order) side, or from both.
+struct EmitterTriangle {
+    Vec3 v0, v1, v2;
+    Vec3 error;  // bound on the vertices' error (from the instance transform)
+};
+std::shared_ptr<Light> make_area_light(const std::vector<EmitterTriangle>& triangles, Spectrum radiance, bool two_sided);
+
+// A uniform environment of the given radiance.
+std::shared_ptr<Light> make_constant_environment(Spectrum radiance);
+
+// A lat-long (equirectangular) environment image: `rgb` holds height rows of width linear RGB
+// texels, row 0 at the top (+z), shared by every scene made from it. `to_world` orients the map
+// (its rotation part is used).
+std::shared_ptr<Light> make_image_environment(std::shared_ptr<const std::vector<float>> rgb, int width, int height,
+                                              float scale, const Transform& to_world);
+// Throws unless the texels and scale make a valid environment (positive somewhere, finite, >= 0).
+void check_environment_image(const std::vector<float>& rgb, int width, int height, float scale);
+
+// Point, spot and directional lights from their scene-file parameters.
+std::shared_ptr<Light> make_point_light(const ParamMap& params);
+std::shared_ptr<Light> make_spot_light(const ParamMap& params);
+std::shared_ptr<Light> make_directional_light(const ParamMap& params);
+
+}  // namespace fiiray

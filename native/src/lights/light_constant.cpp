@@ -1,0 +1,66 @@
+// A uniform environment: the same radiance from every direction, sampled uniformly over the
+// sphere (a density that does not depend on the shading point, as bidirectional MIS requires).
+#include "fiiray/lights.h"
+#include "fiiray/sampling.h"
+
+namespace fiiray {
+namespace {
+
+class ConstantEnvironment final : public Light {
+public:
+    explicit ConstantEnvironment(Spectrum radiance) : Light(LightType::Infinite), radiance_(radiance) {}
+
+    const char* name() const override { return "constant"; }
+
+    void preprocess(const Vec3& center, float radius) override {
+        center_ = center;
+        radius_ = radius;
+    }
+
+    std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU& u) const override {
+        LightLiSample s;
+        s.wi = sample_uniform_sphere(u.u);
+        s.radiance = radiance_;
+        s.pdf = uniform_sphere_pdf();
+        s.p = point_at_infinity(center_, radius_, s.wi);
+        s.at_infinity = true;
+        return s;
+    }
+
+    float pdf_li(const LightSampleContext&, const Vec3&, const Vec3&, const Vec3&) const override {
+        return uniform_sphere_pdf();
+    }
+
+    Spectrum le(const Vec3&) const override { return radiance_; }
+
+    std::optional<LightLeSample> sample_le(const LightU& u_pos, Vec2 u_dir, float) const override {
+        LightLeSample s;
+        Vec3 wi = sample_uniform_sphere(u_dir);
+        s.ray = infinity_disk_ray(center_, radius_, wi, u_pos.u);
+        s.p = s.ray.o;
+        s.radiance = radiance_;
+        s.pdf_pos = infinity_disk_pdf(radius_);
+        s.pdf_dir = uniform_sphere_pdf();
+        return s;
+    }
+
+    void pdf_le(const Vec3&, const Vec3&, const Vec3&, float& pdf_pos, float& pdf_dir) const override {
+        pdf_pos = infinity_disk_pdf(radius_);
+        pdf_dir = uniform_sphere_pdf();
+    }
+
+    float power() const override { return 4 * kPi * kPi * radius_ * radius_ * luminance(radiance_); }
+
+private:
+    Spectrum radiance_;
+    Vec3 center_;
+    float radius_ = 1;
+};
+
+}  // namespace
+
+std::shared_ptr<Light> make_constant_environment(Spectrum radiance) {
+    return std::make_shared<ConstantEnvironment>(radiance);
+}
+
+}  // namespace fiiray

@@ -1,0 +1,99 @@
+// A directional light, such as the sun: `irradiance` (W/m^2 per channel, on a surface facing
+// it) arriving along `direction` (the way the light travels). With an angular diameter `angle`
+// (degrees) it is a disk of uniform radiance in the sky that camera rays and mirrors see; with
+// none it is a delta direction that only next-event estimation and light paths reach.
+#include <cmath>
+#include <stdexcept>
+#include "fiiray/lights.h"
+#include "fiiray/sampling.h"
+
+namespace fiiray {
+namespace {
+
+class DirectionalLight final : public Light {
+public:
+    DirectionalLight(Vec3 direction, Spectrum irradiance, float half_angle)
+        : Light(half_angle > 0 ? LightType::Infinite : LightType::DeltaDirection),
+          frame_(-normalize(direction)),
+          irradiance_(irradiance),
+          cos_max_(std::cos(half_angle)) {
+        // Uniform radiance L over a cone of half-angle a gives irradiance L pi sin^2(a) at
+        // normal incidence.
+        float sin_a = std::sin(half_angle);
+        radiance_ = half_angle > 0 ? irradiance / (kPi * sin_a * sin_a) : Spectrum();
+    }
+
+    const char* name() const override { return "directional"; }
+
+    void preprocess(const Vec3& center, float radius) override {
+        center_ = center;
+        radius_ = radius;
+    }
+
+    std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU& u) const override {
+        LightLiSample s;
+        if (type() == LightType::DeltaDirection) {
+            s.wi = frame_.n;
+            s.radiance = irradiance_;
+            s.pdf = 1;
+        } else {
+            s.wi = frame_.to_world(sample_uniform_cone(u.u, cos_max_));
+            s.radiance = radiance_;
+            s.pdf = uniform_cone_pdf(cos_max_);
+        }
+        s.p = point_at_infinity(center_, radius_, s.wi);
+        s.at_infinity = true;
+        return s;
+    }
+
+    float pdf_li(const LightSampleContext&, const Vec3& wi, const Vec3&, const Vec3&) const override {
+        return type() == LightType::Infinite && in_disk(wi) ? uniform_cone_pdf(cos_max_) : 0.0f;
+    }
+
+    Spectrum le(const Vec3& d) const override { return in_disk(d) ? radiance_ : Spectrum(); }
+
+    std::optional<LightLeSample> sample_le(const LightU& u_pos, Vec2 u_dir, float) const override {
+        LightLeSample s;
+        Vec3 wi = frame_.n;
+        s.radiance = irradiance_;
+        s.pdf_dir = 1;
+        if (type() == LightType::Infinite) {
+            wi = frame_.to_world(sample_uniform_cone(u_dir, cos_max_));
+            s.radiance = radiance_;
+            s.pdf_dir = uniform_cone_pdf(cos_max_);
+        }
+        s.ray = infinity_disk_ray(center_, radius_, wi, u_pos.u);
+        s.p = s.ray.o;
+        s.pdf_pos = infinity_disk_pdf(radius_);
+        return s;
+    }
+
+    void pdf_le(const Vec3&, const Vec3&, const Vec3& d, float& pdf_pos, float& pdf_dir) const override {
+        pdf_pos = infinity_disk_pdf(radius_);
+        pdf_dir = pdf_li({}, -d, {}, {});
+    }
+
+    float power() const override { return kPi * radius_ * radius_ * luminance(irradiance_); }
+
+private:
+    bool in_disk(const Vec3& wi) const { return type() == LightType::Infinite && dot(wi, frame_.n) >= cos_max_; }
+
+    Frame frame_;  // n: toward the light
+    Spectrum irradiance_, radiance_;
+    float cos_max_;
+    Vec3 center_;
+    float radius_ = 1;
+};
+
+}  // namespace
+
+std::shared_ptr<Light> make_directional_light(const ParamMap& p) {
+    Vec3 direction = p.color("direction", Vec3(0, 0, -1), -kInf, kInf);
+    if (!(length(direction) > 0)) throw std::invalid_argument("directional light: its direction is zero");
+    Spectrum irradiance = p.color("irradiance", Vec3(1.0f), 0.0f, 1e12f);
+    float angle = float(p.number("angle", 0.0, 0.0, 180.0));
+    p.reject_unknown();
+    return std::make_shared<DirectionalLight>(direction, irradiance, 0.5f * angle * kPi / 180);
+}
+
+}  // namespace fiiray

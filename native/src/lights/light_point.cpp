@@ -1,0 +1,60 @@
+// A point lamp of uniform intensity (W/sr per channel). It cannot be hit: only next-event
+// estimation and light paths see it.
+#include "fiiray/lights.h"
+#include "fiiray/sampling.h"
+
+namespace fiiray {
+namespace {
+
+class PointLight final : public Light {
+public:
+    PointLight(Vec3 position, Spectrum intensity) : Light(LightType::DeltaPosition), p_(position), intensity_(intensity) {}
+
+    const char* name() const override { return "point"; }
+
+    std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU&) const override {
+        Vec3 d = p_ - ctx.p;
+        float dist2 = length_squared(d);
+        if (!(dist2 > 0)) return std::nullopt;
+        LightLiSample s;
+        s.wi = d / std::sqrt(dist2);
+        s.radiance = intensity_ / dist2;
+        s.pdf = 1;
+        s.p = p_;
+        return s;
+    }
+
+    float pdf_li(const LightSampleContext&, const Vec3&, const Vec3&, const Vec3&) const override { return 0; }
+
+    std::optional<LightLeSample> sample_le(const LightU&, Vec2 u_dir, float) const override {
+        LightLeSample s;
+        s.ray = {p_, sample_uniform_sphere(u_dir), kInf};
+        s.p = p_;
+        s.radiance = intensity_;
+        s.pdf_pos = 1;
+        s.pdf_dir = uniform_sphere_pdf();
+        return s;
+    }
+
+    void pdf_le(const Vec3&, const Vec3&, const Vec3&, float& pdf_pos, float& pdf_dir) const override {
+        pdf_pos = 1;  // a delta position, counted as certain like sample_le's
+        pdf_dir = uniform_sphere_pdf();
+    }
+
+    float power() const override { return 4 * kPi * luminance(intensity_); }
+
+private:
+    Vec3 p_;
+    Spectrum intensity_;
+};
+
+}  // namespace
+
+std::shared_ptr<Light> make_point_light(const ParamMap& p) {
+    Vec3 position = p.color("position", Vec3(0.0f), -kInf, kInf);
+    Spectrum intensity = p.color("intensity", Vec3(1.0f), 0.0f, 1e12f);
+    p.reject_unknown();
+    return std::make_shared<PointLight>(position, intensity);
+}
+
+}  // namespace fiiray

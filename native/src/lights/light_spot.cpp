@@ -1,0 +1,115 @@
+// A spot lamp: a point lamp whose intensity is confined to a cone. Two falloff conventions:
+// Mitsuba's (full intensity out to `beamWidth`, then falling linearly in angle to zero at
+// `cutoffAngle`) and Blender's (`blend` in [0, 1]: a smoothstep over the cosine, from the cone's
+// edge inwards over blend * (1 - cos cutoff)). Angles are half-angles from the axis, in degrees.
+#include <cmath>
+#include <stdexcept>
+#include "fiiray/lights.h"
+#include "fiiray/sampling.h"
+
+namespace fiiray {
+namespace {
+
+constexpr float kDegrees = kPi / 180;
+
+class SpotLight final : public Light {
+public:
+    SpotLight(Vec3 position, Vec3 axis, Spectrum intensity, float cutoff, float beam, float blend)
+        : Light(LightType::DeltaPosition),
+          p_(position),
+          frame_(normalize(axis)),
+          intensity_(intensity),
+          cutoff_(cutoff),
+          beam_(beam),
+          blend_(blend),
+          cos_cutoff_(std::cos(cutoff)) {}
+
+    const char* name() const override { return "spot"; }
+
+    // Relative intensity toward unit direction w (world space).
+    float falloff(const Vec3& w) const {
+        float c = dot(w, frame_.n);
+        if (c <= cos_cutoff_) return 0;
+        if (blend_ >= 0) {
+            float smooth = (1 - cos_cutoff_) * blend_;
+            float t = c - cos_cutoff_;
+            if (t >= smooth || smooth == 0) return 1;
+            float x = t / smooth;
+            return x * x * (3 - 2 * x);
+        }
+        float theta = std::acos(std::min(c, 1.0f));
+        if (theta <= beam_) return 1;
+        return (cutoff_ - theta) / (cutoff_ - beam_);
+    }
+
+    std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU&) const override {
+        Vec3 d = p_ - ctx.p;
+        float dist2 = length_squared(d);
+        if (!(dist2 > 0)) return std::nullopt;
+        Vec3 wi = d / std::sqrt(dist2);
+        float f = falloff(-wi);
+        if (f == 0) return std::nullopt;
+        LightLiSample s;
+        s.wi = wi;
+        s.radiance = intensity_ * (f / dist2);
+        s.pdf = 1;
+        s.p = p_;
+        return s;
+    }
+
+    float pdf_li(const LightSampleContext&, const Vec3&, const Vec3&, const Vec3&) const override { return 0; }
+
+    std::optional<LightLeSample> sample_le(const LightU&, Vec2 u_dir, float) const override {
+        Vec3 w = frame_.to_world(sample_uniform_cone(u_dir, cos_cutoff_));
+        float f = falloff(w);
+        if (f == 0) return std::nullopt;
+        LightLeSample s;
+        s.ray = {p_, w, kInf};
+        s.p = p_;
+        s.radiance = intensity_ * f;
+        s.pdf_pos = 1;
+        s.pdf_dir = uniform_cone_pdf(cos_cutoff_);
+        return s;
+    }
+
+    void pdf_le(const Vec3&, const Vec3&, const Vec3& d, float& pdf_pos, float& pdf_dir) const override {
+        pdf_pos = 1;  // a delta position, counted as certain like sample_le's
+        pdf_dir = dot(d, frame_.n) > cos_cutoff_ ? uniform_cone_pdf(cos_cutoff_) : 0.0f;
+    }
+
+    // Exact for the hard cone; the falloff is approximated by the middle of its band, which
+    // only affects how often the lamp is chosen.
+    float power() const override {
+        float cos_inner = blend_ >= 0 ? cos_cutoff_ + (1 - cos_cutoff_) * blend_ : std::cos(beam_);
+        return 2 * kPi * luminance(intensity_) * (1 - 0.5f * (cos_cutoff_ + cos_inner));
+    }
+
+private:
+    Vec3 p_;
+    Frame frame_;
+    Spectrum intensity_;
+    float cutoff_, beam_, blend_, cos_cutoff_;
+};
+
+}  // namespace
+
+std::shared_ptr<Light> make_spot_light(const ParamMap& p) {
+    Vec3 position = p.color("position", Vec3(0.0f), -kInf, kInf);
+    Vec3 axis = p.color("direction", Vec3(0, 0, -1), -kInf, kInf);
+    if (p.has("target")) {
+        if (p.has("direction")) throw std::invalid_argument("spot light: give 'direction' or 'target', not both");
+        axis = p.color("target", Vec3(), -kInf, kInf) - position;
+    }
+    if (!(length(axis) > 0)) throw std::invalid_argument("spot light: its direction is zero (or its target is its position)");
+    Spectrum intensity = p.color("intensity", Vec3(1.0f), 0.0f, 1e12f);
+    float cutoff = float(p.number("cutoffAngle", 20.0, 1e-3, 90.0)) * kDegrees;
+    if (p.has("beamWidth") && p.has("blend"))
+        throw std::invalid_argument("spot light: 'beamWidth' (Mitsuba's falloff) and 'blend' (Blender's) exclude each other");
+    float beam = float(p.number("beamWidth", 0.75 * cutoff / kDegrees, 0.0, 90.0)) * kDegrees;
+    if (beam > cutoff) throw std::invalid_argument("spot light: 'beamWidth' must not exceed 'cutoffAngle'");
+    float blend = p.has("blend") ? float(p.number("blend", 0.0, 0.0, 1.0)) : -1.0f;
+    p.reject_unknown();
+    return std::make_shared<SpotLight>(position, axis, intensity, cutoff, beam, blend);
+}
+
+}  // namespace fiiray
