@@ -45,6 +45,13 @@ struct Vertex {
     bool connectible() const { return kind != Kind::Surface || !si.material->bsdf->is_delta(); }
 };
 
+// Unit direction from vertex `from` to vertex `to`, either of which may be at infinity.
+Vec3 toward(const Vertex& from, const Vertex& to) {
+    if (to.at_infinity) return to.wi;
+    if (from.at_infinity) return -from.wi;
+    return normalize(to.p - from.p);
+}
+
 // The density of a light vertex of a light at infinity: its direction chosen by light sampling.
 float infinite_origin_pdf(const Scene& scene, int light, const Vec3& wi) {
     return scene.light_sampler().pmf(light) * scene.light(light).pdf_li({}, wi, {}, {});
@@ -98,7 +105,7 @@ float pdf_next(const RenderContext& ctx, const Vertex& v, const Vertex* prev, co
     if (v.kind == Kind::Camera) return ctx.camera.pdf_point(v.p, next.p, next.n);
     if (prev == nullptr) return pdf_light_next(ctx.scene, v, next);
     const SurfaceInteraction& si = v.si;
-    Vec3 wo_world = normalize(prev->p - v.p), wi_world = normalize(next.p - v.p);
+    Vec3 wo_world = toward(v, *prev), wi_world = toward(v, next);
     Vec3 wo = si.shading.to_local(wo_world), wi = si.shading.to_local(wi_world);
     if (!consistent_side(si, wo_world, wo) || !consistent_side(si, wi_world, wi)) return 0;
     // The density does not depend on the transport mode.
@@ -221,9 +228,11 @@ float mis_weight(const RenderContext& ctx, const Subpaths& paths, const Vertex* 
     auto ratio = [](float num, float den) { return den > 0 ? (num / den) * (num / den) : 0.0f; };
     float sum = 0, r = 1;
     // Strategies with fewer camera vertices: camera[i] generated from the light side instead.
+    // The camera cannot be joined to a vertex at infinity (t = 1 against an escaped camera ray).
+    const bool lens_to_infinity = t == 2 && pt->at_infinity;
     for (int i = t - 1; i > 0; --i) {
         r *= ratio(camera[i].rev, camera[i].fwd);
-        if (!camera[i].delta && !camera[i - 1].delta) sum += r;
+        if (!camera[i].delta && !camera[i - 1].delta && !(i == 1 && lens_to_infinity)) sum += r;
     }
     // A delta light cannot be reached from the camera side.
     const Vertex* origin = s == 0 ? nullptr : (own_light ? own_light : &paths.light[0]);

@@ -70,7 +70,7 @@ public:
 
     void pdf_le(const Vec3&, const Vec3&, const Vec3& d, float& pdf_pos, float& pdf_dir) const override {
         pdf_pos = infinity_disk_pdf(radius_);
-        pdf_dir = pdf_li({}, -d, {}, {});
+        pdf_dir = type() == LightType::DeltaDirection ? 1.0f : pdf_li({}, -d, {}, {});  // a delta counts as certain
     }
 
     float power() const override { return kPi * radius_ * radius_ * luminance(irradiance_); }
