@@ -42,6 +42,12 @@ def srgb_oetf(linear: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.0031308, 12.92 * x, curve)
 
 
+def srgb_eotf(encoded: np.ndarray) -> np.ndarray:
+    """The inverse of srgb_oetf: sRGB-encoded values in [0, 1] to linear, as float32."""
+    x = np.asarray(encoded, dtype=np.float32)
+    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
 def tone_map(rgb: np.ndarray, exposure: float = 0.0, gamma: float | None = None) -> np.ndarray:
     """Linear radiance -> 8-bit display values: scale by 2**exposure, clamp, encode, round.
 

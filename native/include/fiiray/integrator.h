@@ -69,6 +69,7 @@ struct RenderContext {
     const Camera& camera;
     int width, height;
     int max_depth;  // longest path in segments (1: emitters seen directly); < 0: unbounded
+    bool light_bvh;  // choose lights at shading points by the light BVH (else by power)
 };
 
 class SplatSink {

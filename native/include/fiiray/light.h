@@ -9,6 +9,7 @@
 // probability of choosing the light; the LightSampler gives that.
 #pragma once
 #include <optional>
+#include "fiiray/light_bounds.h"
 #include "fiiray/ray.h"
 #include "fiiray/vec.h"
 
@@ -83,6 +84,8 @@ public:
 
     // Emitted power (luminance, watts up to a constant), for choosing lights in proportion to it.
     virtual float power() const = 0;
+    // Where the light is and emits, for the light BVH; nothing for lights at infinity.
+    virtual std::optional<LightBounds> bounds() const { return std::nullopt; }
     virtual size_t memory_bytes() const { return 0; }
 
 private:

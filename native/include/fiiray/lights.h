@@ -7,13 +7,10 @@
 
 namespace fiiray {
 
-// An emissive mesh instance: its world-space triangles, emitting `radiance` from their front
-// (winding-order) side, or from both.
-struct EmitterTriangle {
-    Vec3 v0, v1, v2;
-    Vec3 error;  // bound on the vertices' error (from the instance transform)
-};
-std::shared_ptr<Light> make_area_light(const std::vector<EmitterTriangle>& triangles, Spectrum radiance, bool two_sided);
+// One triangle of an emissive mesh instance, in world space, emitting `radiance` from its front
+// (winding-order) side, or from both. `error` bounds the vertices' error (from the transform).
+std::shared_ptr<Light> make_triangle_light(const Vec3& v0, const Vec3& v1, const Vec3& v2, const Vec3& error,
+                                           Spectrum radiance, bool two_sided);
 
 // A uniform environment of the given radiance.
 std::shared_ptr<Light> make_constant_environment(Spectrum radiance);

@@ -25,6 +25,8 @@ struct RenderSettings {
     std::string integrator = "path";
     std::string filter = "gaussian";
     std::string sampler = "sobol";
+    std::string light_sampler = "bvh";  // "bvh": by estimated contribution at each point; "power"
+
     float filter_radius = 0;  // 0: the filter's usual radius
     StrategyFilter strategies;  // bidir only: which strategies to render, weighted or not
     MetropolisSettings metropolis;  // pssmlt only

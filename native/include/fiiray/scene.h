@@ -16,7 +16,7 @@ struct Instance {
     uint32_t material;
     Transform transform;
     bool identity = true;  // skips the ray transform entirely
-    int light = -1;        // index into the scene's lights when the material emits
+    int light = -1;        // the scene's light of triangle 0 when the material emits (one per triangle)
 };
 
 // A closest hit, before shading data is computed.
@@ -56,6 +56,7 @@ public:
     const std::vector<std::shared_ptr<const Light>>& lights() const { return lights_; }
     const Light& light(int i) const { return *lights_[size_t(i)]; }
     const LightSampler& light_sampler() const { return light_sampler_; }
+    size_t emissive_instances() const { return emissive_instances_; }
     // The lights a ray that leaves the scene sees (environments, suns with a disk).
     const std::vector<int>& infinite_lights() const { return infinite_lights_; }
     const CameraDesc& camera() const { return camera_; }
@@ -80,6 +81,7 @@ private:
     std::vector<std::shared_ptr<const Light>> lights_;
     std::vector<int> infinite_lights_;
     LightSampler light_sampler_;
+    size_t emissive_instances_ = 0;
     SceneFeatures features_;
 };
 

@@ -94,12 +94,18 @@ py::dict scene_info(const Scene& s) {
     d["unique_triangles"] = unique;
     d["meshes"] = s.meshes().size();
     d["instances"] = s.instances().size();
-    d["lights"] = s.lights().size();
+    // An emissive mesh instance counts as one light here, though it is one light per triangle.
     py::dict light_types;
+    size_t light_count = s.emissive_instances();
+    if (s.emissive_instances() > 0) light_types["area"] = s.emissive_instances();
     for (const auto& l : s.lights()) {
+        if (l->type() == LightType::Area) continue;
         const char* name = l->name();
         light_types[name] = (light_types.contains(name) ? light_types[name].cast<int>() : 0) + 1;
+        ++light_count;
     }
+    d["lights"] = light_count;
+    d["emissive_triangles"] = s.lights().size() - (light_count - s.emissive_instances());
     d["light_types"] = light_types;
     d["materials"] = s.materials().size();
     const Bounds3& b = s.bounds();
@@ -158,21 +164,31 @@ py::array_t<bool> occluded(const Scene& s, const FloatArray& origins, const Floa
     return out;
 }
 
-// Test hooks for light sampling as path tracing does it from a point without a surface: the
+// n rows of (0, 0, 0): "no surface normal".
+FloatArray zero_rows(ssize_t n) {
+    FloatArray a(std::vector<ssize_t>{n, 3});
+    std::fill(a.mutable_data(), a.mutable_data() + a.size(), 0.0f);
+    return a;
+}
+
+// Test hooks for light sampling as path tracing does it (by the light BVH, or by power), from
+// points with the given normals (zero: no surface): the
 // direction, distance (inf for lights at infinity), density (choice of light included; the
 // choice alone for delta lights) and incident radiance of each sample.
-py::tuple sample_light(const Scene& s, const FloatArray& refs, const FloatArray& u) {
+py::tuple sample_light(const Scene& s, const FloatArray& refs, const FloatArray& u, const FloatArray& normals, bool bvh) {
     if (s.light_sampler().empty()) throw std::invalid_argument("the scene has no lights");
     const Vec3* r = vec3_rows(refs, "ref", -1);
     ssize_t n = refs.shape(0);
     const Vec3* uu = vec3_rows(u, "u", n);
+    const Vec3* nn = vec3_rows(normals, "normals", n);
     py::array_t<float> dirs({n, ssize_t(3)}), dist(n), pdf(n), rad({n, ssize_t(3)});
     auto dp = dirs.mutable_unchecked<2>();
     auto rp = rad.mutable_unchecked<2>();
     for (ssize_t i = 0; i < n; ++i) {
-        LightSampleContext ctx{r[i], Vec3(), Vec3()};
-        SampledLight chosen = s.light_sampler().sample(ctx, uu[i].x);  // 24-bit pick suffices here
-        std::optional<LightLiSample> ls = s.light(chosen.light).sample_li(ctx, {chosen.u_rest, {uu[i].y, uu[i].z}});
+        LightSampleContext ctx{r[i], Vec3(), nn[i]};
+        SampledLight chosen = s.light_sampler().sample(bvh ? &ctx : nullptr, uu[i].x);  // 24-bit pick suffices here
+        std::optional<LightLiSample> ls;
+        if (chosen.light >= 0) ls = s.light(chosen.light).sample_li(ctx, {chosen.u_rest, {uu[i].y, uu[i].z}});
         Vec3 w = ls ? ls->wi : Vec3();
         Spectrum le = ls ? ls->radiance : Spectrum();
         for (int c = 0; c < 3; ++c) {
@@ -187,28 +203,50 @@ py::tuple sample_light(const Scene& s, const FloatArray& refs, const FloatArray&
 
 // The density sample_light gives to each direction from each point: the light it meets first
 // (or, where it escapes, every light at infinity).
-py::array_t<float> light_pdf(const Scene& s, const FloatArray& refs, const FloatArray& dirs) {
+py::array_t<float> light_pdf(const Scene& s, const FloatArray& refs, const FloatArray& dirs, const FloatArray& normals,
+                             bool bvh) {
     const Vec3* r = vec3_rows(refs, "ref", -1);
     ssize_t n = refs.shape(0);
     const Vec3* d = vec3_rows(dirs, "dirs", n);
+    const Vec3* nn = vec3_rows(normals, "normals", n);
     py::array_t<float> out(n);
     for (ssize_t i = 0; i < n; ++i) {
         Hit hit;
         float p = 0;
         Vec3 w = normalize(d[i]);
-        LightSampleContext ctx{r[i], Vec3(), Vec3()};
+        LightSampleContext ctx{r[i], Vec3(), nn[i]};
+        const LightSampleContext* at = bvh ? &ctx : nullptr;
         if (s.intersect({r[i], w, kInf}, hit)) {
             int light = s.instances()[hit.instance].light;
             if (light >= 0) {
                 SurfaceInteraction si = s.interaction({r[i], w, kInf}, hit);
-                p = s.light_sampler().pmf(ctx, light) * s.light(light).pdf_li(ctx, w, si.p, si.ng);
+                int tri = light + int(hit.prim);
+                p = s.light_sampler().pmf(at, tri) * s.light(tri).pdf_li(ctx, w, si.p, si.ng);
             }
         } else {
-            for (int light : s.infinite_lights()) p += s.light_sampler().pmf(ctx, light) * s.light(light).pdf_li(ctx, w, {}, {});
+            for (int light : s.infinite_lights()) p += s.light_sampler().pmf(at, light) * s.light(light).pdf_li(ctx, w, {}, {});
         }
         out.mutable_at(i) = p;
     }
     return out;
+}
+
+// Test hook for light selection at point p with normal n: the light each u chooses and its
+// probability, and the probability pmf() gives every light there.
+py::tuple choose_lights(const Scene& s, std::tuple<float, float, float> p, std::tuple<float, float, float> n,
+                        const py::array_t<double, py::array::c_style | py::array::forcecast>& u, bool bvh) {
+    LightSampleContext ctx{{std::get<0>(p), std::get<1>(p), std::get<2>(p)}, Vec3(), {std::get<0>(n), std::get<1>(n), std::get<2>(n)}};
+    const LightSampleContext* at = bvh ? &ctx : nullptr;
+    ssize_t count = u.size();
+    py::array_t<int32_t> chosen(count);
+    py::array_t<float> pmf(count), all(ssize_t(s.lights().size()));
+    for (ssize_t i = 0; i < count; ++i) {
+        SampledLight sl = s.light_sampler().sample(at, u.data()[i]);
+        chosen.mutable_at(i) = sl.light;
+        pmf.mutable_at(i) = sl.pmf;
+    }
+    for (size_t l = 0; l < s.lights().size(); ++l) all.mutable_at(ssize_t(l)) = s.light_sampler().pmf(at, int(l));
+    return py::make_tuple(chosen, pmf, all);
 }
 
 // Test hook for light paths: emission samples (u: pick, 2 position, 2 direction, side) and the
@@ -259,6 +297,7 @@ RenderSettings parse_render_settings(const py::dict& settings) {
         {"integrator", &rs.integrator},
         {"filter", &rs.filter},
         {"sampler", &rs.sampler},
+        {"light_sampler", &rs.light_sampler},
         {"pssmlt_integrator", &rs.metropolis.integrator}};
     for (auto [key, value] : settings) {
         std::string name = py::str(key);
@@ -387,9 +426,20 @@ PYBIND11_MODULE(_native, m) {
         .def("intersect", &intersect, py::arg("origins"), py::arg("directions"), py::arg("threads") = 0)
         .def("occluded", &occluded, py::arg("origins"), py::arg("directions"), py::arg("tmax") = kInf,
              py::arg("threads") = 0)
-        .def("sample_light", &sample_light, py::arg("ref"), py::arg("u"))
-        .def("light_pdf", &light_pdf, py::arg("ref"), py::arg("dirs"))
-        .def("sample_light_emission", &sample_light_emission, py::arg("u"));
+        .def(
+            "sample_light",
+            [](const Scene& s, const FloatArray& ref, const FloatArray& u, std::optional<FloatArray> normals, bool bvh) {
+                return sample_light(s, ref, u, normals ? *normals : zero_rows(ref.shape(0)), bvh);
+            },
+            py::arg("ref"), py::arg("u"), py::arg("normals") = py::none(), py::arg("bvh") = true)
+        .def(
+            "light_pdf",
+            [](const Scene& s, const FloatArray& ref, const FloatArray& dirs, std::optional<FloatArray> normals, bool bvh) {
+                return light_pdf(s, ref, dirs, normals ? *normals : zero_rows(ref.shape(0)), bvh);
+            },
+            py::arg("ref"), py::arg("dirs"), py::arg("normals") = py::none(), py::arg("bvh") = true)
+        .def("sample_light_emission", &sample_light_emission, py::arg("u"))
+        .def("choose_lights", &choose_lights, py::arg("p"), py::arg("n"), py::arg("u"), py::arg("bvh") = true);
 
     // Not thread-safe: add_mesh releases the GIL while it builds, so one builder must not be
     // shared between Python threads.

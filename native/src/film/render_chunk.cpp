@@ -21,6 +21,8 @@ void validate(const RenderSettings& s, const PixelRect& r) {
         throw std::invalid_argument("rectangle (" + std::to_string(r.x0) + ", " + std::to_string(r.y0) + ", " +
                                     std::to_string(r.x1) + ", " + std::to_string(r.y1) +
                                     ") is empty or outside the frame");
+    if (s.light_sampler != "bvh" && s.light_sampler != "power")
+        throw std::invalid_argument("unknown light sampler '" + s.light_sampler + "'; use one of: bvh, power");
 }
 
 }  // namespace
@@ -40,7 +42,8 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     // Camera samples reach radius - 1/2 pixels beyond the film; connections must reach as far.
     std::unique_ptr<Camera> camera =
         make_camera(scene.camera(), settings.width, settings.height, std::max(0.0f, filter.radius() - 0.5f));
-    RenderContext ctx{scene, *camera, settings.width, settings.height, settings.max_depth};
+    RenderContext ctx{scene, *camera, settings.width, settings.height, settings.max_depth,
+                      settings.light_sampler == "bvh"};
 
     ChunkBuffers out;
     out.width = rect.width();

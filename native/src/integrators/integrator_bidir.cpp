@@ -466,7 +466,7 @@ void full_path_pdfs(const RenderContext& ctx, std::vector<Vertex>& x, std::vecto
 
 std::vector<float> bidir_mis_weight_sums(const Scene& scene, const Camera& camera, int width, int height,
                                          int max_depth, int samples, uint64_t seed) {
-    RenderContext ctx{scene, camera, width, height, max_depth};
+    RenderContext ctx{scene, camera, width, height, max_depth, false};
     std::vector<float> sums;
     if (scene.light_sampler().empty()) return sums;
     IndependentSampler sampler(seed);

@@ -34,7 +34,8 @@ public:
         // Weight of light found by the bounce that left `prev`, against light sampling.
         auto bsdf_weight = [&](int light, const Vec3& wi, const Vec3& p_light, const Vec3& n_light) {
             if (!use_nee || after_delta) return 1.0f;
-            float pdf_light = lights.pmf(prev, light) * scene.light(light).pdf_li(prev, wi, p_light, n_light);
+            float pdf_light = lights.pmf(ctx.light_bvh ? &prev : nullptr, light) *
+                              scene.light(light).pdf_li(prev, wi, p_light, n_light);
             return power_heuristic(prev_pdf, pdf_light);
         };
 
@@ -61,7 +62,7 @@ public:
             Vec3 wo = si.shading.to_local(wo_world);
             // Seen from a side the shading normal disagrees with: no consistent reflection exists.
             if (!consistent_side(si, wo_world, wo)) break;
-            if (use_nee && !bsdf.is_delta()) radiance += beta * direct_light(scene, si, bsdf, bctx, wo, sampler);
+            if (use_nee && !bsdf.is_delta()) radiance += beta * direct_light(ctx, si, bsdf, bctx, wo, sampler);
 
             std::optional<Bounce> bounce = sample_bounce(si, bsdf, bctx, wo, sampler);
             if (!bounce) break;
@@ -79,11 +80,13 @@ public:
     }
 
 private:
-    Spectrum direct_light(const Scene& scene, const SurfaceInteraction& si, const BSDF& bsdf, const BSDFContext& bctx,
-                          const Vec3& wo, Sampler& sampler) const {
+    Spectrum direct_light(const RenderContext& ctx, const SurfaceInteraction& si, const BSDF& bsdf,
+                          const BSDFContext& bctx, const Vec3& wo, Sampler& sampler) const {
+        const Scene& scene = ctx.scene;
         LightSampleContext lctx = light_context(si);
-        SampledLight chosen = scene.light_sampler().sample(lctx, fine_uniform(sampler.next_2d()));
+        SampledLight chosen = scene.light_sampler().sample(ctx.light_bvh ? &lctx : nullptr, fine_uniform(sampler.next_2d()));
         Vec2 u = sampler.next_2d();
+        if (chosen.light < 0) return {};
         const Light& light = scene.light(chosen.light);
         std::optional<LightLiSample> ls = light.sample_li(lctx, {chosen.u_rest, u});
         if (!ls || !(ls->pdf > 0) || is_black(ls->radiance)) return {};

@@ -46,7 +46,7 @@ public:
           margin_(std::max(0.0f, filter_.radius() - 0.5f)),
           camera_(make_camera(scene.camera(), settings.width, settings.height, margin_)),
           integrator_(make_integrator(settings.metropolis.integrator, settings.strategies)),
-          ctx_{scene, *camera_, settings.width, settings.height, settings.max_depth},
+          ctx_{scene, *camera_, settings.width, settings.height, settings.max_depth, settings.light_sampler == "bvh"},
           lo_(-margin_ / settings.width, -margin_ / settings.height),
           extent_(1 + 2 * margin_ / settings.width, 1 + 2 * margin_ / settings.height),
           splat_weight_(float(double(settings.width) * settings.height / film_area())) {

@@ -1,52 +1,41 @@
-// An emissive mesh instance. A point is chosen by choosing a triangle in proportion to its area
-// and a uniform point on it, so its area density is 1 / (the mesh's area) everywhere; light
-// paths leave it cosine-distributed.
+// An emissive triangle: area lights are the triangles of emissive mesh instances, one light
+// each, so the light BVH can tell them apart (pbrt-v4 does the same). A point is uniform on the
+// triangle; light paths leave it cosine-distributed.
 #include <stdexcept>
-#include "fiiray/distribution.h"
 #include "fiiray/lights.h"
 #include "fiiray/sampling.h"
 
 namespace fiiray {
 namespace {
 
-class AreaLight final : public Light {
+class TriangleLight final : public Light {
 public:
-    AreaLight(const std::vector<EmitterTriangle>& triangles, Spectrum radiance, bool two_sided)
-        : Light(LightType::Area), radiance_(radiance), two_sided_(two_sided) {
-        std::vector<double> areas;
-        areas.reserve(triangles.size());
-        triangles_.reserve(triangles.size());
-        double total = 0;
-        for (const EmitterTriangle& t : triangles) {
-            Vec3 c = cross(t.v1 - t.v0, t.v2 - t.v0);
-            double area = 0.5 * double(length(c));
-            triangles_.push_back({t.v0, t.v1, t.v2, normalize(c), t.error});
-            areas.push_back(area);
-            total += area;
-        }
-        if (!(total > 0)) throw std::invalid_argument("an emissive mesh has no area");
-        area_ = float(total);
-        distribution_ = Distribution1D(areas);
+    TriangleLight(const Vec3& v0, const Vec3& v1, const Vec3& v2, const Vec3& error, Spectrum radiance, bool two_sided)
+        : Light(LightType::Area), v0_(v0), v1_(v1), v2_(v2), error_(error), radiance_(radiance), two_sided_(two_sided) {
+        Vec3 c = cross(v1 - v0, v2 - v0);
+        area_ = 0.5f * length(c);
+        if (!(area_ > 0)) throw std::invalid_argument("an emissive triangle has no area");
+        n_ = normalize(c);
     }
 
     const char* name() const override { return "area"; }
 
     std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU& u) const override {
-        Vec3 p, n, error;
-        sample_point(u, p, n, error);
+        Vec3 p, error;
+        sample_point(u.u, p, error);
         Vec3 d = p - ctx.p;
         float dist2 = length_squared(d);
         if (!(dist2 > 0)) return std::nullopt;
         Vec3 wi = d / std::sqrt(dist2);
-        float cos_light = std::fabs(dot(n, wi));
-        Spectrum l = radiance(n, -wi);
+        float cos_light = std::fabs(dot(n_, wi));
+        Spectrum l = radiance(n_, -wi);
         if (is_black(l) || cos_light == 0) return std::nullopt;
         LightLiSample s;
         s.radiance = l;
         s.wi = wi;
         s.pdf = dist2 / (cos_light * area_);
         s.p = p;
-        s.n = n;
+        s.n = n_;
         s.p_error = error;
         return s;
     }
@@ -61,9 +50,9 @@ public:
     }
 
     std::optional<LightLeSample> sample_le(const LightU& u_pos, Vec2 u_dir, float u_side) const override {
-        Vec3 p, n, error;
-        sample_point(u_pos, p, n, error);
-        if (two_sided_ && u_side < 0.5f) n = -n;
+        Vec3 p, error;
+        sample_point(u_pos.u, p, error);
+        Vec3 n = (two_sided_ && u_side < 0.5f) ? -n_ : n_;
         Vec3 local = sample_cosine_hemisphere(u_dir);
         if (!(local.z > 0)) return std::nullopt;
         LightLeSample s;
@@ -84,23 +73,30 @@ public:
     }
 
     float power() const override { return kPi * area_ * luminance(radiance_) * (two_sided_ ? 2.0f : 1.0f); }
-    size_t memory_bytes() const override { return triangles_.size() * (sizeof(Triangle) + sizeof(double)); }
 
-private:
-    struct Triangle {
-        Vec3 v0, v1, v2, n, error;
-    };
-
-    void sample_point(const LightU& u, Vec3& p, Vec3& n, Vec3& error) const {
-        const Triangle& t = triangles_[distribution_.sample_discrete(u.pick)];
-        Vec2 b = sample_triangle(u.u);
-        p = t.v0 * (1 - b.x - b.y) + t.v1 * b.x + t.v2 * b.y;
-        error = interpolation_error(t.v0, t.v1, t.v2, b.x, b.y, t.error, t.error, t.error);
-        n = t.n;
+    std::optional<LightBounds> bounds() const override {
+        LightBounds b;
+        b.box.extend(v0_);
+        b.box.extend(v1_);
+        b.box.extend(v2_);
+        b.phi = power();
+        b.w = n_;
+        b.cos_theta_o = 1;
+        b.cos_theta_e = 0;  // a cosine lobe: emits up to the horizon
+        b.two_sided = two_sided_;
+        return b;
     }
 
-    std::vector<Triangle> triangles_;
-    Distribution1D distribution_;
+    size_t memory_bytes() const override { return sizeof(TriangleLight); }
+
+private:
+    void sample_point(Vec2 u, Vec3& p, Vec3& error) const {
+        Vec2 b = sample_triangle(u);
+        p = v0_ * (1 - b.x - b.y) + v1_ * b.x + v2_ * b.y;
+        error = interpolation_error(v0_, v1_, v2_, b.x, b.y, error_, error_, error_);
+    }
+
+    Vec3 v0_, v1_, v2_, n_, error_;
     Spectrum radiance_;
     bool two_sided_;
     float area_ = 0;
@@ -108,8 +104,9 @@ private:
 
 }  // namespace
 
-std::shared_ptr<Light> make_area_light(const std::vector<EmitterTriangle>& triangles, Spectrum radiance, bool two_sided) {
-    return std::make_shared<AreaLight>(triangles, radiance, two_sided);
+std::shared_ptr<Light> make_triangle_light(const Vec3& v0, const Vec3& v1, const Vec3& v2, const Vec3& error,
+                                           Spectrum radiance, bool two_sided) {
+    return std::make_shared<TriangleLight>(v0, v1, v2, error, radiance, two_sided);
 }
 
 }  // namespace fiiray

@@ -41,6 +41,15 @@ public:
         pdf_dir = uniform_sphere_pdf();
     }
 
+    std::optional<LightBounds> bounds() const override {
+        LightBounds b;
+        b.box.extend(p_);
+        b.phi = power();
+        b.cos_theta_o = -1;  // every direction
+        b.cos_theta_e = 0;
+        return b;
+    }
+
     float power() const override { return 4 * kPi * luminance(intensity_); }
 
 private:

@@ -77,6 +77,16 @@ public:
         pdf_dir = dot(d, frame_.n) > cos_cutoff_ ? uniform_cone_pdf(cos_cutoff_) : 0.0f;
     }
 
+    std::optional<LightBounds> bounds() const override {
+        LightBounds b;
+        b.box.extend(p_);
+        b.phi = power();
+        b.w = frame_.n;
+        b.cos_theta_o = 1;             // one axis ...
+        b.cos_theta_e = cos_cutoff_;  // ... and nothing leaves outside the cone about it
+        return b;
+    }
+
     // Exact for the hard cone; the falloff is approximated by the middle of its band, which
     // only affects how often the lamp is chosen.
     float power() const override {

@@ -42,16 +42,17 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
         mesh_uses[inst.mesh]++;
         const Material& mat = materials_[inst.material];
         if (!mat.is_emitter() || mesh.triangle_count() == 0) continue;
-        std::vector<EmitterTriangle> triangles;
-        triangles.reserve(mesh.triangle_count());
+        // One light per triangle, numbered consecutively: triangle t of the instance is light
+        // inst.light + t.
+        inst.light = static_cast<int>(area_lights.size());
         for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
             Vec3 a, b, c;
             mesh.triangle(t, a, b, c);
             Vec3 error = inst.identity ? Vec3() : vmax(inst.transform.point_error(a), vmax(inst.transform.point_error(b), inst.transform.point_error(c)));
-            triangles.push_back({inst.transform.point(a), inst.transform.point(b), inst.transform.point(c), error});
+            area_lights.push_back(make_triangle_light(inst.transform.point(a), inst.transform.point(b),
+                                                      inst.transform.point(c), error, mat.emission, mat.two_sided));
         }
-        inst.light = static_cast<int>(area_lights.size());
-        area_lights.push_back(make_area_light(triangles, mat.emission, mat.two_sided));
+        ++emissive_instances_;
     }
     for (int uses : mesh_uses) features_.instancing |= uses > 1;
     features_.area_lights = !area_lights.empty();
@@ -170,7 +171,7 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     si.shading = Frame(ns);
     si.uv = mesh.uv(hit.prim, hit.b1, hit.b2);
     si.material = &materials_[inst.material];
-    si.light = inst.light;
+    si.light = inst.light < 0 ? -1 : inst.light + int(hit.prim);
     return si;
 }
 
@@ -184,6 +185,7 @@ size_t Scene::memory_bytes() const {
     size_t bytes = tlas_.memory_bytes() + instances_.size() * sizeof(Instance) + traced_.size() * 4;
     for (const auto& m : meshes_) bytes += m->memory_bytes();
     for (const auto& l : lights_) bytes += l->memory_bytes();
+    bytes += light_sampler_.memory_bytes();
     return bytes;
 }
 

@@ -1,0 +1,30 @@
+// Bounds on where a light is and where it emits, for the light BVH (Conty Estevez & Kulla 2018,
+// as pbrt-v4 shapes it): a box, the total power, and a cone of emission (every emitting normal
+// lies within theta_o of axis w, and emits within theta_e beyond its normal).
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include "fiiray/vec.h"
+
+namespace fiiray {
+
+struct LightBounds {
+    Bounds3 box;
+    float phi = 0;          // power
+    Vec3 w{0, 0, 1};        // emission axis
+    float cos_theta_o = 1;  // spread of the emitting normals about w
+    float cos_theta_e = 0;  // spread of the emission about each normal (0: a hemisphere)
+    bool two_sided = false;
+
+    // An estimate of the light's contribution at p (on a surface of normal n, or zero) that is
+    // zero only where the light cannot contribute at all.
+    float importance(const Vec3& p, const Vec3& n) const;
+};
+
+// The bounds of two groups of lights together.
+LightBounds union_bounds(const LightBounds& a, const LightBounds& b);
+
+// The orientation part of the build cost (the solid-angle measure of the emission cone).
+float orientation_measure(const LightBounds& b);
+
+}  // namespace fiiray

@@ -1,0 +1,46 @@
+// A bounding volume hierarchy over the lights that have bounds (Conty Estevez & Kulla 2018;
+// pbrt-v4's BVHLightSampler): a light is chosen by descending from the root, picking each child
+// in proportion to its estimated contribution at the shading point, so nearby, bright lights
+// facing the point are chosen most. Built once per scene, deterministically.
+#pragma once
+#include <cstdint>
+#include <vector>
+#include "fiiray/light_bounds.h"
+
+namespace fiiray {
+
+class LightBvh {
+public:
+    LightBvh() = default;
+    // `bounds[i]` of light `lights[i]`; lights of zero power are left out.
+    LightBvh(const std::vector<LightBounds>& bounds, const std::vector<int>& lights);
+
+    bool empty() const { return nodes_.empty(); }
+    // A light for (p, n) and its probability; light -1 when no light can contribute there.
+    int sample(const Vec3& p, const Vec3& n, double u, float& pmf, double& u_rest) const;
+    // The probability sample() gives `light` at (p, n); zero for lights not in the tree.
+    float pmf(const Vec3& p, const Vec3& n, int light) const;
+    size_t memory_bytes() const { return nodes_.size() * sizeof(Node) + trails_.size() * sizeof(Trail); }
+
+private:
+    struct Node {
+        LightBounds bounds;
+        int32_t second_child = -1;  // interior: index of the second child (the first follows)
+        int32_t light = -1;         // leaf: the light
+    };
+    struct Trail {
+        uint64_t bits = 0;  // the path from the root: bit i set = second child at depth i
+        int32_t depth = -1;
+    };
+    struct Build {
+        std::vector<LightBounds> bounds;
+        std::vector<int> lights;  // the light of each bounds
+        std::vector<int> order;   // into bounds, partitioned as the tree is built
+    };
+    int build(Build& b, int begin, int end, uint64_t bits, int depth);
+
+    std::vector<Node> nodes_;
+    std::vector<Trail> trails_;  // by light index
+};
+
+}  // namespace fiiray

@@ -1,0 +1,112 @@
+#include "fiiray/light_bounds.h"
+
+namespace fiiray {
+namespace {
+
+float safe_acos(float x) { return std::acos(std::clamp(x, -1.0f, 1.0f)); }
+float safe_sqrt(float x) { return std::sqrt(std::max(x, 0.0f)); }
+
+// cos(max(0, a - b)) from the cosines and sines of a and b.
+float cos_sub_clamped(float sin_a, float cos_a, float sin_b, float cos_b) {
+    if (cos_a > cos_b) return 1;  // a < b
+    return cos_a * cos_b + sin_a * sin_b;
+}
+float sin_sub_clamped(float sin_a, float cos_a, float sin_b, float cos_b) {
+    if (cos_a > cos_b) return 0;
+    return sin_a * cos_b - cos_a * sin_b;
+}
+
+}  // namespace
+
+float LightBounds::importance(const Vec3& p, const Vec3& n) const {
+    Vec3 pc = box.center();
+    float d2 = length_squared(p - pc);
+    // Points inside or near the box must not get an infinite importance.
+    d2 = std::max(d2, 0.5f * length(box.diagonal()));
+    d2 = std::max(d2, 1e-12f);
+    Vec3 wi = p - pc;
+    float len = length(wi);
+    wi = len > 0 ? wi / len : Vec3(0, 0, 1);
+
+    float cos_w = dot(w, wi);
+    if (two_sided) cos_w = std::fabs(cos_w);
+    float sin_w = safe_sqrt(1 - cos_w * cos_w);
+
+    // The angle the box subtends from p: its bounding sphere's (everything, from inside it).
+    float radius = 0.5f * length(box.diagonal());
+    float cos_b = -1, sin_b = 0;
+    if (len > radius) {
+        float sin_b2 = radius * radius / (len * len);
+        cos_b = safe_sqrt(1 - sin_b2);
+        sin_b = std::sqrt(sin_b2);
+    }
+
+    // theta' = max(0, theta_w - theta_o - theta_b).
+    float sin_o = safe_sqrt(1 - cos_theta_o * cos_theta_o);
+    float cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, cos_theta_o);
+    float sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, cos_theta_o);
+    float cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
+    if (cos_p <= cos_theta_e) return 0;
+
+    float result = phi * cos_p / d2;
+    if (!is_black(n)) {
+        // The receiving surface's cosine, bounded by the box's extent too.
+        float cos_i = std::fabs(dot(wi, n)) / std::max(length(n), 1e-20f);
+        float sin_i = safe_sqrt(1 - cos_i * cos_i);
+        result *= cos_sub_clamped(sin_i, cos_i, sin_b, cos_b);
+    }
+    return std::max(result, 0.0f);
+}
+
+LightBounds union_bounds(const LightBounds& a, const LightBounds& b) {
+    if (a.phi == 0) return b;
+    if (b.phi == 0) return a;
+    LightBounds u;
+    u.box = a.box;
+    u.box.extend(b.box);
+    u.phi = a.phi + b.phi;
+    u.two_sided = a.two_sided || b.two_sided;
+    u.cos_theta_e = std::min(a.cos_theta_e, b.cos_theta_e);
+    // The smallest cone holding both cones (pbrt-v4's DirectionCone union).
+    float theta_a = safe_acos(a.cos_theta_o), theta_b = safe_acos(b.cos_theta_o);
+    float theta_d = safe_acos(dot(a.w, b.w));
+    if (std::min(theta_d + theta_b, kPi) <= theta_a) {
+        u.w = a.w;
+        u.cos_theta_o = a.cos_theta_o;
+        return u;
+    }
+    if (std::min(theta_d + theta_a, kPi) <= theta_b) {
+        u.w = b.w;
+        u.cos_theta_o = b.cos_theta_o;
+        return u;
+    }
+    float theta_o = 0.5f * (theta_a + theta_d + theta_b);
+    if (theta_o >= kPi) {
+        u.w = a.w;
+        u.cos_theta_o = -1;
+        return u;
+    }
+    float theta_r = theta_o - theta_a;
+    Vec3 axis = cross(a.w, b.w);
+    float axis_len = length(axis);
+    if (!(axis_len > 1e-7f)) {
+        u.w = a.w;
+        u.cos_theta_o = -1;
+        return u;
+    }
+    axis = axis / axis_len;
+    // Rotate a.w toward b.w by theta_r about the axis (Rodrigues; a.w is perpendicular to it).
+    u.w = normalize(a.w * std::cos(theta_r) + cross(axis, a.w) * std::sin(theta_r));
+    u.cos_theta_o = std::cos(theta_o);
+    return u;
+}
+
+float orientation_measure(const LightBounds& b) {
+    float theta_o = safe_acos(b.cos_theta_o), theta_e = safe_acos(b.cos_theta_e);
+    float theta_w = std::min(theta_o + theta_e, kPi);
+    float sin_o = std::sin(theta_o);
+    return 2 * kPi * (1 - b.cos_theta_o) +
+           kPi / 2 * (2 * theta_w * sin_o - std::cos(theta_o - 2 * theta_w) - 2 * theta_o * sin_o + b.cos_theta_o);
+}
+
+}  // namespace fiiray
