@@ -46,17 +46,11 @@ def test_pinhole_field_of_view_is_vertical() -> None:
 
 
 def test_thin_lens_keeps_the_flux_and_blurs_out_of_focus() -> None:
-    base = {
-        "pos": (0, 0, 4),
-        "lookAt": (0, 0, 0),
-        "up": (0, 1, 0),
-        "fov": 30.0,
-        "focalLength": 0.5,
-        "fstop": 1.0,
-    }
+    base = {"pos": (0, 0, 4), "lookAt": (0, 0, 0), "up": (0, 1, 0), "fov": 30.0}
+    lens = {**base, "focalLength": 0.5, "fstop": 1.0}
     pinhole = image(emitter_quad_scene(("pinhole", base), half=0.2), 48, 64)
-    focused = image(emitter_quad_scene(("thinlens", {**base, "focusDistance": 4.0}), 0.2), 48, 64)
-    blurred = image(emitter_quad_scene(("thinlens", {**base, "focusDistance": 1.5}), 0.2), 48, 64)
+    focused = image(emitter_quad_scene(("thinlens", {**lens, "focusDistance": 4.0}), 0.2), 48, 64)
+    blurred = image(emitter_quad_scene(("thinlens", {**lens, "focusDistance": 1.5}), 0.2), 48, 64)
     # In focus, the lens changes nothing but noise; out of focus the light spreads, same total.
     np.testing.assert_allclose(focused.sum(), pinhole.sum(), rtol=0.02)
     np.testing.assert_allclose(blurred.sum(), pinhole.sum(), rtol=0.03)

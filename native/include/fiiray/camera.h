@@ -3,23 +3,41 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
+#include "fiiray/param_schema.h"
 #include "fiiray/params.h"
 #include "fiiray/ray.h"
 
 namespace fiiray {
 
-// What the scene says about the camera; the camera itself is made for a resolution.
+// What the scene says about the camera; the camera itself is made for a resolution. The values
+// come from the camera type's declared parameters (camera_*.cpp), which hold the defaults.
 struct CameraDesc {
-    std::string type = "pinhole";
-    Vec3 pos{0, 0, 0}, look_at{0, 0, -1}, up{0, 1, 0};
-    float fov_degrees = 45;     // vertical
-    float focus_distance = -1;  // < 0: distance from pos to look_at
-    float fstop = 2.8f;
-    float focal_length = 0.05f;  // scene units
-    float scale = 1;             // orthographic half-height
+    std::string type;
+    Vec3 pos, look_at, up;
+    float fov_degrees = 0;                // vertical; perspective cameras
+    std::optional<float> focus_distance;  // thin lens; none: the distance from pos to look_at
+    float fstop = 0;                      // thin lens
+    float focal_length = 0;               // thin lens, scene units
+    float scale = 0;                      // orthographic half-height
 };
 
-// Validates and reads camera parameters (names as in the scene file).
+// A camera type: reads a CameraDesc through its declared parameters.
+using CameraType = DeclaredType<CameraDesc (*)(const ParamMap& params)>;
+const CameraType& pinhole_camera();       // camera_pinhole.cpp
+const CameraType& thin_lens_camera();     // camera_thin_lens.cpp
+const CameraType& orthographic_camera();  // camera_orthographic.cpp
+// Every camera type, in the order the docs list them.
+const std::vector<const CameraType*>& camera_types();
+
+// Every camera type's parameters begin with where it stands and looks (pos, lookAt, up):
+// `own` after them, and the reading of them into a CameraDesc.
+std::vector<ParamSpec> with_placement(std::vector<ParamSpec> own);
+CameraDesc placed_camera(const ParamMap& params);
+// The perspective cameras' vertical field of view (camera_pinhole.cpp).
+const ParamSpec& field_of_view_param();
+
+// Validates and reads camera parameters, by their native names (fov where files write angle).
 CameraDesc make_camera_desc(const std::string& type, const ParamMap& params);
 
 struct CameraBasis {

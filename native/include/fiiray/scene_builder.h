@@ -9,6 +9,7 @@ namespace fiiray {
 
 class SceneBuilder {
 public:
+    SceneBuilder();
     uint32_t add_mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
                       std::vector<Vec2> uvs, int threads);
     size_t mesh_dropped(uint32_t mesh) const;

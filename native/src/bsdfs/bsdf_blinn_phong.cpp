@@ -4,6 +4,7 @@
 // the weight F cos_i / max(cos_i, cos_o) <= F, so the lobe never creates energy for any exponent.
 // Plastic adds a diffuse base rho/pi (1 - F(cos_i)) (1 - F(cos_o)) under the Fresnel-weighted lobe.
 #include "fiiray/bsdfs.h"
+#include "fiiray/material_types.h"
 #include "fiiray/sampling.h"
 #include "two_sided.h"
 
@@ -99,6 +100,25 @@ private:
 BSDFPtr make_blinn_phong(const Spectrum& diffuse, const Spectrum& specular, float exponent, float ior,
                          bool metal) {
     return std::make_shared<BlinnPhong>(diffuse, specular, exponent, ior, metal);
+}
+
+const MaterialType& phong_material() {
+    static const ParamSpec color = reflectance_param("color", 0.5f, "reflectance of the diffuse base (plastic only)");
+    static const ParamSpec specular_color = reflectance_param("specularColor", 0.5f, "tint of the lobe");
+    static const ParamSpec exponent =
+        number_param("exponent", 50.0, 0.0, 1e7, "sharpness of the lobe: 0 ≈ diffuse, large ≈ mirror");
+    static const ParamSpec ior = ior_param("index of refraction of the Fresnel weights (plastic only)");
+    static const ParamSpec metal = bool_param(
+        "specularReflection", false,
+        "true: metal (the pure lobe tinted by `specularColor`); false: plastic (the lobe over the diffuse base)");
+    static const MaterialType type{
+        {"material", "phong", "energy-normalised Blinn–Phong", {color, specular_color, exponent, ior, metal}},
+        [](const ParamMap& p, const std::vector<Material>&) {
+            return reflector(make_blinn_phong(p.colour(color), p.colour(specular_color),
+                                                     static_cast<float>(p.number(exponent)),
+                                                     static_cast<float>(p.number(ior)), p.flag(metal)));
+        }};
+    return type;
 }
 
 }  // namespace fiiray

@@ -2,6 +2,7 @@
 // with total internal reflection. Radiance is scaled by 1/eta^2 across the interface when
 // transporting radiance (camera paths); importance is not.
 #include "fiiray/bsdfs.h"
+#include "fiiray/material_types.h"
 #include "fiiray/sampling.h"
 
 namespace fiiray {
@@ -37,5 +38,16 @@ private:
 }  // namespace
 
 BSDFPtr make_dielectric(const Spectrum& tint, float ior) { return std::make_shared<Dielectric>(tint, ior); }
+
+const MaterialType& glass_material() {
+    static const ParamSpec color = reflectance_param("color", 1.0f, "tint of reflection and refraction");
+    static const ParamSpec ior = ior_param("index of refraction of the inside");
+    static const MaterialType type{
+        {"material", "glass", "smooth dielectric: Fresnel-weighted reflection and refraction", {color, ior}},
+        [](const ParamMap& p, const std::vector<Material>&) {
+            return reflector(make_dielectric(p.colour(color), static_cast<float>(p.number(ior))));
+        }};
+    return type;
+}
 
 }  // namespace fiiray

@@ -2,6 +2,7 @@
 // Mirror lobe: F(cos_o) * specular. Diffuse lobe: rho/pi (1 - F(cos_i)) (1 - F(cos_o)), which is
 // reciprocal and keeps the total albedo at most F + (1 - F) rho <= 1.
 #include "fiiray/bsdfs.h"
+#include "fiiray/material_types.h"
 #include "fiiray/sampling.h"
 #include "two_sided.h"
 
@@ -47,6 +48,19 @@ private:
 
 BSDFPtr make_fresnel_coat(const Spectrum& diffuse, const Spectrum& specular, float ior) {
     return std::make_shared<FresnelCoat>(diffuse, specular, ior);
+}
+
+const MaterialType& specular_material() {
+    static const ParamSpec color = reflectance_param("color", 0.8f, "reflectance of the diffuse base");
+    static const ParamSpec specular_color = reflectance_param("specularColor", 1.0f, "tint of the mirror coat");
+    static const ParamSpec ior = ior_param("index of refraction of the coat");
+    static const MaterialType type{
+        {"material", "specular", "diffuse base under a Fresnel mirror coat", {color, specular_color, ior}},
+        [](const ParamMap& p, const std::vector<Material>&) {
+            return reflector(make_fresnel_coat(p.colour(color), p.colour(specular_color),
+                                                      static_cast<float>(p.number(ior))));
+        }};
+    return type;
 }
 
 }  // namespace fiiray

@@ -1,5 +1,6 @@
 // Lambertian diffuse reflection, f = rho / pi, cosine-weighted sampling.
 #include "fiiray/bsdfs.h"
+#include "fiiray/material_types.h"
 #include "fiiray/sampling.h"
 #include "two_sided.h"
 
@@ -46,5 +47,14 @@ public:
 
 BSDFPtr make_lambert(const Spectrum& reflectance) { return std::make_shared<Lambert>(reflectance); }
 BSDFPtr make_black() { return std::make_shared<Black>(); }
+
+const MaterialType& diffuse_material() {
+    static const ParamSpec color = reflectance_param("color", 0.8f, "reflectance");
+    static const MaterialType type{{"material", "diffuse", "Lambertian reflector", {color}},
+                                   [](const ParamMap& p, const std::vector<Material>&) {
+                                       return reflector(make_lambert(p.colour(color)));
+                                   }};
+    return type;
+}
 
 }  // namespace fiiray

@@ -1,5 +1,6 @@
 // Perfect specular reflection, tinted.
 #include "fiiray/bsdfs.h"
+#include "fiiray/material_types.h"
 
 namespace fiiray {
 namespace {
@@ -22,5 +23,14 @@ private:
 }  // namespace
 
 BSDFPtr make_mirror(const Spectrum& tint) { return std::make_shared<Mirror>(tint); }
+
+const MaterialType& perfect_specular_material() {
+    static const ParamSpec color = reflectance_param("color", 1.0f, "tint of the reflection");
+    static const MaterialType type{{"material", "perfectSpecular", "ideal mirror", {color}},
+                                   [](const ParamMap& p, const std::vector<Material>&) {
+                                       return reflector(make_mirror(p.colour(color)));
+                                   }};
+    return type;
+}
 
 }  // namespace fiiray

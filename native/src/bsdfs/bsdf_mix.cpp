@@ -2,6 +2,7 @@
 // eval and pdf sum the non-delta parts; sampling picks one component by its weight. A sampled delta
 // direction carries its component's weight and the probability of having picked it.
 #include "fiiray/bsdfs.h"
+#include "fiiray/material_types.h"
 #include "fiiray/sampling.h"
 
 namespace fiiray {
@@ -54,6 +55,46 @@ private:
 BSDFPtr make_mix(BSDFPtr a, BSDFPtr b, float ratio) { return std::make_shared<Mix>(std::move(a), std::move(b), ratio, 0.0f); }
 BSDFPtr make_fresnel_mix(BSDFPtr a, BSDFPtr b, float ior) {
     return std::make_shared<Mix>(std::move(a), std::move(b), 0.0f, ior);
+}
+
+namespace {
+
+// A mixture's component: an earlier material, which may not emit (the renderer finds lights by
+// material, and a light inside a mixture would have none).
+BSDFPtr component(const ParamMap& p, const ParamSpec& spec, const std::vector<Material>& earlier) {
+    const Material& m = earlier[p.material_index(spec, earlier.size())];
+    if (m.is_emitter())
+        throw std::invalid_argument("mixture parameter '" + spec.name + "' may not be an emitter");
+    return m.bsdf;
+}
+
+}  // namespace
+
+const MaterialType& mix_material() {
+    static const ParamSpec a = material_reference_param("a", "the material chosen with probability `ratio`");
+    static const ParamSpec b = material_reference_param("b", "the material chosen otherwise");
+    static const ParamSpec ratio = number_param("ratio", 0.5, 0.0, 1.0, "the weight of `a`");
+    static const MaterialType type{
+        {"material", "mix", "`a` with probability `ratio`, else `b`", {a, b, ratio}},
+        [](const ParamMap& p, const std::vector<Material>& earlier) {
+            return reflector(make_mix(component(p, a, earlier), component(p, b, earlier),
+                                             static_cast<float>(p.number(ratio))));
+        }};
+    return type;
+}
+
+const MaterialType& fresnel_mix_material() {
+    static const ParamSpec a =
+        material_reference_param("a", "the reflective material, weighted by the Fresnel reflectance");
+    static const ParamSpec b = material_reference_param("b", "the material weighted by the rest");
+    static const ParamSpec ior = ior_param("index of refraction of the Fresnel weight");
+    static const MaterialType type{
+        {"material", "fresnelMix", "`a` weighted by the Fresnel reflectance at the hit's angle, else `b`", {a, b, ior}},
+        [](const ParamMap& p, const std::vector<Material>& earlier) {
+            return reflector(make_fresnel_mix(component(p, a, earlier), component(p, b, earlier),
+                                                     static_cast<float>(p.number(ior))));
+        }};
+    return type;
 }
 
 }  // namespace fiiray

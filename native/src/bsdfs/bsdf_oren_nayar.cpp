@@ -1,6 +1,7 @@
 // Oren-Nayar rough diffuse reflection (the qualitative model of Oren & Nayar 1994):
 // f = rho/pi (A + B max(0, cos(phi_i - phi_o)) sin(alpha) tan(beta)), cosine-weighted sampling.
 #include "fiiray/bsdfs.h"
+#include "fiiray/material_types.h"
 #include "fiiray/sampling.h"
 #include "two_sided.h"
 
@@ -68,6 +69,18 @@ private:
 
 BSDFPtr make_oren_nayar(const Spectrum& reflectance, float sigma) {
     return std::make_shared<OrenNayar>(reflectance, sigma);
+}
+
+const MaterialType& oren_nayar_material() {
+    static const ParamSpec color = reflectance_param("color", 0.8f, "reflectance");
+    static const ParamSpec sigma =
+        number_param("sigma", 0.3, 0.0, 10.0, "standard deviation of the facets' slope angle, radians");
+    static const MaterialType type{
+        {"material", "orenNayar", "rough diffuse reflector (Oren–Nayar)", {color, sigma}},
+        [](const ParamMap& p, const std::vector<Material>&) {
+            return reflector(make_oren_nayar(p.colour(color), static_cast<float>(p.number(sigma))));
+        }};
+    return type;
 }
 
 }  // namespace fiiray

@@ -3,20 +3,49 @@
 
 namespace fiiray {
 
-CameraDesc make_camera_desc(const std::string& type, const ParamMap& p) {
-    if (type != "pinhole" && type != "thinlens" && type != "orthographic")
-        throw std::invalid_argument("unknown camera type '" + type + "'; use one of: pinhole, thinlens, orthographic");
+namespace {
+
+const ParamSpec& pos_param() {
+    static const ParamSpec p = vector_param("pos", "eye position");
+    return p;
+}
+const ParamSpec& look_at_param() {
+    static const ParamSpec p = vector_param("lookAt", "a point the camera looks at");
+    return p;
+}
+const ParamSpec& up_param() {
+    static const ParamSpec p =
+        vector_param("up", "which way is up in the image; not parallel to `lookAt − pos`");
+    return p;
+}
+
+}  // namespace
+
+std::vector<ParamSpec> with_placement(std::vector<ParamSpec> own) {
+    std::vector<ParamSpec> params = {pos_param(), look_at_param(), up_param()};
+    params.insert(params.end(), own.begin(), own.end());
+    return params;
+}
+
+CameraDesc placed_camera(const ParamMap& p) {
     CameraDesc d;
+    d.pos = p.vector(pos_param());
+    d.look_at = p.vector(look_at_param());
+    d.up = p.vector(up_param());
+    return d;
+}
+
+const std::vector<const CameraType*>& camera_types() {
+    static const std::vector<const CameraType*> types = {&pinhole_camera(), &thin_lens_camera(),
+                                                         &orthographic_camera()};
+    return types;
+}
+
+CameraDesc make_camera_desc(const std::string& type, const ParamMap& p) {
+    const CameraType& t = find_type(camera_types(), "camera", type);
+    p.reject_unknown(t.schema);
+    CameraDesc d = t.make(p);
     d.type = type;
-    d.pos = p.color("pos", d.pos, -kInf, kInf);
-    d.look_at = p.color("lookAt", d.look_at, -kInf, kInf);
-    d.up = p.color("up", d.up, -kInf, kInf);
-    d.fov_degrees = static_cast<float>(p.number("fov", d.fov_degrees, 1e-3, 179.0));
-    d.focus_distance = static_cast<float>(p.number("focusDistance", -1, 1e-6, 1e30));
-    d.fstop = static_cast<float>(p.number("fstop", d.fstop, 1e-3, 1e6));
-    d.focal_length = static_cast<float>(p.number("focalLength", d.focal_length, 1e-9, 1e9));
-    d.scale = static_cast<float>(p.number("scale", d.scale, 1e-30, 1e30));
-    p.reject_unknown();
     Vec3 fwd = d.look_at - d.pos;
     if (!(length(fwd) > 0)) throw std::invalid_argument("camera: pos and lookAt coincide");
     if (!(length(cross(fwd, d.up)) > 0)) throw std::invalid_argument("camera: up is zero or parallel to the view direction");

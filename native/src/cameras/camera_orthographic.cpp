@@ -46,4 +46,16 @@ std::unique_ptr<Camera> make_orthographic_camera(const CameraDesc& d, int w, int
     return std::make_unique<Orthographic>(d, w, h, margin);
 }
 
+const CameraType& orthographic_camera() {
+    static const ParamSpec scale = number_param("scale", 1.0, 1e-30, 1e30, "half the image height, scene units");
+    static const CameraType type{
+        {"camera", "orthographic", "parallel rays: no perspective", with_placement({scale})},
+        [](const ParamMap& p) {
+            CameraDesc d = placed_camera(p);
+            d.scale = static_cast<float>(p.number(scale));
+            return d;
+        }};
+    return type;
+}
+
 }  // namespace fiiray

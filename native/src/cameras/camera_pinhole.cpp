@@ -51,4 +51,21 @@ std::unique_ptr<Camera> make_pinhole_camera(const CameraDesc& d, int w, int h, f
     return std::make_unique<Pinhole>(d, w, h, margin);
 }
 
+const ParamSpec& field_of_view_param() {
+    static const ParamSpec fov =
+        number_param("fov", 45.0, 1e-3, 179.0, "vertical field of view, degrees").in_xml_as("angle");
+    return fov;
+}
+
+const CameraType& pinhole_camera() {
+    static const CameraType type{
+        {"camera", "pinhole", "a point lens: everything in focus", with_placement({field_of_view_param()})},
+        [](const ParamMap& p) {
+            CameraDesc d = placed_camera(p);
+            d.fov_degrees = static_cast<float>(p.number(field_of_view_param()));
+            return d;
+        }};
+    return type;
+}
+
 }  // namespace fiiray

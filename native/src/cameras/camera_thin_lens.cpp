@@ -13,7 +13,7 @@ public:
         : b_(d, w, h, margin),
           tan_half_(std::tan(d.fov_degrees * kPi / 360)),
           lens_radius_(d.focal_length / (2 * d.fstop)),
-          focus_(d.focus_distance > 0 ? d.focus_distance : length(d.look_at - d.pos)) {}
+          focus_(d.focus_distance.value_or(length(d.look_at - d.pos))) {}
     Ray generate_ray(Vec2 ndc, Vec2 lens) const override {
         Vec2 s = b_.screen(ndc) * tan_half_;
         // Point on the plane of focus seen through this pixel by the lens centre.
@@ -65,6 +65,27 @@ private:
 
 std::unique_ptr<Camera> make_thin_lens_camera(const CameraDesc& d, int w, int h, float margin) {
     return std::make_unique<ThinLens>(d, w, h, margin);
+}
+
+const CameraType& thin_lens_camera() {
+    static const ParamSpec focus_distance =
+        number_param("focusDistance", 0, 1e-6, 1e30, "distance to the plane in focus").derived("|lookAt − pos|");
+    static const ParamSpec fstop =
+        number_param("fstop", 2.8, 1e-3, 1e6, "f-number: the aperture's diameter is `focalLength` / `fstop`");
+    static const ParamSpec focal_length =
+        number_param("focalLength", 0.05, 1e-9, 1e9, "focal length of the lens, scene units (0.05: 50 mm in metres)");
+    static const CameraType type{
+        {"camera", "thinlens", "a thin lens: depth of field around the plane in focus",
+         with_placement({field_of_view_param(), focus_distance, fstop, focal_length})},
+        [](const ParamMap& p) {
+            CameraDesc d = placed_camera(p);
+            d.fov_degrees = static_cast<float>(p.number(field_of_view_param()));
+            if (std::optional<double> f = p.number_if_given(focus_distance)) d.focus_distance = static_cast<float>(*f);
+            d.fstop = static_cast<float>(p.number(fstop));
+            d.focal_length = static_cast<float>(p.number(focal_length));
+            return d;
+        }};
+    return type;
 }
 
 }  // namespace fiiray

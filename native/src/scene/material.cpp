@@ -1,60 +1,48 @@
 #include "fiiray/material.h"
-#include <stdexcept>
 #include "fiiray/bsdfs.h"
+#include "fiiray/material_types.h"
 
 namespace fiiray {
-namespace {
 
-constexpr double kMaxIor = 10.0;
-
-BSDFPtr component(const ParamMap& p, const std::string& name, const std::vector<Material>& earlier) {
-    double index = p.number(name, -1, -1, 1e9);
-    if (index < 0 || index >= static_cast<double>(earlier.size()) || index != static_cast<int64_t>(index))
-        throw std::invalid_argument("mixture parameter '" + name + "' must name an earlier material");
-    const Material& m = earlier[static_cast<size_t>(index)];
-    if (m.is_emitter()) throw std::invalid_argument("mixture parameter '" + name + "' may not be an emitter");
-    return m.bsdf;
+ParamSpec reflectance_param(std::string name, float fallback, std::string doc) {
+    return colour_param(std::move(name), fallback, 0.0f, 1.0f, std::move(doc));
 }
 
-}  // namespace
+ParamSpec ior_param(std::string doc) { return number_param("ior", 1.5, 1.0, 10.0, std::move(doc)); }
 
-Material make_material(const std::string& type, const ParamMap& p, const std::vector<Material>& earlier) {
-    Material m;
+const MaterialType& emitter_material() {
+    static const ParamSpec radiance = colour_param("radiance", 1.0f, 0.0f, 1e12f, "emitted radiance");
+    static const ParamSpec two_sided = bool_param("twoSided", false, "emit from the back side too");
+    // An emitter may also reflect (e.g. the walls of a glowing furnace); by default it is black.
+    static const ParamSpec color = reflectance_param("color", 0.0f, "diffuse reflectance under the emission");
+    static const MaterialType type{
+        {"material", "emitter",
+         "makes a mesh an area light emitting `radiance` from its front (both sides if `twoSided`)",
+         {radiance, two_sided, color}},
+        [](const ParamMap& p, const std::vector<Material>&) {
+            Material m;
+            m.emission = p.colour(radiance);
+            m.two_sided = p.flag(two_sided);
+            Spectrum base = p.colour(color);
+            m.bsdf = is_black(base) ? make_black() : make_lambert(base);
+            return m;
+        }};
+    return type;
+}
+
+const std::vector<const MaterialType*>& material_types() {
+    static const std::vector<const MaterialType*> types = {
+        &diffuse_material(), &oren_nayar_material(), &perfect_specular_material(),
+        &glass_material(),   &specular_material(),   &phong_material(),
+        &emitter_material(), &mix_material(),        &fresnel_mix_material()};
+    return types;
+}
+
+Material make_material(const std::string& type, const ParamMap& params, const std::vector<Material>& earlier) {
+    const MaterialType& t = find_type(material_types(), "material", type);
+    params.reject_unknown(t.schema);
+    Material m = t.make(params, earlier);
     m.type = type;
-    // Reflectances above 1 would create energy; they are rejected, not clamped.
-    auto reflectance = [&](const char* name, float fallback) { return p.color(name, Vec3(fallback), 0.0f, 1.0f); };
-    auto ior = [&](double fallback) { return static_cast<float>(p.number("ior", fallback, 1.0, kMaxIor)); };
-    if (type == "diffuse") {
-        m.bsdf = make_lambert(reflectance("color", 0.8f));
-    } else if (type == "orenNayar") {
-        m.bsdf = make_oren_nayar(reflectance("color", 0.8f), static_cast<float>(p.number("sigma", 0.3, 0.0, 10.0)));
-    } else if (type == "perfectSpecular") {
-        m.bsdf = make_mirror(reflectance("color", 1.0f));
-    } else if (type == "glass") {
-        m.bsdf = make_dielectric(reflectance("color", 1.0f), ior(1.5));
-    } else if (type == "specular") {
-        m.bsdf = make_fresnel_coat(reflectance("color", 0.8f), reflectance("specularColor", 1.0f), ior(1.5));
-    } else if (type == "phong") {
-        m.bsdf = make_blinn_phong(reflectance("color", 0.5f), reflectance("specularColor", 0.5f),
-                                  static_cast<float>(p.number("exponent", 50.0, 0.0, 1e7)), ior(1.5),
-                                  p.flag("specularReflection", false));
-    } else if (type == "emitter") {
-        m.emission = p.color("radiance", Vec3(1.0f), 0.0f, 1e12f);
-        m.two_sided = p.flag("twoSided", false);
-        // An emitter may also reflect (e.g. the walls of a glowing furnace); by default it is black.
-        Spectrum base = reflectance("color", 0.0f);
-        m.bsdf = is_black(base) ? make_black() : make_lambert(base);
-    } else if (type == "mix") {
-        m.bsdf = make_mix(component(p, "a", earlier), component(p, "b", earlier),
-                          static_cast<float>(p.number("ratio", 0.5, 0.0, 1.0)));
-    } else if (type == "fresnelMix") {
-        m.bsdf = make_fresnel_mix(component(p, "a", earlier), component(p, "b", earlier), ior(1.5));
-    } else {
-        throw std::invalid_argument("unknown material type '" + type +
-                                    "'; use one of: diffuse, orenNayar, perfectSpecular, glass, specular, phong, "
-                                    "emitter, mix, fresnelMix");
-    }
-    p.reject_unknown();
     return m;
 }
 

@@ -1,7 +1,18 @@
 #include "fiiray/params.h"
+#include <cmath>
 #include <sstream>
 
 namespace fiiray {
+namespace {
+
+std::string range_text(const ParamSpec& spec) {
+    if (std::isinf(spec.lo) && std::isinf(spec.hi)) return "it must be finite";
+    std::ostringstream out;
+    out << "it must lie in [" << spec.lo << ", " << spec.hi << "]";
+    return out.str();
+}
+
+}  // namespace
 
 const ParamValue* ParamMap::find(const std::string& name) const {
     known_.insert(name);
@@ -9,43 +20,89 @@ const ParamValue* ParamMap::find(const std::string& name) const {
     return it == values_.end() ? nullptr : &it->second;
 }
 
-double ParamMap::number(const std::string& name, double fallback, double lo, double hi) const {
-    const ParamValue* v = find(name);
-    if (!v) return fallback;
-    const double* d = std::get_if<double>(v);
-    if (!d) throw std::invalid_argument(owner_ + ": parameter '" + name + "' must be a number");
-    if (!(*d >= lo && *d <= hi)) {
+const ParamValue* ParamMap::given(const ParamSpec& spec) const {
+    const ParamValue* v = find(spec.name);
+    if (!v && spec.required) throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' is required");
+    return v;
+}
+
+double ParamMap::checked_number(const ParamSpec& spec, const ParamValue& v) const {
+    const double* d = std::get_if<double>(&v);
+    if (!d) throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' must be a number");
+    if (!spec.admits(*d)) {
         std::ostringstream msg;
-        msg << owner_ << ": parameter '" << name << "' is " << *d << "; it must lie in [" << lo << ", " << hi << "]";
+        msg << owner_ << ": parameter '" << spec.name << "' is " << *d << "; " << range_text(spec);
         throw std::invalid_argument(msg.str());
     }
     return *d;
 }
 
-Vec3 ParamMap::color(const std::string& name, Vec3 fallback, float lo, float hi) const {
-    const ParamValue* v = find(name);
-    if (!v) return fallback;
+double ParamMap::number(const ParamSpec& spec) const {
+    if (const ParamValue* v = given(spec)) return checked_number(spec, *v);
+    return std::get<double>(spec.fallback);
+}
+
+std::optional<double> ParamMap::number_if_given(const ParamSpec& spec) const {
+    if (const ParamValue* v = given(spec)) return checked_number(spec, *v);
+    return std::nullopt;
+}
+
+Vec3 ParamMap::colour(const ParamSpec& spec) const {
+    const ParamValue* v = given(spec);
+    if (!v) return std::get<Vec3>(spec.fallback);
     Vec3 c;
     if (const double* d = std::get_if<double>(v)) c = Vec3(static_cast<float>(*d));
     else if (const Vec3* p = std::get_if<Vec3>(v)) c = *p;
-    else throw std::invalid_argument(owner_ + ": parameter '" + name + "' must be an (r, g, b) triple");
+    else
+        throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' must be an " +
+                                    (spec.kind == ParamKind::Vector ? "(x, y, z)" : "(r, g, b)") + " triple");
     for (int i = 0; i < 3; ++i) {
-        if (!(c[i] >= lo && c[i] <= hi)) {
+        if (!spec.admits(c[i])) {
             std::ostringstream msg;
-            msg << owner_ << ": parameter '" << name << "' has component " << c[i] << "; components must lie in ["
-                << lo << ", " << hi << "]";
+            msg << owner_ << ": parameter '" << spec.name << "' has component " << c[i] << "; "
+                << range_text(spec);
             throw std::invalid_argument(msg.str());
         }
     }
     return c;
 }
 
-bool ParamMap::flag(const std::string& name, bool fallback) const {
-    const ParamValue* v = find(name);
-    if (!v) return fallback;
+bool ParamMap::flag(const ParamSpec& spec) const {
+    const ParamValue* v = given(spec);
+    if (!v) return std::get<bool>(spec.fallback);
     const bool* b = std::get_if<bool>(v);
-    if (!b) throw std::invalid_argument(owner_ + ": parameter '" + name + "' must be true or false");
+    if (!b) throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' must be true or false");
     return *b;
+}
+
+size_t ParamMap::material_index(const ParamSpec& spec, size_t count) const {
+    const double* d = std::get_if<double>(given(spec));
+    if (!d || !(*d >= 0 && *d < static_cast<double>(count)) || *d != std::floor(*d))
+        throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' must name an earlier material");
+    return static_cast<size_t>(*d);
+}
+
+double ParamMap::number(const std::string& name, double fallback, double lo, double hi) const {
+    ParamSpec spec = number_param(name, fallback, lo, hi, "");
+    if (const ParamValue* v = find(name)) return checked_number(spec, *v);
+    return fallback;
+}
+
+void ParamMap::unknown(const std::string& name, const std::string& known) const {
+    throw std::invalid_argument(owner_ + ": unknown parameter '" + name + "'; known parameters: " +
+                                (known.empty() ? "none" : known));
+}
+
+void ParamMap::reject_unknown(const TypeSchema& schema) const {
+    for (const auto& [name, value] : values_) {
+        bool declared = false;
+        std::string list;
+        for (const ParamSpec& p : schema.params) {
+            declared = declared || p.name == name;
+            list += (list.empty() ? "" : ", ") + p.name;
+        }
+        if (!declared) unknown(name, list);
+    }
 }
 
 void ParamMap::reject_unknown() const {
@@ -53,8 +110,7 @@ void ParamMap::reject_unknown() const {
         if (known_.count(name)) continue;
         std::string list;
         for (const std::string& k : known_) list += (list.empty() ? "" : ", ") + k;
-        throw std::invalid_argument(owner_ + ": unknown parameter '" + name + "'; known parameters: " +
-                                    (list.empty() ? "none" : list));
+        unknown(name, list);
     }
 }
 

@@ -4,6 +4,15 @@
 
 namespace fiiray {
 
+// A scene built without set_camera still has one: a pinhole at the origin looking down -z, y up.
+SceneBuilder::SceneBuilder() {
+    ParamMap view("camera");
+    view.set("pos", Vec3(0, 0, 0));
+    view.set("lookAt", Vec3(0, 0, -1));
+    view.set("up", Vec3(0, 1, 0));
+    camera_ = make_camera_desc("pinhole", view);
+}
+
 uint32_t SceneBuilder::add_mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
                                 std::vector<Vec2> uvs, int threads) {
     meshes_.push_back(
