@@ -12,6 +12,7 @@
 #include "fiiray/sampler_primary_space.h"
 #include "fiiray/scene_builder.h"
 #include "fiiray/threads.h"
+#include "schema_to_python.h"
 
 namespace py = pybind11;
 using namespace fiiray;
@@ -473,6 +474,8 @@ PYBIND11_MODULE(_native, m) {
         py::arg("sampler"), py::arg("seed"), py::arg("px"), py::arg("py"), py::arg("first"), py::arg("count"),
         py::arg("pairs"));
     m.def("make_bsdf", &make_bsdf_py, py::arg("type"), py::arg("params") = py::dict());
+    m.def("parameter_schema", &schema_to_python,
+          "Every material and camera type with its parameters: a list of plain dicts (see fiiray.schema).");
     m.def(
         "bidir_mis_weight_sums",
         [](const Scene& scene, int width, int height, int max_depth, int samples, uint64_t seed) {
