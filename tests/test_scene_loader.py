@@ -1,6 +1,7 @@
 """The scene loader: the format as documented (values, defaults, transforms, version 1), every
 kind of bad input as a SceneError naming file, line and element, the native build through a
-recording stand-in, and, once fiiray._native exists, every scene in scenes/ for real."""
+recording stand-in for SceneBuilder (the parameter schema comes from the real module), ranges
+checked alike by the loader and the native builder, and every scene in scenes/ for real."""
 
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ import pytest
 from fiiray import _native
 from fiiray.errors import SceneError
 from fiiray.meshio import MeshData, read_meshes, write_bmsh, write_msh
-from fiiray.scene_loader import MATERIAL_TYPES, build_scene, load_scene, parse_scene
+from fiiray.scene_loader import build_scene, load_scene, parse_scene
+from fiiray.schema import ParamSpec, TypeSchema, types_of
 from fiiray.settings import RenderSettings
 
 REPO = Path(__file__).resolve().parents[1]
@@ -164,6 +166,15 @@ def test_defaults_without_optional_elements(tmp_path: Path) -> None:
 def _transform(tmp_path: Path, transforms: str) -> np.ndarray:
     objects = f"<objects><obj name='o'>{transforms}<prim name='tri'/></obj></objects>"
     return parse_scene(write_scene(tmp_path, objects=objects)).instances[0].transform
+
+
+def test_an_emitter_may_also_reflect(tmp_path: Path) -> None:
+    # The native emitter takes a diffuse reflectance under its emission; so does the file.
+    materials = PARTS["materials"].replace(
+        "<twoSided>true</twoSided>", '<twoSided>true</twoSided><color r="0.5" g="0.5" b="0.5"/>'
+    )
+    d = parse_scene(write_scene(tmp_path, materials=materials))
+    assert d.materials["lamp"].params["color"] == (0.5, 0.5, 0.5)
 
 
 def test_transforms_compose_in_matrix_product_order(tmp_path: Path) -> None:
@@ -680,6 +691,16 @@ ERROR_CASES: dict[str, tuple[dict[str, str | None], str | None, list[str]]] = {
         "<fstop>",
         ["<fstop> does not apply to a pinhole camera", "thinlens"],
     ),
+    "camera without a position": (
+        {"camera": "<camera>\n<lookAt x='1' y='1' z='1'/><up x='0' y='0' z='1'/></camera>"},
+        "<camera>\n",
+        ['the camera needs <pos x="..." y="..." z="..."/>; add it'],
+    ),
+    "f-number below the lens's range": (
+        _camera("<type>pinhole</type>", "<type>thinlens</type>\n<fstop>0</fstop>"),
+        "<fstop>",
+        ["<fstop> is 0; it must be >= 0.001 and <= 1e+06"],
+    ),
     "camera angle of 180": (
         _camera("<angle>40</angle>", "\n<angle>180</angle>"),
         "<angle>",
@@ -816,7 +837,7 @@ def test_bad_mesh_file_error_names_the_mesh_file(
     path = write_scene(tmp_path, geometry="<geometryFile path='bad.msh'/>")
     (tmp_path / "bad.msh").write_text(mesh_text)
     with pytest.raises(SceneError) as error:
-        load_scene(path)  # fails while parsing: no native module needed
+        load_scene(path)  # fails while parsing, before anything is built
     check_error(error.value, tmp_path / "bad.msh", None, *phrases)
 
 
@@ -832,7 +853,8 @@ def test_unreadable_binary_mesh_names_its_file(tmp_path: Path) -> None:
 
 
 class FakeBuilder:
-    """Records what build_scene asks of the native SceneBuilder (the contract's signatures)."""
+    """Records what build_scene asks of the native SceneBuilder (the contract's signatures);
+    parsing still reads the parameter schema from the real module."""
 
     def __init__(self, fail: dict[str, str] | None = None, dropped: int = 0) -> None:
         self.fail = fail or {}
@@ -1039,33 +1061,81 @@ def test_example_scene_loads_natively(name: str) -> None:
     assert scene.settings.width > 0 and scene.path == SCENES / name / f"{name}.xml"
 
 
-def test_parameter_ranges_agree_with_the_native_builder() -> None:
-    # The loader checks ranges itself to point at the parameter's line; the native builder is
-    # the authority. Values at each bound must pass both, values just outside fail both.
-    native = _native
-    from fiiray.scene_loader import _PARAMETERS
+# Parameters every type of a category needs before another can be tried at its bounds.
+_NEEDED: dict[str, dict[str, Any]] = {
+    "material": {"a": 0, "b": 0},
+    "camera": {"pos": (0.0, -5.0, 1.0), "lookAt": (0.0, 0.0, 0.0), "up": (0.0, 0.0, 1.0)},
+}
+_NEEDED_XML = {
+    "material": "<a>white</a><b>white</b>",
+    "camera": "<pos x='0' y='-5' z='1'/><lookAt x='0' y='0' z='0'/><up x='0' y='0' z='1'/>",
+}
 
-    for kind, names in MATERIAL_TYPES.items():
-        for name in names:
-            param = _PARAMETERS[name]
-            if param.kind not in ("float", "rgb"):
-                continue
-            extra = {"a": 0, "b": 0} if kind in ("mix", "fresnelMix") else {}
-            for value, inside in (
-                (param.low, True),
-                (param.high, True),
-                (param.low - max(1e-3, abs(param.low) * 1e-3), False),
-                (param.high * (1 + 1e-3) + 1e-3, False),
-            ):
-                builder = native.SceneBuilder()
-                builder.add_material("diffuse", {})
-                given = (value, value, value) if param.kind == "rgb" else value
-                try:
-                    builder.add_material(kind, {name: given, **extra})
-                    accepted = True
-                except ValueError:
-                    accepted = False
-                assert accepted == inside, (kind, name, value)
+
+def _bounded_values(param: ParamSpec) -> list[tuple[float, bool]]:
+    """(value, inside) at each finite bound of ``param`` and just beyond it."""
+    values = []
+    if param.low is not None:
+        values += [(param.low, True), (param.low - max(1e-3, abs(param.low) * 1e-3), False)]
+    if param.high is not None:
+        values += [(param.high, True), (param.high * (1 + 1e-3) + 1e-3, False)]
+    return values
+
+
+def _native_accepts(schema: TypeSchema, name: str, value: Any) -> bool:
+    builder = _native.SceneBuilder()
+    names = {p.name for p in schema.params}
+    params = {k: v for k, v in _NEEDED[schema.category].items() if k in names}
+    params[name] = value
+    try:
+        if schema.category == "material":
+            builder.add_material("diffuse", {})
+            builder.add_material(schema.type, params)
+        else:
+            builder.set_camera(schema.type, params)
+    except ValueError:
+        return False
+    return True
+
+
+def _loader_accepts(folder: Path, schema: TypeSchema, param: ParamSpec, value: float) -> bool:
+    tag = param.xml_name
+    written = repr(value)
+    if param.kind == "colour":
+        element = f"<{tag} r='{written}' g='{written}' b='{written}'/>"
+    else:
+        element = f"<{tag}>{written}</{tag}>"
+    context = _NEEDED_XML[schema.category]
+    if schema.category == "material":
+        refs = context if schema.by_xml_name("a") is not None else ""
+        mat = f"<mat name='m' type='{schema.type}'>{refs}{element}</mat>"
+        parts = {**_materials(WHITE, mat), **_objects("<obj name='o'><prim name='tri'/></obj>")}
+    else:
+        parts = {"camera": f"<camera><type>{schema.type}</type>{context}{element}</camera>"}
+    try:
+        parse_scene(write_scene(folder, **parts))
+    except SceneError:
+        return False
+    return True
+
+
+def test_parameter_ranges_agree_with_the_native_builder(tmp_path: Path) -> None:
+    # The loader checks ranges itself to point at the parameter's line; the native builder is
+    # the authority. Values at each bound of every declared number and colour pass both,
+    # values just outside fail both.
+    checked = 0
+    for category in ("material", "camera"):
+        for schema in types_of(category).values():
+            for param in schema.params:
+                if param.kind not in ("number", "colour"):
+                    continue
+                for value, inside in _bounded_values(param):
+                    given = (value,) * 3 if param.kind == "colour" else value
+                    where = (schema.type, param.name, value)
+                    assert _native_accepts(schema, param.name, given) == inside, where
+                    assert _loader_accepts(tmp_path, schema, param, value) == inside, where
+                    checked += 1
+    assert checked >= 40
 
 
 def test_instancing_scene_has_over_ten_million_triangles(tmp_path: Path) -> None:

@@ -1,11 +1,14 @@
 """Load fiiRay XML scenes: version 2, and version 1 files as the original fiiRay wrote them.
 
 Loading has two stages. :func:`parse_scene` reads and checks everything (XML, mesh files,
-names, references, values) into a :class:`SceneDescription` without touching the renderer, so
-every mistake in the input is reported before any work is done. :func:`build_scene` hands the
+names, references, values) into a :class:`SceneDescription` before anything is built, so every
+mistake in the input is reported before any work is done. :func:`build_scene` hands the
 description to ``fiiray._native.SceneBuilder``. :func:`load_scene` does both.
 
-docs/scene-format.md is the reference for the format; this module follows it.
+Material and camera parameters (names, kinds, defaults, ranges) are not written here: the
+native core declares them beside each implementation and :mod:`fiiray.schema` exports them, so
+parsing too needs ``fiiray._native``. docs/scene-format.md is the reference for the format; its
+parameter tables are generated from the same schema.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from fiiray.errors import SceneError
 from fiiray.meshio import MeshData, read_meshes
 from fiiray.meshio.msh import read_msh_located
 from fiiray.safe_xml import XmlElement, parse_xml_file
+from fiiray.schema import ParamSpec, TypeSchema, types_of
 from fiiray.settings import (
     INTEGRATORS,
     MAX_IMAGE_SIDE,
@@ -41,9 +45,7 @@ from fiiray.settings import (
 )
 
 __all__ = [
-    "CAMERA_TYPES",
     "FILTER_NAMES",
-    "MATERIAL_TYPES",
     "SCENE_VERSIONS",
     "Scene",
     "SceneDescription",
@@ -57,70 +59,27 @@ logger = logging.getLogger(__name__)
 SCENE_VERSIONS = ("1", "2")
 _CURRENT_VERSION = "2"
 
-# Material type -> the parameters it takes (all optional except the references of the mixes).
-MATERIAL_TYPES: dict[str, tuple[str, ...]] = {
-    "diffuse": ("color",),
-    "orenNayar": ("color", "sigma"),
-    "perfectSpecular": ("color",),
-    "glass": ("color", "ior"),
-    "specular": ("color", "specularColor", "ior"),
-    "phong": ("color", "specularColor", "exponent", "ior", "specularReflection"),
-    "emitter": ("radiance", "twoSided"),
-    "mix": ("a", "b", "ratio"),
-    "fresnelMix": ("a", "b", "ior"),
-}
-_MIX_TYPES = ("mix", "fresnelMix")
-
 
 @dataclass(frozen=True)
-class _Param:
-    kind: str  # "rgb", "float", "bool" or "material"
+class _Range:
+    """Bounds of a number read from the file."""
+
     low: float = -math.inf
     high: float = math.inf
     low_open: bool = False  # True: the value must be > low rather than >= low
 
 
-# Ranges mirror the native builder's (which checks again): checking here lets the message point
-# at the parameter's own line. tests/test_scene_loader.py compares both when the module exists.
-_POSITIVE = _Param("float", 0.0, low_open=True)
-_REFLECTANCE = _Param("rgb", 0.0, 1.0)
-_RADIANCE = _Param("rgb", 0.0, 1e12)
-_PARAMETERS: dict[str, _Param] = {
-    "color": _REFLECTANCE,
-    "specularColor": _REFLECTANCE,
-    "radiance": _RADIANCE,
-    "sigma": _Param("float", 0.0, 10.0),
-    "ior": _Param("float", 1.0, 10.0),
-    "exponent": _Param("float", 0.0, 1e7),
-    "ratio": _Param("float", 0.0, 1.0),
-    "specularReflection": _Param("bool"),
-    "twoSided": _Param("bool"),
-    "a": _Param("material"),
-    "b": _Param("material"),
-}
+_ANY = _Range()
+_POSITIVE = _Range(0.0, low_open=True)
+_NON_NEGATIVE = _Range(0.0)
 
-# Camera type -> the optional elements it takes besides type, pos, lookAt and up.
-CAMERA_TYPES: dict[str, tuple[str, ...]] = {
-    "pinhole": ("angle",),
-    "thinlens": ("angle", "focusDistance", "fstop", "focalLength"),
-    "orthographic": ("scale",),
-}
-# XML element -> native parameter name.
-_CAMERA_PARAMS = {
-    "angle": "fov",
-    "focusDistance": "focusDistance",
-    "fstop": "fstop",
-    "focalLength": "focalLength",
-    "scale": "scale",
-}
 
-_CAMERA_RANGES = {
-    "angle": _Param("float", 0.001, 179.0),
-    "focusDistance": _Param("float", 1e-6, 1e30),
-    "fstop": _POSITIVE,
-    "focalLength": _POSITIVE,
-    "scale": _POSITIVE,
-}
+def _range_of(param: ParamSpec) -> _Range:
+    """A schema parameter's bounds: the native builder checks them again, but checking here
+    lets the message point at the parameter's own line."""
+    low = -math.inf if param.low is None else param.low
+    return _Range(low, math.inf if param.high is None else param.high)
+
 
 # Filter names in the file -> native names ("gauss" is the original's spelling).
 FILTER_NAMES = {
@@ -170,7 +129,8 @@ class Origin:
 
 @dataclass
 class MaterialSpec:
-    """A material: native type name and parameters; "a"/"b" hold material *names* here."""
+    """A material: native type name and parameters; references to other materials (a mix's
+    components) hold material *names* here, indices only in the native builder."""
 
     name: str
     type: str
@@ -261,7 +221,8 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
 
 
 def parse_scene(path: str | os.PathLike[str]) -> SceneDescription:
-    """Read and check a scene file and its mesh files, without the native module."""
+    """Read and check a scene file and its mesh files; builds nothing, but checks parameters
+    against the native module's schema."""
     return _SceneParser(Path(path)).parse()
 
 
@@ -278,6 +239,28 @@ def _suggest(value: str, choices: Iterable[str], *, element: bool = False) -> st
 
 def _one_of(choices: Iterable[str]) -> str:
     return ", ".join(choices)
+
+
+def _example(param: ParamSpec) -> str:
+    """How a parameter is written, for messages that ask for it: ``<pos x="..." .../>``."""
+    tag = param.xml_name
+    if param.kind == "vector":
+        return f'<{tag} x="..." y="..." z="..."/>'
+    if param.kind == "colour":
+        return f'<{tag} r="..." g="..." b="..."/>'
+    if param.kind == "material_reference":
+        return f"<{tag}>material name</{tag}>"
+    return f"<{tag}>...</{tag}>"
+
+
+def _references(spec: MaterialSpec) -> dict[str, str]:
+    """The parameters of ``spec`` that name other materials (a mix's components)."""
+    declared = types_of("material")[spec.type].params
+    return {
+        param.name: spec.params[param.name]
+        for param in declared
+        if param.kind == "material_reference" and param.name in spec.params
+    }
 
 
 class _SceneParser:
@@ -387,23 +370,25 @@ class _SceneParser:
             raise self.error(element, f"<{element.tag}> is {value}; it must be {bound}")
         return value
 
-    def number(self, element: XmlElement, text: str, what: str, param: _Param) -> float:
+    def number(self, element: XmlElement, text: str, what: str, bounds: _Range) -> float:
         try:
             value = float(text)
         except ValueError:
             raise self.error(element, f"{what} is '{text}', not a number") from None
         if not math.isfinite(value):
             raise self.error(element, f"{what} is {text}; it must be a finite number")
-        too_low = value <= param.low if param.low_open else value < param.low
-        if too_low or value > param.high:
-            bound = f"{'>' if param.low_open else '>='} {param.low:g}"
-            if param.high < math.inf:
-                bound += f" and <= {param.high:g}"
-            raise self.error(element, f"{what} is {value:g}; it must be {bound}")
+        too_low = value <= bounds.low if bounds.low_open else value < bounds.low
+        if too_low or value > bounds.high:
+            limits = []
+            if bounds.low > -math.inf:
+                limits.append(f"{'>' if bounds.low_open else '>='} {bounds.low:g}")
+            if bounds.high < math.inf:
+                limits.append(f"<= {bounds.high:g}")
+            raise self.error(element, f"{what} is {value:g}; it must be {' and '.join(limits)}")
         return value
 
-    def real(self, element: XmlElement, param: _Param = _Param("float")) -> float:
-        return self.number(element, self.text_of(element), f"<{element.tag}>", param)
+    def real(self, element: XmlElement, bounds: _Range) -> float:
+        return self.number(element, self.text_of(element), f"<{element.tag}>", bounds)
 
     def boolean(self, element: XmlElement) -> bool:
         text = self.text_of(element).lower()
@@ -414,14 +399,15 @@ class _SceneParser:
         raise self.error(element, f"<{element.tag}> is '{text}'; write true or false (or 1 or 0)")
 
     def vector(
-        self, element: XmlElement, names: tuple[str, ...], param: _Param = _Param("float")
+        self, element: XmlElement, names: tuple[str, ...], bounds: _Range
     ) -> tuple[float, ...]:
         self.check(element, attributes=names, required=names)
-        return tuple(self.number(element, element.attrib[name], f"{name}", param) for name in names)
+        return tuple(
+            self.number(element, element.attrib[name], f"{name}", bounds) for name in names
+        )
 
-    def color(self, element: XmlElement, param: _Param = _RADIANCE) -> tuple[float, float, float]:
-        component = dataclasses.replace(param, kind="float")
-        r, g, b = self.vector(element, ("r", "g", "b"), component)
+    def color(self, element: XmlElement, bounds: _Range) -> tuple[float, float, float]:
+        r, g, b = self.vector(element, ("r", "g", "b"), bounds)
         return (r, g, b)
 
     def choice(self, element: XmlElement, value: str, choices: Iterable[str], what: str) -> str:
@@ -708,36 +694,23 @@ class _SceneParser:
             raise self.error(
                 element, 'a constant environment needs <color r="..." g="..." b="..."/>'
             )
-        return self.color(color_element)
+        return self.color(color_element, _NON_NEGATIVE)
 
     def camera(self, element: XmlElement) -> CameraSpec:
+        cameras = types_of("camera")
         kind = self.field_of(element, "type") or "pinhole"
-        kind = self.choice(element, kind, CAMERA_TYPES, "camera type")
+        kind = self.choice(element, kind, cameras, "camera type")
+        camera_type = cameras[kind]
         for child in element.children:
-            if child.tag in _CAMERA_PARAMS and child.tag not in CAMERA_TYPES[kind]:
-                owners = [t for t, names in CAMERA_TYPES.items() if child.tag in names]
+            owners = [t.type for t in cameras.values() if child.tag in t.xml_names]
+            if owners and child.tag not in camera_type.xml_names:
                 raise self.error(
                     child,
                     f"<{child.tag}> does not apply to a {kind} camera (only to "
                     f"{_one_of(owners)}); remove it or change the camera type",
                 )
-        self.check(
-            element,
-            attributes=("type",),
-            children=("type", "pos", "lookAt", "up", *CAMERA_TYPES[kind]),
-        )
-        params: dict[str, Any] = {}
-        for name in ("pos", "lookAt", "up"):
-            child = element.child(name)
-            if child is None:
-                raise self.error(
-                    element, f'the camera needs <{name} x="..." y="..." z="..."/>; add it'
-                )
-            params[name] = self.vector(child, ("x", "y", "z"))
-        for name in CAMERA_TYPES[kind]:
-            child = element.child(name)
-            if child is not None:
-                params[_CAMERA_PARAMS[name]] = self.real(child, _CAMERA_RANGES[name])
+        self.check(element, attributes=("type",), children=("type", *camera_type.xml_names))
+        params = self.parameters(element, camera_type, "the camera")
         direction = np.subtract(params["lookAt"], params["pos"])
         if not np.linalg.norm(direction) > 0:
             raise self.error(element, "<pos> and <lookAt> are the same point; move one")
@@ -765,10 +738,7 @@ class _SceneParser:
                 )
             materials[spec.name] = spec
         for spec in materials.values():
-            for key in ("a", "b"):
-                if key not in spec.params:
-                    continue
-                name = spec.params[key]
+            for key, name in _references(spec).items():
                 if name not in materials:
                     raise spec.origin.error(
                         f"<{key}> refers to material '{name}', which is not defined; "
@@ -783,24 +753,25 @@ class _SceneParser:
         return self.dependency_order(materials)
 
     def material(self, element: XmlElement) -> MaterialSpec:
+        materials = types_of("material")
         kind = self.field_of(element, "type")
         if kind is None:
             raise self.error(
                 element,
-                f"the material has no type; add <type>...</type> with one of: "
-                f"{_one_of(MATERIAL_TYPES)}",
+                f"the material has no type; add <type>...</type> with one of: {_one_of(materials)}",
             )
-        kind = self.choice(element, kind, MATERIAL_TYPES, "material type")
+        kind = self.choice(element, kind, materials, "material type")
         name = self.field_of(element, "name")
         if not name:
             raise self.error(element, "the material has no name; add <name>...</name>")
-        allowed = MATERIAL_TYPES[kind]
+        material_type = materials[kind]
+        allowed = material_type.xml_names
         for child in element.children:
             if child.tag in ("type", "name") or child.tag in allowed:
                 continue
             takes = f"{kind} takes: {_one_of(allowed)}"
-            if child.tag in _PARAMETERS:
-                owners = [t for t, params in MATERIAL_TYPES.items() if child.tag in params]
+            owners = [t.type for t in materials.values() if child.tag in t.xml_names]
+            if owners:
                 message = (
                     f"<{child.tag}> is not a parameter of material type '{kind}' (it belongs "
                     f"to {_one_of(owners)}); {takes}"
@@ -812,27 +783,35 @@ class _SceneParser:
                 )
             raise self.error(child, message)
         self.check(element, attributes=("type", "name"), children=("type", "name", *allowed))
-        params: dict[str, Any] = {}
-        for child in element.children:
-            if child.tag in ("type", "name"):
-                continue
-            param = _PARAMETERS[child.tag]
-            if param.kind == "rgb":
-                params[child.tag] = self.color(child, param)
-            elif param.kind == "bool":
-                params[child.tag] = self.boolean(child)
-            elif param.kind == "material":
-                params[child.tag] = self.text_of(child)
-            else:
-                params[child.tag] = self.real(child, param)
-        if kind in _MIX_TYPES:
-            for key in ("a", "b"):
-                if key not in params:
-                    raise self.error(
-                        element,
-                        f"a {kind} material needs <{key}>material name</{key}>; add it",
-                    )
+        params = self.parameters(element, material_type, f"a {kind} material")
         return MaterialSpec(name, kind, params, self.origin(element))
+
+    def parameters(self, element: XmlElement, schema: TypeSchema, owner: str) -> dict[str, Any]:
+        """The values of the parameters ``schema`` declares, given as children of ``element``,
+        by their native names; ``owner`` ("the camera") names who needs a missing one."""
+        params: dict[str, Any] = {}
+        for param in schema.params:
+            child = element.child(param.xml_name)
+            if child is not None:
+                params[param.name] = self.parameter(child, param)
+            elif param.required:
+                raise self.error(element, f"{owner} needs {_example(param)}; add it")
+        return params
+
+    def parameter(self, element: XmlElement, param: ParamSpec) -> Any:
+        if param.kind == "number":
+            return self.real(element, _range_of(param))
+        if param.kind == "colour":
+            return self.color(element, _range_of(param))
+        if param.kind == "vector":
+            return self.vector(element, ("x", "y", "z"), _range_of(param))
+        if param.kind == "bool":
+            return self.boolean(element)
+        if param.kind == "material_reference":
+            return self.text_of(element)  # a name here; build_scene turns it into an index
+        raise self.error(
+            element, f"<{element.tag}> is a {param.kind} parameter, which this loader cannot read"
+        )
 
     def dependency_order(self, materials: dict[str, MaterialSpec]) -> dict[str, MaterialSpec]:
         """The materials with every mix after the materials it refers to; a loop is an error.
@@ -842,7 +821,7 @@ class _SceneParser:
         """
 
         def refs(name: str) -> Iterator[str]:
-            return (materials[name].params[k] for k in ("a", "b") if k in materials[name].params)
+            return iter(_references(materials[name]).values())
 
         ordered: dict[str, MaterialSpec] = {}
         for start in materials:
@@ -913,22 +892,21 @@ class _SceneParser:
         return transform
 
     def transform(self, element: XmlElement) -> np.ndarray:
-        number = _Param("float")
         matrix = np.eye(4)
         if element.tag == "translate":
             self.check(element, attributes=("x", "y", "z"))
-            matrix[:3, 3] = [self.optional(element, name, 0.0, number) for name in "xyz"]
+            matrix[:3, 3] = [self.optional(element, name, 0.0, _ANY) for name in "xyz"]
         elif element.tag == "scale":
             self.check(element, attributes=("x", "y", "z", "value"))
             if "value" in element.attrib:
                 if set(element.attrib) != {"value"}:
                     raise self.error(element, "give either value= or x= y= z=, not both")
-                factor = self.optional(element, "value", 1.0, number)
+                factor = self.optional(element, "value", 1.0, _ANY)
                 matrix[:3, :3] *= factor
             else:
                 if not element.attrib:
                     raise self.error(element, '<scale> needs value="..." or x= y= z=')
-                matrix[:3, :3] = np.diag([self.optional(element, n, 1.0, number) for n in "xyz"])
+                matrix[:3, :3] = np.diag([self.optional(element, n, 1.0, _ANY) for n in "xyz"])
         elif element.tag == "rotate":
             matrix[:3, :3] = self.rotation(element)
         else:
@@ -941,7 +919,7 @@ class _SceneParser:
                     "translation in the 4th, 8th and 12th)",
                 )
             matrix = np.array(
-                [self.number(element, v, "a matrix value", number) for v in values]
+                [self.number(element, v, "a matrix value", _ANY) for v in values]
             ).reshape(4, 4)
             if not np.allclose(matrix[3], (0.0, 0.0, 0.0, 1.0), atol=1e-6):
                 raise self.error(
@@ -953,25 +931,24 @@ class _SceneParser:
             matrix[3] = (0.0, 0.0, 0.0, 1.0)
         return matrix
 
-    def optional(self, element: XmlElement, name: str, default: float, param: _Param) -> float:
+    def optional(self, element: XmlElement, name: str, default: float, bounds: _Range) -> float:
         if name not in element.attrib:
             return default
-        return self.number(element, element.attrib[name], name, param)
+        return self.number(element, element.attrib[name], name, bounds)
 
     def rotation(self, element: XmlElement) -> np.ndarray:
         self.check(element, attributes=("axis", "x", "y", "z", "angle"), required=("angle",))
-        number = _Param("float")
         if "axis" in element.attrib:
             if {"x", "y", "z"} & set(element.attrib):
                 raise self.error(element, "give either axis= or x= y= z=, not both")
             name = self.choice(element, element.attrib["axis"], ("x", "y", "z"), "axis")
             axis = np.eye(3)["xyz".index(name)]
         else:
-            axis = np.array([self.optional(element, n, 0.0, number) for n in "xyz"])
+            axis = np.array([self.optional(element, n, 0.0, _ANY) for n in "xyz"])
             if not np.linalg.norm(axis) > 0:
                 raise self.error(element, '<rotate> needs axis="x|y|z" or a non-zero axis x= y= z=')
             axis = axis / np.linalg.norm(axis)
-        angle = math.radians(self.optional(element, "angle", 0.0, number))
+        angle = math.radians(self.optional(element, "angle", 0.0, _ANY))
         # Rodrigues: a right-handed (counter-clockwise looking down the axis) rotation.
         cross = np.array(
             [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]]
@@ -1111,9 +1088,8 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
     material_ids: dict[str, int] = {}
     for name, spec in description.materials.items():
         params = dict(spec.params)
-        for key in ("a", "b"):
-            if key in params:
-                params[key] = material_ids[params[key]]
+        for key, referenced in _references(spec).items():
+            params[key] = material_ids[referenced]
         with _native_errors(spec.origin, f"material '{name}' was refused"):
             material_ids[name] = builder.add_material(spec.type, params)
 
