@@ -1,17 +1,20 @@
 """The parameter schema the native core declares: its exported form, the consistency of every
-declaration, and the factories honouring it."""
+declaration, the factories honouring it, and docs/scene-format.md's tables generated from it."""
 
 from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 import pytest
 
 from fiiray import _native
 from fiiray.schema import ParamSpec, TypeSchema, parameter_schema
+from fiiray.schema_docs import regenerate
 
+DOC = Path(__file__).resolve().parents[1] / "docs" / "scene-format.md"
 KINDS = {
     "number",
     "integer",
@@ -22,6 +25,19 @@ KINDS = {
     "enum",
     "material_reference",
 }
+
+
+def test_docs_parameter_tables_match_the_schema() -> None:
+    text = DOC.read_text(encoding="utf-8")
+    assert regenerate(text) == text, (
+        "the parameter tables of docs/scene-format.md differ from the native schema; "
+        "regenerate them with: python -m fiiray.schema_docs docs/scene-format.md"
+    )
+
+
+def test_regenerating_needs_the_markers() -> None:
+    with pytest.raises(ValueError, match="schema:material:begin"):
+        regenerate("# a document without generated tables\n")
 
 
 def test_exported_schema_is_plain_json_data() -> None:
