@@ -32,8 +32,10 @@ public:
     // Throws naming the first parameter the schema does not declare, and the ones it does.
     void reject_unknown(const TypeSchema& schema) const;
 
-    // Parameters declared where they are read (render settings): fallback, inclusive range.
+    // Parameters declared where they are read (render settings, and types that do not declare a
+    // schema yet): fallback, inclusive range, checked as a declared spec would be.
     double number(const std::string& name, double fallback, double lo, double hi) const;
+    Vec3 color(const std::string& name, Vec3 fallback, float lo = 0, float hi = kInf) const;
     // Throws naming the first parameter nobody asked for by name, and the ones asked for.
     void reject_unknown() const;
 

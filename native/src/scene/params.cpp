@@ -83,9 +83,13 @@ size_t ParamMap::material_index(const ParamSpec& spec, size_t count) const {
 }
 
 double ParamMap::number(const std::string& name, double fallback, double lo, double hi) const {
-    ParamSpec spec = number_param(name, fallback, lo, hi, "");
-    if (const ParamValue* v = find(name)) return checked_number(spec, *v);
-    return fallback;
+    return number(number_param(name, fallback, lo, hi, ""));
+}
+
+Vec3 ParamMap::color(const std::string& name, Vec3 fallback, float lo, float hi) const {
+    ParamSpec spec = colour_param(name, 0.0f, lo, hi, "");
+    spec.fallback = fallback;
+    return colour(spec);
 }
 
 void ParamMap::unknown(const std::string& name, const std::string& known) const {
