@@ -1,12 +1,16 @@
 """Regenerate the mesh files of the example scenes (the .xml scene files are written by hand).
 
-    python scenes/generate_examples.py
+    .venv/bin/python scenes/generate_examples.py    # with fiiray installed (scripts/test.sh)
 
 Writes, each scene in its own folder so it is self-contained:
   cornell-box/cornell-box.msh                 the room and both blocks (.msh, several meshes)
   cornell-box-mirror-glass/*.obj, sphere.ply  the room as OBJ quads, a binary PLY unit sphere
   depth-of-field/ground.ply, sphere.bmsh,     an ASCII PLY quad, a .bmsh unit sphere with
   depth-of-field/light.bmsh                   normals and uvs, a .bmsh area light
+  hdri-studio/studio.exr, *.ply               a generated lat-long studio map, floor and sphere
+  spot-lights/*.obj, sphere.ply               a stage for spot lamps
+  many-lights/many-lights.xml, *.obj          a room under 120 small ceiling panels (the scene
+                                              file too: it lists every panel)
 
 The Cornell box is the Cornell University Program of Computer Graphics measurement data
 (https://www.graphics.cornell.edu/online/box/data.html), converted from millimetres to metres.
@@ -15,16 +19,15 @@ Its frame is y up; the camera looks along +z.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "python"))  # run from a checkout without installing
+from fiiray.imageio import write_image
+from fiiray.meshio import MeshData, write_bmsh, write_msh, write_ply
+from fiiray.meshio.polygons import fan_triangulate
 
-from fiiray.meshio import MeshData, write_bmsh, write_msh, write_ply  # noqa: E402
-from fiiray.meshio.polygons import fan_triangulate  # noqa: E402
+HERE = Path(__file__).resolve().parent
 
 MM = 0.001
 
@@ -309,6 +312,120 @@ def veach_mis() -> None:
     write_quads_obj(folder / "backdrop.obj", floor + back, source)
 
 
+def studio_map(width: int = 512) -> np.ndarray:
+    """A lat-long studio environment (z up, Blender's layout): a soft sky gradient over a dim
+    floor, a large warm softbox, a small cool rim light and a bright strip, in linear RGB."""
+    height = width // 2
+    v = (np.arange(height) + 0.5) / height
+    u = (np.arange(width) + 0.5) / width
+    uu, vv = np.meshgrid(u, v)
+    elevation = np.pi * (0.5 - vv)
+    sky = np.clip(np.sin(elevation), 0, 1)[..., None]
+    rgb = (0.35 + 0.25 * sky) * np.array([0.55, 0.62, 0.75]) * (elevation > 0)[..., None]
+    rgb = rgb + (elevation <= 0)[..., None] * np.array([0.09, 0.08, 0.07])
+
+    def patch(u0: float, u1: float, v0: float, v1: float, colour: tuple[float, ...]) -> None:
+        inside = (uu > u0) & (uu < u1) & (vv > v0) & (vv < v1)
+        rgb[inside] = colour
+
+    patch(0.58, 0.70, 0.18, 0.34, (24.0, 21.0, 17.0))  # key softbox, front right, above
+    patch(0.16, 0.19, 0.30, 0.40, (6.0, 8.0, 11.0))  # rim, behind left
+    patch(0.30, 0.46, 0.06, 0.09, (9.0, 9.0, 9.0))  # overhead strip
+    return rgb.astype(np.float32)
+
+
+def hdri_studio() -> None:
+    """Objects on a floor lit only by an image environment."""
+    folder = HERE / "hdri-studio"
+    folder.mkdir(exist_ok=True)
+    write_image(folder / "studio.exr", studio_map())
+    floor = np.array([[-6, -6, 0], [6, -6, 0], [6, 6, 0], [-6, 6, 0]], dtype=np.float64)
+    write_ply(folder / "floor.ply", MeshData(floor, [[0, 1, 2], [0, 2, 3]], name="floor"))
+    write_ply(folder / "sphere.ply", uv_sphere(1.0, 48, 96), binary=True)
+
+
+def spot_lights() -> None:
+    """A stage (floor and back wall) with a sphere and a block for spot lamps to pick out."""
+    folder = HERE / "spot-lights"
+    folder.mkdir(exist_ok=True)
+    source = "spot light stage, metres, z up"
+    stage = [
+        np.array([[-4, -3, 0], [4, -3, 0], [4, 3, 0], [-4, 3, 0]]) / MM,
+        np.array([[-4, 3, 0], [4, 3, 0], [4, 3, 4], [-4, 3, 4]]) / MM,
+    ]
+    write_quads_obj(folder / "stage.obj", orient(stage, np.array([0, 0, 2]) / MM, False), source)
+    write_quads_obj(folder / "block.obj", box_quads([0.6, -0.2, 0], [1.6, 0.8, 1.0], True), source)
+    write_ply(folder / "sphere.ply", uv_sphere(1.0, 48, 96), binary=True)
+
+
+def many_lights(columns: int = 12, rows: int = 10) -> None:
+    """A closed room under a grid of small coloured ceiling panels, each its own light: the
+    scene light selection is measured on."""
+    folder = HERE / "many-lights"
+    folder.mkdir(exist_ok=True)
+    source = "many-lights room, metres, z up"
+    write_quads_obj(folder / "room.obj", box_quads([-6, -5, 0], [6, 5, 3], outward=False), source)
+    write_quads_obj(
+        folder / "blocks.obj",
+        box_quads([-2, -1, 0], [-0.5, 0.5, 1.2], True)
+        + box_quads([1.5, -2, 0], [2.5, -1, 2.2], True),
+        source,
+    )
+    write_quads_obj(folder / "panel.obj", [facing_quad([0, 0, 0], [0, 0, -1], 0.25, 0.25)], source)
+    rng = np.random.default_rng(7)
+    materials, objects = [], []
+    for k in range(columns * rows):
+        x = -6 + 12 * (k % columns + 0.5) / columns
+        y = -5 + 10 * (k // columns + 0.5) / rows
+        r, g, b = rng.uniform(0.2, 1.0, 3) * 10
+        radiance = f'<radiance r="{r:.2f}" g="{g:.2f}" b="{b:.2f}"/>'
+        materials.append(f'    <mat type="emitter" name="panel{k}">{radiance}</mat>')
+        objects.append(
+            f'    <obj name="panel{k}"><translate x="{x:.3f}" y="{y:.3f}" z="2.99"/>'
+            f'<prim name="panel" material="panel{k}"/></obj>'
+        )
+    text = f"""<?xml version="1.0" encoding="utf-8"?>
+<!--
+  A room lit by {columns * rows} small ceiling panels of different colours, each an area light:
+  the scene the light BVH is measured on (the lights benchmark of bench/). Written by
+  scenes/generate_examples.py; z up, metres.
+-->
+<scene version="2">
+  <mesh name="room" path="room.obj" material="wall"/>
+  <mesh name="blocks" path="blocks.obj" material="block"/>
+  <mesh name="panel" path="panel.obj"/>
+  <renderSettings>
+    <imageWidth>480</imageWidth>
+    <imageHeight>360</imageHeight>
+    <spp>64</spp>
+    <maxDepth>6</maxDepth>
+    <integrator>path</integrator>
+    <filter type="gaussian"/>
+  </renderSettings>
+  <camera>
+    <pos x="0" y="-4.8" z="1.6"/>
+    <lookAt x="0" y="0" z="1.2"/>
+    <up x="0" y="0" z="1"/>
+    <angle>65</angle>
+  </camera>
+  <materials>
+    <mat type="diffuse" name="wall"><color r="0.7" g="0.7" b="0.68"/></mat>
+    <mat type="phong" name="block">
+      <color r="0.5" g="0.3" b="0.2"/><specularColor r="0.3" g="0.3" b="0.3"/>
+      <exponent>40</exponent>
+    </mat>
+{chr(10).join(materials)}
+  </materials>
+  <objects>
+    <obj name="room"><prim name="room"/></obj>
+    <obj name="blocks"><prim name="blocks"/></obj>
+{chr(10).join(objects)}
+  </objects>
+</scene>
+"""
+    (folder / "many-lights.xml").write_text(text, encoding="utf-8")
+
+
 def main() -> None:
     cornell_box()
     cornell_box_mirror_glass()
@@ -316,6 +433,9 @@ def main() -> None:
     caustic()
     indirect_only()
     veach_mis()
+    hdri_studio()
+    spot_lights()
+    many_lights()
 
 
 if __name__ == "__main__":

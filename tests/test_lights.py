@@ -385,10 +385,13 @@ def test_simple_refuses_lights_it_cannot_hit() -> None:
 @pytest.mark.parametrize(
     "kind,params,message",
     [
-        ("point", {"intensity": (-1, 1, 1)}, "intensity"),
-        ("point", {"colour": (1, 1, 1)}, "unknown parameter 'colour'"),
-        ("spot", {"cutoffAngle": 20.0, "beamWidth": 30.0}, "beamWidth"),
-        ("spot", {"direction": (0, 0, 0)}, "direction is zero"),
+        ("point", {"position": (0, 0, 0), "intensity": (-1, 1, 1)}, "intensity"),
+        ("point", {"position": (0, 0, 0), "colour": (1, 1, 1)}, "unknown parameter 'colour'"),
+        ("point", {}, "'position' is required"),
+        ("point", {"position": (0, float("nan"), 0)}, "position"),
+        ("spot", {"position": (0, 0, 0), "cutoffAngle": 20.0, "beamWidth": 30.0}, "beamWidth"),
+        ("spot", {"position": (0, 0, 0), "direction": (0, 0, 0)}, "direction is zero"),
+        ("spot", {"position": (0, 0, 0), "beamWidth": 5.0, "blend": 0.5}, "exclude each other"),
         ("directional", {"angle": 200.0}, "angle"),
         ("sphere", {}, "unknown light type"),
     ],

@@ -79,6 +79,8 @@ def _make(schema: TypeSchema, params: dict[str, Any]) -> None:
     if schema.category == "material":
         builder.add_material("diffuse", {})
         builder.add_material(schema.type, params)
+    elif schema.category == "light":
+        builder.add_light(schema.type, params)
     else:
         builder.set_camera(schema.type, params)
 

@@ -26,6 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
 SCENES = REPO / "scenes"
 EXAMPLES = sorted(SCENES.glob("*/*.xml"))
 COMMITTED = ["cornell-box", "cornell-box-mirror-glass", "depth-of-field"]
+# Example scenes lit by lamps or an environment map rather than emissive meshes.
+LAMP_LIT = ["hdri-studio", "spot-lights", "many-lights"]
 
 TRI = MeshData([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], name="tri", material="white")
 QUAD = MeshData([[0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], [[0, 1, 2], [0, 2, 3]], name="quad")
@@ -1010,15 +1012,16 @@ def test_committed_example_scenes_parse_and_stay_small() -> None:
     found = {path.parent.name for path in EXAMPLES}
     assert set(COMMITTED) <= found
     extensions = set()
-    for name in COMMITTED:
+    for name in COMMITTED + LAMP_LIT:
         folder = SCENES / name
         for file in folder.iterdir():
             assert file.stat().st_size < 1_000_000, file
         d = parse_scene(folder / f"{name}.xml")
         assert d.warnings == [], d.warnings
-        assert any(d.materials[i.material].type == "emitter" for i in d.instances)
+        emits = any(d.materials[i.material].type == "emitter" for i in d.instances)
+        assert emits or d.lights or d.environment_image is not None
         extensions |= {Path(f).suffix for f in d.files}
-    assert extensions == {".msh", ".obj", ".ply", ".bmsh"}  # every format is exercised
+    assert extensions == {".msh", ".obj", ".ply", ".bmsh", ".exr"}  # every format is exercised
 
 
 def test_example_meshes_face_the_right_way() -> None:
@@ -1051,7 +1054,7 @@ def test_instancing_generator_writes_a_loadable_scene(tmp_path: Path) -> None:
     assert d.warnings == []
 
 
-@pytest.mark.parametrize("name", COMMITTED)
+@pytest.mark.parametrize("name", COMMITTED + LAMP_LIT)
 def test_example_scene_loads_natively(name: str) -> None:
     scene = load_scene(SCENES / name / f"{name}.xml")
     info = scene.info()

@@ -388,7 +388,14 @@ def format_info(info: dict[str, Any]) -> str:
         line("triangles", tri)
     for key in ("meshes", "instances", "lights", "materials"):
         if key in rest:
-            line(key, _format_count(rest.pop(key)))
+            text = _format_count(rest.pop(key))
+            if key == "lights" and rest.get("light_types"):
+                kinds = rest.pop("light_types")
+                text += " (" + ", ".join(f"{n} {kind}" for kind, n in kinds.items()) + ")"
+                if rest.get("emissive_triangles"):
+                    text += f"; {_format_count(rest.pop('emissive_triangles'))} emissive triangles"
+            rest.pop("emissive_triangles", None)
+            line(key, text)
     if "bounds" in rest:
         lo, hi = rest.pop("bounds")
         size = [b - a for a, b in zip(lo, hi, strict=True)]

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from fiiray.errors import SceneError
+from fiiray.image_input import ImageInputError, read_environment_map
 from fiiray.meshio import MeshData, read_meshes
 from fiiray.meshio.msh import read_msh_located
 from fiiray.safe_xml import XmlElement, parse_xml_file
@@ -167,6 +168,27 @@ class CameraSpec:
 
 
 @dataclass
+class LightSpec:
+    """A <light>: native type name and parameters by their native names."""
+
+    type: str
+    params: dict[str, Any]
+    origin: Origin
+
+
+@dataclass
+class EnvironmentImage:
+    """An <environment type="image">: the map's texels (linear RGB, row 0 up), its scale and
+    its orientation (a 3x3 rotation, map to world)."""
+
+    texels: np.ndarray
+    scale: float
+    rotation: np.ndarray
+    path: Path
+    origin: Origin
+
+
+@dataclass
 class SceneDescription:
     """Everything a scene file says, checked, before the renderer sees it."""
 
@@ -174,11 +196,13 @@ class SceneDescription:
     version: int
     settings: RenderSettings
     camera: CameraSpec
-    environment: tuple[float, float, float]
+    environment: tuple[float, float, float]  # a constant environment's radiance
     environment_origin: Origin
     materials: dict[str, MaterialSpec]  # a mix after the materials it refers to
     meshes: dict[str, MeshSpec]
     instances: list[InstanceSpec]
+    lights: list[LightSpec] = field(default_factory=list)
+    environment_image: EnvironmentImage | None = None
     warnings: list[str] = field(default_factory=list)
     files: list[str] = field(default_factory=list)
 
@@ -448,7 +472,7 @@ class _SceneParser:
             )
         self.version = int(version)
         top = ("geometryFile", "mesh", "renderSettings", "environment", "camera")
-        top += ("materials", "objects")
+        top += ("materials", "objects", "lights")
         self.check(
             root,
             attributes=("version",),
@@ -459,6 +483,8 @@ class _SceneParser:
         settings = RenderSettings()
         environment: tuple[float, float, float] = (0.0, 0.0, 0.0)
         environment_origin = Origin(self.file, root.where())
+        environment_image: EnvironmentImage | None = None
+        lights: list[LightSpec] = []
         camera_element = root.child("camera")
         if camera_element is None:
             raise self.error(
@@ -483,15 +509,19 @@ class _SceneParser:
             elif element.tag == "renderSettings":
                 settings = self.render_settings(element)
             elif element.tag == "environment":
-                environment = self.environment(element)
+                environment, environment_image = self.environment(element)
                 environment_origin = self.origin(element)
+            elif element.tag == "lights":
+                lights = self.lights(element)
             elif element.tag == "materials":
                 materials = self.materials(element)
             elif element.tag == "objects":
                 objects = self.objects(element)
         camera = self.camera(camera_element)
         instances = self.instances(objects, materials)
-        self.check_usage(instances, materials, environment)
+        self.check_usage(
+            instances, materials, environment, bool(lights) or environment_image is not None
+        )
         return SceneDescription(
             path=self.path,
             version=self.version,
@@ -502,23 +532,26 @@ class _SceneParser:
             materials=materials,
             meshes=self.meshes,
             instances=instances,
+            lights=lights,
+            environment_image=environment_image,
             warnings=self.warnings,
             files=self.files,
         )
 
     # ---- geometry ----------------------------------------------------------------------
 
-    def mesh_path(self, element: XmlElement) -> tuple[Path, Path]:
-        """(path to open, resolved path) of a path attribute, which must stay in the folder."""
+    def scene_file_path(self, element: XmlElement, what: str) -> tuple[Path, Path]:
+        """(path to open, resolved path) of a path attribute naming a `what` ("mesh file"),
+        which must stay in the scene's folder."""
         raw = element.attrib["path"]
         if not raw.strip():
-            raise self.error(element, 'path="" is empty; give the mesh file\'s name')
+            raise self.error(element, f'path="" is empty; give the {what}\'s name')
         # Windows exporters write backslashes; the format's separator is '/'.
         relative = PurePosixPath(raw.replace("\\", "/"))
         if relative.is_absolute() or PureWindowsPath(raw).drive:
             raise self.error(
                 element,
-                f"'{raw}' is an absolute path; mesh paths are relative to the scene file's "
+                f"'{raw}' is an absolute path; {what} paths are relative to the scene file's "
                 f"folder ({self.folder}): move the file there and give its relative path",
             )
         candidate = self.folder.joinpath(*relative.parts)
@@ -528,17 +561,17 @@ class _SceneParser:
             if not resolved.is_relative_to(self.root_folder):
                 raise self.error(
                     element,
-                    f"'{raw}' leads outside the scene's folder (to {resolved}); mesh files "
+                    f"'{raw}' leads outside the scene's folder (to {resolved}); {what}s "
                     f"must be inside {self.root_folder}: copy the file there",
                 )
             if not resolved.exists():
                 raise self.error(
                     element,
-                    f"mesh file '{raw}' not found (looked for {candidate}); check the name: "
+                    f"{what} '{raw}' not found (looked for {candidate}); check the name: "
                     "paths are relative to the scene file's folder",
                 )
             if not resolved.is_file():
-                raise self.error(element, f"'{raw}' is not a file; point path at a mesh file")
+                raise self.error(element, f"'{raw}' is not a file; point path at a {what}")
         except (OSError, RuntimeError) as error:  # RuntimeError: a symlink loop (Python 3.11)
             raise self.error(element, f"cannot open '{raw}': {error}") from error
         return candidate, resolved
@@ -565,7 +598,7 @@ class _SceneParser:
 
     def geometry_file(self, element: XmlElement) -> None:
         self.check(element, attributes=("path",), required=("path",))
-        candidate, resolved = self.mesh_path(element)
+        candidate, resolved = self.scene_file_path(element, "mesh file")
         # Formats go by the name written in the scene, not by where a symlink points.
         if candidate.suffix.lower() != ".msh":
             raise self.error(
@@ -583,7 +616,7 @@ class _SceneParser:
         name = element.attrib["name"]
         if not name:
             raise self.error(element, 'name="" is empty; give the mesh a name')
-        candidate, resolved = self.mesh_path(element)
+        candidate, resolved = self.scene_file_path(element, "mesh file")
         extension = candidate.suffix.lower()
         if extension == ".msh":
             raise self.error(
@@ -677,10 +710,15 @@ class _SceneParser:
             )
         return values
 
-    def environment(self, element: XmlElement) -> tuple[float, float, float]:
-        self.check(element, attributes=("type",), children=("type", "color"))
+    def environment(
+        self, element: XmlElement
+    ) -> tuple[tuple[float, float, float], EnvironmentImage | None]:
+        """(constant radiance, image): what rays leaving the scene see."""
         kind = self.field_of(element, "type") or "black"
-        self.choice(element, kind, ("black", "constant"), "environment type")
+        self.choice(element, kind, ("black", "constant", "image"), "environment type")
+        if kind == "image":
+            return (0.0, 0.0, 0.0), self.environment_image(element)
+        self.check(element, attributes=("type",), children=("type", "color"))
         color_element = element.child("color")
         if kind == "black":
             if color_element is not None:
@@ -689,12 +727,80 @@ class _SceneParser:
                     "a black environment takes no <color>; use <type>constant</type> for a "
                     "coloured one",
                 )
-            return (0.0, 0.0, 0.0)
+            return (0.0, 0.0, 0.0), None
         if color_element is None:
             raise self.error(
                 element, 'a constant environment needs <color r="..." g="..." b="..."/>'
             )
-        return self.color(color_element, _NON_NEGATIVE)
+        return self.color(color_element, _NON_NEGATIVE), None
+
+    def environment_image(self, element: XmlElement) -> EnvironmentImage:
+        self.check(
+            element,
+            attributes=("type", "path", "scale"),
+            required=("path",),
+            children=("type", "rotate", "matrix"),
+            repeated=("rotate", "matrix"),
+        )
+        candidate, resolved = self.scene_file_path(element, "environment map")
+        try:
+            texels = read_environment_map(resolved)
+        except ImageInputError as error:
+            raise self.error(element, str(error)) from None
+        self.files.append(os.fspath(candidate))
+        scale = self.optional(element, "scale", 1.0, _POSITIVE)
+        # Rotations only: written in order, composed like an object's transforms.
+        rotation = np.eye(3)
+        for child in element.children:
+            if child.tag in ("rotate", "matrix"):
+                m = self.transform(child)
+                if child.tag == "matrix":
+                    r = m[:3, :3]
+                    if not np.allclose(r @ r.T, np.eye(3), atol=1e-4) or np.linalg.det(r) < 0:
+                        raise self.error(
+                            child,
+                            "an environment's <matrix> must be a rotation (orthonormal, no "
+                            "scale, mirror or shear); use <rotate> or fix the matrix",
+                        )
+                rotation = rotation @ m[:3, :3]
+        return EnvironmentImage(texels, scale, rotation, candidate, self.origin(element))
+
+    # ---- lights ------------------------------------------------------------------------
+
+    def lights(self, element: XmlElement) -> list[LightSpec]:
+        self.check(element, children=("light",), repeated=("light",))
+        return [self.light(child) for child in element.children]
+
+    def light(self, element: XmlElement) -> LightSpec:
+        light_types = types_of("light")
+        kind = self.field_of(element, "type")
+        if kind is None:
+            raise self.error(
+                element,
+                f'the light has no type; add type="..." with one of: {_one_of(light_types)}',
+            )
+        kind = self.choice(element, kind, light_types, "light type")
+        light_type = light_types[kind]
+        allowed = light_type.xml_names
+        for child in element.children:
+            if child.tag == "type" or child.tag in allowed:
+                continue
+            owners = [t.type for t in light_types.values() if child.tag in t.xml_names]
+            takes = f"a {kind} light takes: {_one_of(allowed)}"
+            if owners:
+                message = (
+                    f"<{child.tag}> is not a parameter of a {kind} light (it belongs to "
+                    f"{_one_of(owners)}); {takes}"
+                )
+            else:
+                message = (
+                    f"unknown parameter <{child.tag}> for a {kind} light; "
+                    f"{_suggest(child.tag, allowed, element=True)}{takes}"
+                )
+            raise self.error(child, message)
+        self.check(element, attributes=("type", "name"), children=("type", *allowed))
+        params = self.parameters(element, light_type, f"a {kind} light")
+        return LightSpec(kind, params, self.origin(element))
 
     def camera(self, element: XmlElement) -> CameraSpec:
         cameras = types_of("camera")
@@ -1005,13 +1111,14 @@ class _SceneParser:
         instances: list[InstanceSpec],
         materials: dict[str, MaterialSpec],
         environment: tuple[float, float, float],
+        other_lights: bool,
     ) -> None:
         used = {instance.mesh for instance in instances}
         for name, spec in self.meshes.items():
             if name not in used:
                 self.warn(spec.origin, f"mesh '{name}' is not used by any <obj>")
 
-        lit = any(value > 0 for value in environment)
+        lit = other_lights or any(value > 0 for value in environment)
         for instance in instances:
             material = materials[instance.material]
             if material.type != "emitter":  # mixes cannot hold emitters
@@ -1029,8 +1136,8 @@ class _SceneParser:
         if not lit:
             self.warn(
                 None,
-                "the scene has no light (no object uses an emitter material and the "
-                "environment is black); the image will be black",
+                "the scene has no light (no object uses an emitter material, there are no "
+                "<lights> and the environment is black); the image will be black",
             )
 
 
@@ -1107,7 +1214,14 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
     with _native_errors(camera.origin, "the camera was refused"):
         builder.set_camera(camera.type, dict(camera.params))
     with _native_errors(description.environment_origin, "the environment was refused"):
-        builder.set_environment(description.environment)
+        image = description.environment_image
+        if image is None:
+            builder.set_environment(description.environment)
+        else:
+            builder.set_environment_image(image.texels, image.scale, image.rotation)
+    for light in description.lights:
+        with _native_errors(light.origin, f"the {light.type} light was refused"):
+            builder.add_light(light.type, dict(light.params))
     with _native_errors(Origin(os.fspath(description.path)), "the scene could not be built"):
         native_scene = builder.build(description.settings.threads)
     return Scene(

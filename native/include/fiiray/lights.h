@@ -1,4 +1,5 @@
-// Factories of the light implementations (one per file in src/lights/).
+// Factories of the lights the scene builder makes itself (one implementation per file in
+// src/lights/); the types scene files declare by name are in light_types.h.
 #pragma once
 #include <memory>
 #include <vector>
@@ -22,10 +23,5 @@ std::shared_ptr<Light> make_image_environment(std::shared_ptr<const std::vector<
                                               float scale, const Transform& to_world);
 // Throws unless the texels and scale make a valid environment (positive somewhere, finite, >= 0).
 void check_environment_image(const std::vector<float>& rgb, int width, int height, float scale);
-
-// Point, spot and directional lights from their scene-file parameters.
-std::shared_ptr<Light> make_point_light(const ParamMap& params);
-std::shared_ptr<Light> make_spot_light(const ParamMap& params);
-std::shared_ptr<Light> make_directional_light(const ParamMap& params);
 
 }  // namespace fiiray

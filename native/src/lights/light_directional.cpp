@@ -4,7 +4,7 @@
 // none it is a delta direction that only next-event estimation and light paths reach.
 #include <cmath>
 #include <stdexcept>
-#include "fiiray/lights.h"
+#include "fiiray/light_types.h"
 #include "fiiray/sampling.h"
 
 namespace fiiray {
@@ -87,13 +87,30 @@ private:
 
 }  // namespace
 
-std::shared_ptr<Light> make_directional_light(const ParamMap& p) {
-    Vec3 direction = p.color("direction", Vec3(0, 0, -1), -kInf, kInf);
-    if (!(length(direction) > 0)) throw std::invalid_argument("directional light: its direction is zero");
-    Spectrum irradiance = p.color("irradiance", Vec3(1.0f), 0.0f, 1e12f);
-    float angle = float(p.number("angle", 0.0, 0.0, 180.0));
-    p.reject_unknown();
-    return std::make_shared<DirectionalLight>(direction, irradiance, 0.5f * angle * kPi / 180);
+namespace {
+
+ParamSpec travel_param() {
+    ParamSpec p = optional_vector_param("direction", "the way the light travels", "");
+    p.fallback = Vec3(0, 0, -1);
+    p.default_doc.clear();
+    return p;
+}
+
+}  // namespace
+
+const DeclaredLight& directional_light() {
+    static const DeclaredLight type{
+        {"light", "directional", "light from one direction, such as the sun; with an angle, a visible disk",
+         {travel_param(), colour_param("irradiance", 1.0f, 0.0f, 1e12f, "W/m^2 per channel on a surface facing it"),
+          number_param("angle", 0.0, 0.0, 180.0, "angular diameter of the disk, degrees (0: a delta direction)")}},
+        [](const ParamMap& p) -> std::shared_ptr<Light> {
+            const TypeSchema& s = directional_light().schema;
+            Vec3 direction = p.vector(s.params[0]);
+            if (!(length(direction) > 0)) throw std::invalid_argument("directional light: its direction is zero");
+            float angle = float(p.number(s.params[2]));
+            return std::make_shared<DirectionalLight>(direction, p.colour(s.params[1]), 0.5f * angle * kPi / 180);
+        }};
+    return type;
 }
 
 }  // namespace fiiray

@@ -1,6 +1,6 @@
 // A point lamp of uniform intensity (W/sr per channel). It cannot be hit: only next-event
 // estimation and light paths see it.
-#include "fiiray/lights.h"
+#include "fiiray/light_types.h"
 #include "fiiray/sampling.h"
 
 namespace fiiray {
@@ -59,11 +59,31 @@ private:
 
 }  // namespace
 
-std::shared_ptr<Light> make_point_light(const ParamMap& p) {
-    Vec3 position = p.color("position", Vec3(0.0f), -kInf, kInf);
-    Spectrum intensity = p.color("intensity", Vec3(1.0f), 0.0f, 1e12f);
-    p.reject_unknown();
-    return std::make_shared<PointLight>(position, intensity);
+ParamSpec light_position_param() { return vector_param("position", "where the lamp is"); }
+
+ParamSpec intensity_param() {
+    return colour_param("intensity", 1.0f, 0.0f, 1e12f, "radiant intensity, W/sr per channel");
+}
+
+ParamSpec optional_vector_param(std::string name, std::string doc, std::string how) {
+    ParamSpec p = vector_param(std::move(name), std::move(doc)).derived(std::move(how));
+    p.required = false;
+    return p;
+}
+
+const DeclaredLight& point_light() {
+    static const DeclaredLight type{
+        {"light", "point", "a point lamp of uniform intensity (invisible to camera rays)",
+         {light_position_param(), intensity_param()}},
+        [](const ParamMap& p) -> std::shared_ptr<Light> {
+            return std::make_shared<PointLight>(p.vector(light_position_param()), p.colour(intensity_param()));
+        }};
+    return type;
+}
+
+const std::vector<const DeclaredLight*>& light_types() {
+    static const std::vector<const DeclaredLight*> types = {&point_light(), &spot_light(), &directional_light()};
+    return types;
 }
 
 }  // namespace fiiray

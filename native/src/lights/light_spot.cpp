@@ -4,7 +4,7 @@
 // edge inwards over blend * (1 - cos cutoff)). Angles are half-angles from the axis, in degrees.
 #include <cmath>
 #include <stdexcept>
-#include "fiiray/lights.h"
+#include "fiiray/light_types.h"
 #include "fiiray/sampling.h"
 
 namespace fiiray {
@@ -103,23 +103,60 @@ private:
 
 }  // namespace
 
-std::shared_ptr<Light> make_spot_light(const ParamMap& p) {
-    Vec3 position = p.color("position", Vec3(0.0f), -kInf, kInf);
-    Vec3 axis = p.color("direction", Vec3(0, 0, -1), -kInf, kInf);
+namespace {
+
+const ParamSpec& direction_param() {
+    static const ParamSpec p = optional_vector_param("direction", "the cone's axis", "toward target, else straight down (0 0 -1)");
+    return p;
+}
+const ParamSpec& target_param() {
+    static const ParamSpec p = optional_vector_param("target", "a point the axis passes through", "unset: direction decides");
+    return p;
+}
+const ParamSpec& cutoff_param() {
+    static const ParamSpec p = number_param("cutoffAngle", 20.0, 1e-3, 90.0, "half-angle of the cone, degrees");
+    return p;
+}
+const ParamSpec& beam_param() {
+    static const ParamSpec p = number_param("beamWidth", 0.0, 0.0, 90.0, "half-angle of full intensity (Mitsuba's falloff), degrees")
+                                   .derived("three quarters of cutoffAngle");
+    return p;
+}
+const ParamSpec& blend_param() {
+    static const ParamSpec p = number_param("blend", 0.0, 0.0, 1.0, "Blender's spot blend: a smoothstep over this share of the cone")
+                                   .derived("unset: Mitsuba's falloff (beamWidth)");
+    return p;
+}
+
+std::shared_ptr<Light> make_spot(const ParamMap& p) {
+    Vec3 position = p.vector(light_position_param());
+    Vec3 axis(0, 0, -1);
     if (p.has("target")) {
         if (p.has("direction")) throw std::invalid_argument("spot light: give 'direction' or 'target', not both");
-        axis = p.color("target", Vec3(), -kInf, kInf) - position;
+        axis = p.vector(target_param()) - position;
+    } else if (p.has("direction")) {
+        axis = p.vector(direction_param());
     }
     if (!(length(axis) > 0)) throw std::invalid_argument("spot light: its direction is zero (or its target is its position)");
-    Spectrum intensity = p.color("intensity", Vec3(1.0f), 0.0f, 1e12f);
-    float cutoff = float(p.number("cutoffAngle", 20.0, 1e-3, 90.0)) * kDegrees;
-    if (p.has("beamWidth") && p.has("blend"))
+    float cutoff = float(p.number(cutoff_param())) * kDegrees;
+    std::optional<double> beam = p.number_if_given(beam_param()), blend = p.number_if_given(blend_param());
+    if (beam && blend)
         throw std::invalid_argument("spot light: 'beamWidth' (Mitsuba's falloff) and 'blend' (Blender's) exclude each other");
-    float beam = float(p.number("beamWidth", 0.75 * cutoff / kDegrees, 0.0, 90.0)) * kDegrees;
-    if (beam > cutoff) throw std::invalid_argument("spot light: 'beamWidth' must not exceed 'cutoffAngle'");
-    float blend = p.has("blend") ? float(p.number("blend", 0.0, 0.0, 1.0)) : -1.0f;
-    p.reject_unknown();
-    return std::make_shared<SpotLight>(position, axis, intensity, cutoff, beam, blend);
+    float beam_rad = beam ? float(*beam) * kDegrees : 0.75f * cutoff;
+    if (beam_rad > cutoff) throw std::invalid_argument("spot light: 'beamWidth' must not exceed 'cutoffAngle'");
+    return std::make_shared<SpotLight>(position, axis, p.colour(intensity_param()), cutoff, beam_rad,
+                                       blend ? float(*blend) : -1.0f);
+}
+
+}  // namespace
+
+const DeclaredLight& spot_light() {
+    static const DeclaredLight type{
+        {"light", "spot", "a point lamp whose light is confined to a cone",
+         {light_position_param(), direction_param(), target_param(), intensity_param(), cutoff_param(), beam_param(),
+          blend_param()}},
+        make_spot};
+    return type;
 }
 
 }  // namespace fiiray

@@ -1,5 +1,6 @@
 #include "fiiray/param_schema.h"
 #include "fiiray/camera.h"
+#include "fiiray/light_types.h"
 #include "fiiray/material_types.h"
 
 namespace fiiray {
@@ -90,6 +91,7 @@ std::vector<const TypeSchema*> parameter_schema() {
     std::vector<const TypeSchema*> all;
     add_schemas(all, material_types());
     add_schemas(all, camera_types());
+    add_schemas(all, light_types());
     return all;
 }
 

@@ -1,6 +1,7 @@
 #include "fiiray/scene_builder.h"
 #include <cmath>
 #include <stdexcept>
+#include "fiiray/light_types.h"
 #include "fiiray/lights.h"
 
 namespace fiiray {
@@ -65,13 +66,10 @@ uint32_t SceneBuilder::add_instance(uint32_t mesh, const double m[16], uint32_t 
 }
 
 void SceneBuilder::add_light(const std::string& type, const ParamMap& params) {
-    using Factory = std::shared_ptr<Light> (*)(const ParamMap&);
-    Factory make = type == "point" ? make_point_light
-                   : type == "spot" ? make_spot_light
-                   : type == "directional" ? make_directional_light
-                                           : nullptr;
-    if (!make) throw std::invalid_argument("unknown light type '" + type + "'; use one of: point, spot, directional");
+    const DeclaredLight& declared = find_type(light_types(), "light", type);
+    LightFactory make = declared.make;
     make(params);  // validates now, where the caller can still say which element was wrong
+    params.reject_unknown(declared.schema);
     lights_.push_back([make, params] { return make(params); });
 }
 
