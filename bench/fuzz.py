@@ -3,12 +3,14 @@
     python -m bench.fuzz --seconds 60 --target all      # coverage-guided, with atheris
     python -m bench.fuzz --mutations 300 --target all   # deterministic byte mutations, no atheris
 
-Targets: ``xml`` fuzzes the scene file itself (in a folder holding the mesh files the example
-scenes refer to); ``msh``, ``bmsh``, ``ply`` and ``obj`` fuzz a mesh file that a fixed small
-scene places. Each input goes through :func:`fiiray.load_scene` (parse, mesh readers, native
-builder). An input that raises anything but SceneError is a finding: its bytes and traceback
-are written to ``bench/results/fuzz-findings/`` (one file per distinct place of failure), and
-the run exits with status 1. Seed corpora are the committed files under ``scenes/`` (files over
+Targets: ``xml`` fuzzes the scene file itself (in a folder holding the mesh and image files the
+example scenes refer to); ``msh``, ``bmsh``, ``ply`` and ``obj`` fuzz a mesh file that a fixed
+small scene places; ``envmap`` fuzzes the image of an image environment (EXR, HDR and PNG seeds,
+all named map.exr: OpenImageIO goes by the content). Each input goes through
+:func:`fiiray.load_scene` (parse, mesh and image readers, native builder). An input that raises
+anything but SceneError is a finding: its bytes and traceback are written to
+``bench/results/fuzz-findings/`` (one file per distinct place of failure), and the run exits
+with status 1. Seed corpora are the committed files under ``scenes/`` (files over
 16 KiB are left out, as they slow every mutation down) plus small meshes written by
 ``fiiray.meshio`` with normals and uvs, so each reader's optional paths are seeded too.
 
@@ -41,7 +43,7 @@ from typing import Any
 
 __all__ = ["TARGETS", "Harness", "mutate", "run_mutations", "seed_files"]
 
-TARGETS = ("xml", "msh", "bmsh", "ply", "obj")
+TARGETS = ("xml", "msh", "bmsh", "ply", "obj", "envmap")
 REPO = Path(__file__).resolve().parent.parent
 SCENES = REPO / "scenes"
 DEFAULT_FINDINGS = REPO / "bench" / "results" / "fuzz-findings"
@@ -53,7 +55,16 @@ _SCRATCH_ROOT = "/dev/shm" if Path("/dev/shm").is_dir() else None
 # Modules whose bytecode atheris instruments: the loader and the parsers it relies on.
 INSTRUMENTED = ["fiiray", "plyfile", "defusedxml"]
 
-_EXTENSION = {"xml": ".xml", "msh": ".msh", "bmsh": ".bmsh", "ply": ".ply", "obj": ".obj"}
+_EXTENSION = {
+    "xml": ".xml",
+    "msh": ".msh",
+    "bmsh": ".bmsh",
+    "ply": ".ply",
+    "obj": ".obj",
+    "envmap": ".exr",
+}
+# Files the example scenes read besides meshes, copied beside mutated scene files.
+_SUPPORT_EXTENSIONS = (".msh", ".bmsh", ".ply", ".obj", ".exr")
 # The fixed scene for the mesh targets: the fuzzed file is mesh "m", placed once, under a light
 # so the scene is complete (camera, material, emitter) and loading reaches the native builder.
 _FIXED_SCENE = """<?xml version="1.0" encoding="utf-8"?>
@@ -66,6 +77,15 @@ _FIXED_SCENE = """<?xml version="1.0" encoding="utf-8"?>
   <camera><pos x="0" y="0" z="5"/><lookAt x="0" y="0" z="0"/><up x="0" y="1" z="0"/></camera>
   <materials><mat type="diffuse" name="grey"/></materials>
   <objects><obj name="o"><scale value="2"/><prim name="m" material="grey"/></obj></objects>
+</scene>
+"""
+# The fixed scene for the envmap target: the fuzzed file is its environment map.
+_ENVMAP_SCENE = """<scene version="2">
+  <renderSettings>
+    <imageWidth>4</imageWidth><imageHeight>4</imageHeight><threads>1</threads>
+  </renderSettings>
+  <environment type="image" path="map.exr"/>
+  <camera><pos x="0" y="0" z="5"/><lookAt x="0" y="0" z="0"/><up x="0" y="1" z="0"/></camera>
 </scene>
 """
 _DECLARATION = {
@@ -118,6 +138,8 @@ def generated_seeds(target: str, folder: Path) -> list[Path]:
     """Small meshes with normals and uvs in the target's format (the examples lack some)."""
     from fiiray import meshio
 
+    if target == "envmap":
+        return _generated_maps(folder)
     mesh = _octahedron()
     out = folder / f"generated{_EXTENSION[target]}"
     if target == "msh":
@@ -134,6 +156,32 @@ def generated_seeds(target: str, folder: Path) -> list[Path]:
     else:
         return []
     return [out]
+
+
+def _generated_maps(folder: Path) -> list[Path]:
+    """Small lat-long maps: half-float EXR with alpha, grey float EXR, Radiance HDR, 8-bit PNG."""
+    import numpy as np
+    import OpenImageIO as oiio
+
+    v = np.linspace(0.1, 2.0, 8, dtype=np.float32)[:, None, None]
+    maps = [
+        (
+            "rgba.exr",
+            np.concatenate([np.broadcast_to(v, (8, 16, 3)), np.ones((8, 16, 1))], 2),
+            "half",
+        ),
+        ("grey.exr", np.broadcast_to(v, (8, 16, 1)), "float"),
+        ("sky.hdr", np.broadcast_to(v, (8, 16, 3)), "float"),
+        ("sky.png", np.broadcast_to(np.clip(v, 0, 1) * 255, (8, 16, 3)).astype(np.uint8), "uint8"),
+    ]
+    paths = []
+    for name, pixels, fmt in maps:
+        out = oiio.ImageOutput.create(str(folder / name))
+        out.open(str(folder / name), oiio.ImageSpec(16, 8, pixels.shape[2], fmt))
+        out.write_image(np.ascontiguousarray(pixels))
+        out.close()
+        paths.append(folder / name)
+    return paths
 
 
 def seed_inputs(target: str, scratch: Path) -> list[bytes]:
@@ -177,6 +225,9 @@ class Harness:
         if self.target == "xml":
             self.input_path = self.folder / "scene.xml"
             self._install_support_meshes()
+        elif self.target == "envmap":
+            self.input_path = self.folder / "map.exr"
+            (self.folder / "scene.xml").write_text(_ENVMAP_SCENE, encoding="utf-8")
         else:
             self.input_path = self.folder / f"mesh{_EXTENSION[self.target]}"
             scene = _FIXED_SCENE.format(declaration=_DECLARATION[self.target])
@@ -187,13 +238,13 @@ class Harness:
         logging.getLogger("fiiray").setLevel(logging.ERROR)
 
     def _install_support_meshes(self) -> None:
-        """The mesh files the example scenes name, so mutated scenes get past mesh lookup;
-        large ones are replaced by a small mesh of the same format and name."""
+        """The mesh and image files the example scenes name, so mutated scenes get past their
+        lookup; large meshes are replaced by a small mesh of the same format and name."""
         from fiiray import meshio
 
         small = _octahedron()
         for path in _committed_files():
-            if path.suffix.lower() not in (".msh", ".bmsh", ".ply", ".obj"):
+            if path.suffix.lower() not in _SUPPORT_EXTENSIONS:
                 continue
             out = self.folder / path.name
             if path.stat().st_size <= MAX_SEED_BYTES:

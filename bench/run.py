@@ -13,7 +13,7 @@ import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from bench import build, convergence, farm, load, rays, skips, stress, transport
+from bench import build, convergence, farm, lights, load, rays, skips, stress, transport
 from bench.config import BenchConfig, Section
 from bench.report import load_average, write_results
 
@@ -26,6 +26,7 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "farm": ("(f) Farm overhead and time to first preview", farm.run),
     "stress": ("(g) Scheduler stress", stress.run),
     "transport": ("(h) Light transport: path, bidir, pssmlt", transport.run),
+    "lights": ("(i) Lights: light BVH vs power selection", lights.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

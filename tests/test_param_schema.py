@@ -81,6 +81,8 @@ def _make(schema: TypeSchema, params: dict[str, Any]) -> None:
         builder.add_material(schema.type, params)
     elif schema.category == "light":
         builder.add_light(schema.type, params)
+    elif schema.category == "environment":
+        builder.set_environment_sky(params)
     else:
         builder.set_camera(schema.type, params)
 

@@ -194,7 +194,7 @@ def test_bad_environment_maps_are_refused(tmp_path: Path) -> None:
             "<matrix",
             ["must be a rotation"],
         ),
-        ('  <environment type="sky"/>', "sky", ["unknown environment type 'sky'", "image"]),
+        ('  <environment type="skye"/>', "skye", ["unknown environment type 'skye'", "'sky'"]),
     ]
     for text, marker, phrases in cases:
         path = write_scene(folder, environment=text)

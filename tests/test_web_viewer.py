@@ -150,6 +150,8 @@ def test_render_through_the_viewer(
     option = page.locator("#scene-select option", has_text="cornell-box").first
     expect(option).to_be_attached(timeout=30_000)
     page.select_option("#scene-select", value=option.get_attribute("value"))
+    # The scene summary says what lights the scene holds (the Cornell box: one area light).
+    expect(page.locator("#scene-info")).to_contain_text("1 light (1 area)")
 
     page.fill("#name", "viewer test")
     page.fill("#width", "64")

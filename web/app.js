@@ -164,12 +164,18 @@ function showSceneDefaults() {
         s.width && `${s.width}×${s.height}`,
         s.spp && `${s.spp} spp`,
         info.triangles != null && plural(info.triangles, "triangle"),
-        info.lights != null && plural(info.lights, "light"),
+        info.lights != null && plural(info.lights, "light") + lightKinds(info.light_types),
         fmtUnits(scene.size_bytes, "B"),
       ]
         .filter(Boolean)
         .join(" · ")
     : "";
+}
+
+// " (1 image, 3 spot)": what kinds of light a scene holds.
+function lightKinds(types) {
+  const kinds = Object.entries(types ?? {}).map(([kind, n]) => `${n} ${kind}`);
+  return kinds.length ? ` (${kinds.join(", ")})` : "";
 }
 
 async function uploadScene() {

@@ -19,7 +19,7 @@ from types import FrameType
 from typing import Any
 
 from fiiray.scene_info import scene_info
-from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
+from fiiray.settings import INTEGRATORS, LIGHT_SAMPLERS, PSSMLT_INTEGRATORS
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -104,6 +104,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--threads", type=_non_negative_int, help="worker threads (0 = all cores)")
     r.add_argument("--integrator", choices=INTEGRATORS, help="light transport algorithm")
+    r.add_argument(
+        "--light-sampler",
+        choices=LIGHT_SAMPLERS,
+        help="how light samples choose a light: by the light BVH (default) or by power",
+    )
     r.add_argument(
         "--pssmlt-integrator",
         choices=PSSMLT_INTEGRATORS,
@@ -271,7 +276,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         overrides["spp"] = args.spp
     if args.integrator is not None:
         overrides["integrator"] = args.integrator
-    for name in ("pssmlt_integrator", "pssmlt_large_step", "pssmlt_chains"):
+    for name in ("light_sampler", "pssmlt_integrator", "pssmlt_large_step", "pssmlt_chains"):
         if getattr(args, name) is not None:
             overrides[name] = getattr(args, name)
     if args.resolution is not None:

@@ -189,6 +189,14 @@ class EnvironmentImage:
 
 
 @dataclass
+class SkySpec:
+    """An <environment type="sky">: its parameters by their native names."""
+
+    params: dict[str, Any]
+    origin: Origin
+
+
+@dataclass
 class SceneDescription:
     """Everything a scene file says, checked, before the renderer sees it."""
 
@@ -203,6 +211,7 @@ class SceneDescription:
     instances: list[InstanceSpec]
     lights: list[LightSpec] = field(default_factory=list)
     environment_image: EnvironmentImage | None = None
+    sky: SkySpec | None = None
     warnings: list[str] = field(default_factory=list)
     files: list[str] = field(default_factory=list)
 
@@ -484,6 +493,7 @@ class _SceneParser:
         environment: tuple[float, float, float] = (0.0, 0.0, 0.0)
         environment_origin = Origin(self.file, root.where())
         environment_image: EnvironmentImage | None = None
+        sky: SkySpec | None = None
         lights: list[LightSpec] = []
         camera_element = root.child("camera")
         if camera_element is None:
@@ -509,8 +519,11 @@ class _SceneParser:
             elif element.tag == "renderSettings":
                 settings = self.render_settings(element)
             elif element.tag == "environment":
-                environment, environment_image = self.environment(element)
                 environment_origin = self.origin(element)
+                if self.field_of(element, "type") == "sky":
+                    sky = self.sky(element)
+                else:
+                    environment, environment_image = self.environment(element)
             elif element.tag == "lights":
                 lights = self.lights(element)
             elif element.tag == "materials":
@@ -520,7 +533,10 @@ class _SceneParser:
         camera = self.camera(camera_element)
         instances = self.instances(objects, materials)
         self.check_usage(
-            instances, materials, environment, bool(lights) or environment_image is not None
+            instances,
+            materials,
+            environment,
+            bool(lights) or environment_image is not None or sky is not None,
         )
         return SceneDescription(
             path=self.path,
@@ -534,6 +550,7 @@ class _SceneParser:
             instances=instances,
             lights=lights,
             environment_image=environment_image,
+            sky=sky,
             warnings=self.warnings,
             files=self.files,
         )
@@ -715,7 +732,7 @@ class _SceneParser:
     ) -> tuple[tuple[float, float, float], EnvironmentImage | None]:
         """(constant radiance, image): what rays leaving the scene see."""
         kind = self.field_of(element, "type") or "black"
-        self.choice(element, kind, ("black", "constant", "image"), "environment type")
+        self.choice(element, kind, ("black", "constant", "image", "sky"), "environment type")
         if kind == "image":
             return (0.0, 0.0, 0.0), self.environment_image(element)
         self.check(element, attributes=("type",), children=("type", "color"))
@@ -764,6 +781,19 @@ class _SceneParser:
                         )
                 rotation = rotation @ m[:3, :3]
         return EnvironmentImage(texels, scale, rotation, candidate, self.origin(element))
+
+    def sky(self, element: XmlElement) -> SkySpec:
+        sky = types_of("environment")["sky"]
+        for child in element.children:
+            if child.tag != "type" and child.tag not in sky.xml_names:
+                raise self.error(
+                    child,
+                    f"unknown parameter <{child.tag}> for a sky; "
+                    f"{_suggest(child.tag, sky.xml_names, element=True)}a sky takes: "
+                    f"{_one_of(sky.xml_names)}",
+                )
+        self.check(element, attributes=("type",), children=("type", *sky.xml_names))
+        return SkySpec(self.parameters(element, sky, "the sky"), self.origin(element))
 
     # ---- lights ------------------------------------------------------------------------
 
@@ -1215,7 +1245,9 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
         builder.set_camera(camera.type, dict(camera.params))
     with _native_errors(description.environment_origin, "the environment was refused"):
         image = description.environment_image
-        if image is None:
+        if description.sky is not None:
+            builder.set_environment_sky(dict(description.sky.params))
+        elif image is None:
             builder.set_environment(description.environment)
         else:
             builder.set_environment_image(image.texels, image.scale, image.rotation)

@@ -17,6 +17,7 @@ from typing import Any
 __all__ = [
     "FILTERS",
     "INTEGRATORS",
+    "LIGHT_SAMPLERS",
     "MAX_FILTER_RADIUS",
     "MAX_IMAGE_PIXELS",
     "MAX_IMAGE_SIDE",
@@ -37,6 +38,8 @@ MAX_SAMPLES = 2**31 - 1
 MAX_THREADS = 65536
 
 INTEGRATORS = ("path", "simple", "light", "bidir", "pssmlt")
+# How next-event estimation chooses a light: by the light BVH's estimate at the point, or by power.
+LIGHT_SAMPLERS = ("bvh", "power")
 # Integrators that deposit part of their estimate on other pixels (ChunkBuffers.splat).
 SPLATTING_INTEGRATORS = ("light", "bidir", "pssmlt")
 # What Metropolis (pssmlt) can drive: it mutates the random numbers of one of these.
@@ -74,6 +77,7 @@ class RenderSettings:
     filter_radius in pixels (None: the filter's default). seed: base of the random sequence.
     threads: 0 means every core. rendering_type: one of RENDERING_TYPES.
     sampler: one of SAMPLERS (sobol: stratified, the default; independent: plain random).
+    light_sampler: one of LIGHT_SAMPLERS (bvh, the default; power: in proportion to power).
     strategy: (s, t) to render only that bidirectional strategy (s light vertices, t camera
     vertices; bidir only), strategy_weighted False to leave out its MIS weight: for looking at
     what each strategy contributes, as in Veach's thesis.
@@ -94,6 +98,7 @@ class RenderSettings:
     rendering_type: str = "progressive"
     sspp: int = 1
     sampler: str = "sobol"
+    light_sampler: str = "bvh"
     strategy: tuple[int, int] | None = None
     strategy_weighted: bool = True
     pssmlt_integrator: str = "path"
@@ -131,6 +136,7 @@ class RenderSettings:
             ("filter", FILTERS),
             ("rendering_type", RENDERING_TYPES),
             ("sampler", SAMPLERS),
+            ("light_sampler", LIGHT_SAMPLERS),
             ("pssmlt_integrator", PSSMLT_INTEGRATORS),
         ):
             if getattr(self, name) not in allowed:
@@ -179,6 +185,8 @@ class RenderSettings:
         }
         if self.filter_radius is not None:
             settings["filter_radius"] = self.filter_radius
+        if self.light_sampler != "bvh":
+            settings["light_sampler"] = self.light_sampler
         if self.strategy is not None:
             settings["strategy_s"], settings["strategy_t"] = self.strategy
             settings["strategy_weighted"] = int(self.strategy_weighted)

@@ -27,7 +27,9 @@ inline bool is_delta(LightType t) { return t == LightType::DeltaPosition || t ==
 inline bool is_at_infinity(LightType t) { return t == LightType::DeltaDirection || t == LightType::Infinite; }
 
 // The point that light is sampled for: its position, error bound and geometric normal (zero
-// when there is no surface), so the shadow ray can leave it robustly.
+// when there is no surface), so the shadow ray can leave it robustly. A light may sample
+// differently for a point with a normal; with a zero normal its sample_li density must be the
+// direction density of its own light paths (sample_le), which bidirectional MIS relies on.
 struct LightSampleContext {
     Vec3 p, p_error, n;
 };

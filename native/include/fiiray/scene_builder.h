@@ -25,6 +25,8 @@ public:
     // texels (row 0 at the top) scaled by `scale` and turned by the 3x3 row-major `rotation`.
     void set_environment(const Spectrum& radiance);
     void set_environment_image(std::vector<float> rgb, int width, int height, float scale, const double rotation[9]);
+    // A physical sky and its sun (sky.h), from the "sky" type's parameters.
+    void set_environment_sky(const ParamMap& params);
     std::shared_ptr<const Scene> build(int threads);
 
 private:
@@ -34,7 +36,7 @@ private:
     CameraDesc camera_;
     // Lights are made afresh for every scene built: they size themselves by its bounds.
     std::vector<std::function<std::shared_ptr<Light>()>> lights_;
-    std::function<std::shared_ptr<Light>()> environment_;
+    std::function<std::vector<std::shared_ptr<Light>>()> environment_;
 };
 
 }  // namespace fiiray

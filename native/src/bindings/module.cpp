@@ -11,6 +11,7 @@
 #include "fiiray/sampler.h"
 #include "fiiray/sampler_primary_space.h"
 #include "fiiray/scene_builder.h"
+#include "fiiray/sky.h"
 #include "fiiray/threads.h"
 #include "schema_to_python.h"
 
@@ -499,6 +500,10 @@ PYBIND11_MODULE(_native, m) {
             },
             py::arg("rgb"), py::arg("scale") = 1.0f, py::arg("rotation") = py::array_t<double>(std::vector<ssize_t>{3, 3}, std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, 1}.data()))
         .def(
+            "set_environment_sky",
+            [](SceneBuilder& b, const py::dict& params) { b.set_environment_sky(to_params("sky", params)); },
+            py::arg("params") = py::dict())
+        .def(
             "add_light",
             [](SceneBuilder& b, const std::string& type, const py::dict& params) {
                 b.add_light(type, to_params(type + " light", params));
@@ -511,6 +516,19 @@ PYBIND11_MODULE(_native, m) {
                 return std::const_pointer_cast<Scene>(b.build(threads));
             },
             py::arg("threads") = 0);
+
+    m.def(
+        "sky_map",
+        [](const py::dict& params) {
+            SkyDesc sky = read_sky(to_params("sky", params));
+            Spectrum sun;
+            std::vector<float> map = sky_radiance_map(sky, sun);
+            py::array_t<float> out({ssize_t(sky.width / 2), ssize_t(sky.width), ssize_t(3)});
+            std::copy(map.begin(), map.end(), out.mutable_data());
+            return py::make_tuple(out, py::make_tuple(sun.x, sun.y, sun.z));
+        },
+        py::arg("params") = py::dict(),
+        "The physical sky's map (without the sun) and the sun's irradiance at the ground.");
 
     m.def(
         "primary_space_test_chains",

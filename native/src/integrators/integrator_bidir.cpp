@@ -396,7 +396,8 @@ private:
             // chosen as light paths choose it: by power, whatever the shading point.
             SampledLight chosen = scene.light_sampler().sample(fine_uniform(u.light_pick));
             const Light& light = scene.light(chosen.light);
-            LightSampleContext lctx = light_context(pt.si);
+            // No normal: lights then sample the density their light paths have (see light.h).
+            LightSampleContext lctx{pt.p, pt.p_error, Vec3()};
             std::optional<LightLiSample> ls = light.sample_li(lctx, {chosen.u_rest, u.light_point});
             if (!ls || !(ls->pdf > 0) || is_black(ls->radiance)) return {};
             sampled.kind = Kind::Light;

@@ -1,5 +1,4 @@
-// A uniform environment: the same radiance from every direction, sampled uniformly over the
-// sphere (a density that does not depend on the shading point, as bidirectional MIS requires).
+// A uniform environment: the same radiance from every direction.
 #include "fiiray/lights.h"
 #include "fiiray/sampling.h"
 
@@ -17,18 +16,28 @@ public:
         radius_ = radius;
     }
 
+    // From a surface, directions are cosine-distributed about its normal, as a diffuse BSDF
+    // samples them, so the two strategies agree where both apply; from no surface (and in
+    // bidirectional MIS, which needs one density for every point) they are uniform.
     std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU& u) const override {
         LightLiSample s;
-        s.wi = sample_uniform_sphere(u.u);
+        if (is_black(ctx.n)) {
+            s.wi = sample_uniform_sphere(u.u);
+            s.pdf = uniform_sphere_pdf();
+        } else {
+            Vec3 local = sample_cosine_hemisphere(u.u);
+            if (!(local.z > 0)) return std::nullopt;
+            s.wi = Frame(ctx.n).to_world(local);
+            s.pdf = cosine_hemisphere_pdf(local.z);
+        }
         s.radiance = radiance_;
-        s.pdf = uniform_sphere_pdf();
         s.p = point_at_infinity(center_, radius_, s.wi);
         s.at_infinity = true;
         return s;
     }
 
-    float pdf_li(const LightSampleContext&, const Vec3&, const Vec3&, const Vec3&) const override {
-        return uniform_sphere_pdf();
+    float pdf_li(const LightSampleContext& ctx, const Vec3& wi, const Vec3&, const Vec3&) const override {
+        return is_black(ctx.n) ? uniform_sphere_pdf() : cosine_hemisphere_pdf(dot(ctx.n, wi));
     }
 
     Spectrum le(const Vec3&) const override { return radiance_; }

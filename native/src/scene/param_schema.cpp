@@ -1,6 +1,7 @@
 #include "fiiray/param_schema.h"
 #include "fiiray/camera.h"
 #include "fiiray/light_types.h"
+#include "fiiray/sky.h"
 #include "fiiray/material_types.h"
 
 namespace fiiray {
@@ -92,6 +93,7 @@ std::vector<const TypeSchema*> parameter_schema() {
     add_schemas(all, material_types());
     add_schemas(all, camera_types());
     add_schemas(all, light_types());
+    all.push_back(&sky_schema());
     return all;
 }
 

@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include "fiiray/light_types.h"
 #include "fiiray/lights.h"
+#include "fiiray/sky.h"
 
 namespace fiiray {
 
@@ -77,7 +78,8 @@ void SceneBuilder::set_environment(const Spectrum& radiance) {
     if (!is_finite(radiance) || radiance.x < 0 || radiance.y < 0 || radiance.z < 0)
         throw std::invalid_argument("environment radiance must be finite and non-negative");
     environment_ = nullptr;
-    if (!is_black(radiance)) environment_ = [radiance] { return make_constant_environment(radiance); };
+    if (!is_black(radiance))
+        environment_ = [radiance] { return std::vector<std::shared_ptr<Light>>{make_constant_environment(radiance)}; };
 }
 
 void SceneBuilder::set_environment_image(std::vector<float> rgb, int width, int height, float scale,
@@ -96,14 +98,20 @@ void SceneBuilder::set_environment_image(std::vector<float> rgb, int width, int 
     check_environment_image(rgb, width, height, scale);
     auto texels = std::make_shared<const std::vector<float>>(std::move(rgb));
     environment_ = [texels, width, height, scale, to_world] {
-        return make_image_environment(texels, width, height, scale, to_world);
+        return std::vector<std::shared_ptr<Light>>{make_image_environment(texels, width, height, scale, to_world)};
     };
+}
+
+void SceneBuilder::set_environment_sky(const ParamMap& params) {
+    SkyDesc sky = read_sky(params);
+    environment_ = [sky] { return make_sky_lights(sky); };
 }
 
 std::shared_ptr<const Scene> SceneBuilder::build(int threads) {
     std::vector<std::shared_ptr<Light>> lights;
     for (const auto& make : lights_) lights.push_back(make());
-    if (environment_) lights.push_back(environment_());
+    if (environment_)
+        for (auto& light : environment_()) lights.push_back(std::move(light));
     return std::make_shared<const Scene>(meshes_, instances_, materials_, camera_, std::move(lights), threads);
 }
 

@@ -1,0 +1,112 @@
+"""(i) Lights: light selection by the light BVH against power-proportional selection.
+
+1. The many-lights room (scenes/many-lights: 120 coloured ceiling panels, each an area light):
+   `path` with `light_sampler=bvh` and `=power`, side by side, each at the same samples per
+   pixel over several seeds; relMSE against a reference rendered with other seeds, and relMSE
+   times render time (the inverse of efficiency: their ratio is the ratio of relMSE at equal
+   time, as relMSE falls as 1 / time).
+2. The light BVH's build time for 10^5 emissive triangles: building a scene whose mesh emits,
+   less building the same scene with the mesh not emitting (one light per triangle plus the
+   tree over them).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from bench import meshes
+from bench.config import BenchConfig, Section
+from bench.report import plt, table
+from fiiray import _native, load_scene
+
+
+def _render(scene: object, settings: dict, spp: int, seed: int) -> tuple[np.ndarray, float]:
+    started = time.perf_counter()
+    w, h = settings["width"], settings["height"]
+    c = _native.render_chunk(scene, settings, (0, 0, w, h), (0, spp), seed=seed)
+    return c["radiance"] / c["weight"][..., None], time.perf_counter() - started
+
+
+def _rel_mse(image: np.ndarray, reference: np.ndarray) -> float:
+    return float(np.mean((image - reference) ** 2 / (reference**2 + 1e-2)))
+
+
+def _many_lights(cfg: BenchConfig) -> tuple[str, list[list[object]], dict[str, list[float]]]:
+    scene = load_scene(cfg.repo_root / "scenes" / "many-lights" / "many-lights.xml").native
+    w, h = (64, 48) if cfg.quick else (160, 120)
+    base = {"width": w, "height": h, "max_depth": 4, "integrator": "path", "filter": "box"}
+    ref_spp = 64 if cfg.quick else 4096
+    reference, ref_seconds = _render(scene, {**base, "light_sampler": "bvh"}, ref_spp, 1000)
+    spp, seeds = (4, 2) if cfg.quick else (16, 4)
+    rows: list[list[object]] = []
+    per: dict[str, list[float]] = {}
+    for name in ("power", "bvh"):
+        errors, seconds = [], []
+        for seed in range(seeds):
+            image, t = _render(scene, {**base, "light_sampler": name}, spp, seed)
+            errors.append(_rel_mse(image, reference))
+            seconds.append(t)
+        e, t = float(np.mean(errors)), float(np.mean(seconds))
+        per[name] = [e, t, e * t]
+        rows.append([name, spp, t, e, e * t])
+    ratio = per["bvh"][2] / per["power"][2]
+    rows.append(
+        ["bvh / power", "", per["bvh"][1] / per["power"][1], per["bvh"][0] / per["power"][0], ratio]
+    )
+    note = (
+        f"{w}x{h}, max depth 4, reference {ref_spp} spp with the BVH ({ref_seconds:.0f} s); "
+        f"relMSE at equal time, BVH / power: **{ratio:.2f}** (target <= 0.5)"
+    )
+    return note, rows, per
+
+
+def _build_time(cfg: BenchConfig) -> list[list[object]]:
+    triangles = 20_000 if cfg.quick else 100_000
+    mesh = meshes.sphere(triangles)
+    rows = []
+    for emits in (False, True):
+        b = _native.SceneBuilder()
+        b.set_camera("pinhole", {"pos": (0, 0, 5), "lookAt": (0, 0, 0), "up": (0, 1, 0)})
+        kind, params = ("emitter", {"radiance": (1, 1, 1)}) if emits else ("diffuse", {})
+        m = b.add_mesh(mesh.positions, mesh.indices)
+        b.add_instance(m, np.eye(4), b.add_material(kind, params))
+        best = np.inf
+        for _ in range(cfg.repeats):
+            started = time.perf_counter()
+            scene = b.build(threads=0)
+            best = min(best, time.perf_counter() - started)
+        rows.append(
+            [
+                f"{mesh.indices.shape[0]:,} triangles, {'emissive' if emits else 'not emissive'}",
+                best,
+                scene.info()["memory_bytes"] / 2**20,
+            ]
+        )
+    rows.append(
+        ["light BVH and lights (difference)", rows[1][1] - rows[0][1], rows[1][2] - rows[0][2]]
+    )
+    return rows
+
+
+def run(cfg: BenchConfig) -> Section:
+    note, rows, per = _many_lights(cfg)
+    build_rows = _build_time(cfg)
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    names = list(per)
+    ax.bar(names, [per[n][2] for n in names], color=["#999999", "#3366aa"])
+    ax.set_ylabel("relMSE x seconds (lower is better)")
+    ax.set_title("many-lights room: light selection")
+    plot = cfg.results_dir / "lights.png"
+    fig.tight_layout()
+    fig.savefig(plot, dpi=120)
+    plt.close(fig)
+    markdown = "\n\n".join(
+        [
+            note,
+            table(["light sampler", "spp", "seconds", "relMSE", "relMSE x seconds"], rows),
+            table(["scene build", "seconds", "memory MiB"], build_rows),
+        ]
+    )
+    return Section("(i) Lights: light BVH vs power selection", markdown, plots=[plot])
