@@ -11,6 +11,7 @@ Writes, each scene in its own folder so it is self-contained:
   spot-lights/*.obj, sphere.ply               a stage for spot lamps
   many-lights/many-lights.xml, *.obj          a room under 120 small ceiling panels (the scene
                                               file too: it lists every panel)
+  sun-sky/*.obj                               a street of blocks for the physical sky
 
 The Cornell box is the Cornell University Program of Computer Graphics measurement data
 (https://www.graphics.cornell.edu/online/box/data.html), converted from millimetres to metres.
@@ -358,6 +359,28 @@ def spot_lights() -> None:
     write_ply(folder / "sphere.ply", uv_sphere(1.0, 48, 96), binary=True)
 
 
+def sun_sky() -> None:
+    """A small street of blocks on open ground, for the physical sky and its sun."""
+    folder = HERE / "sun-sky"
+    folder.mkdir(exist_ok=True)
+    source = "sun and sky exterior, metres, z up"
+    ground = orient(
+        [np.array([[-60, -60, 0], [60, -60, 0], [60, 60, 0], [-60, 60, 0]]) / MM],
+        np.array([0, 0, 1]) / MM,
+        True,
+    )
+    write_quads_obj(folder / "ground.obj", ground, source)
+    rng = np.random.default_rng(3)
+    blocks: list[np.ndarray] = []
+    for side in (-1, 1):
+        for k in range(6):
+            x0 = -14 + 5 * k
+            depth, height = rng.uniform(3, 5), rng.uniform(3, 12)
+            y0 = side * 4 if side > 0 else -4 - depth
+            blocks += box_quads([x0, y0, 0], [x0 + 4, y0 + depth, height], True)
+    write_quads_obj(folder / "blocks.obj", blocks, source)
+
+
 def many_lights(columns: int = 12, rows: int = 10) -> None:
     """A closed room under a grid of small coloured ceiling panels, each its own light: the
     scene light selection is measured on."""
@@ -436,6 +459,7 @@ def main() -> None:
     hdri_studio()
     spot_lights()
     many_lights()
+    sun_sky()
 
 
 if __name__ == "__main__":
