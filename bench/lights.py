@@ -8,6 +8,8 @@
 2. The light BVH's build time for 10^5 emissive triangles: building a scene whose mesh emits,
    less building the same scene with the mesh not emitting (one light per triangle plus the
    tree over them).
+3. What the BVH costs where it cannot help: `path` samples per second on the Cornell box (one
+   quad light), BVH against power selection, interleaved runs.
 """
 
 from __future__ import annotations
@@ -90,9 +92,28 @@ def _build_time(cfg: BenchConfig) -> list[list[object]]:
     return rows
 
 
+def _cornell_rate(cfg: BenchConfig) -> list[list[object]]:
+    scene = load_scene(cfg.repo_root / "scenes" / "cornell-box" / "cornell-box.xml").native
+    w = 64 if cfg.quick else 256
+    base = {"width": w, "height": w, "max_depth": 8, "integrator": "path", "filter": "box"}
+    spp = 2 if cfg.quick else 16
+    best = {"bvh": np.inf, "power": np.inf}
+    for _ in range(cfg.repeats):
+        for name in best:
+            _, t = _render(scene, {**base, "light_sampler": name}, spp, 1)
+            best[name] = min(best[name], t)
+    rate = {name: w * w * spp / t / 1e6 for name, t in best.items()}
+    return [
+        ["power", rate["power"]],
+        ["bvh", rate["bvh"]],
+        ["bvh / power", rate["bvh"] / rate["power"]],
+    ]
+
+
 def run(cfg: BenchConfig) -> Section:
     note, rows, per = _many_lights(cfg)
     build_rows = _build_time(cfg)
+    cornell_rows = _cornell_rate(cfg)
     fig, ax = plt.subplots(figsize=(5, 3.2))
     names = list(per)
     ax.bar(names, [per[n][2] for n in names], color=["#999999", "#3366aa"])
@@ -107,6 +128,8 @@ def run(cfg: BenchConfig) -> Section:
             note,
             table(["light sampler", "spp", "seconds", "relMSE", "relMSE x seconds"], rows),
             table(["scene build", "seconds", "memory MiB"], build_rows),
+            "Cornell box, 256x256, path, max depth 8 (best of the interleaved runs):",
+            table(["light sampler", "Msamples/s"], cornell_rows),
         ]
     )
     return Section("(i) Lights: light BVH vs power selection", markdown, plots=[plot])

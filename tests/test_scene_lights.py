@@ -203,6 +203,19 @@ def test_bad_environment_maps_are_refused(tmp_path: Path) -> None:
         check_error(error.value, path, marker, *phrases)
 
 
+def test_a_corrupt_header_with_bytes_that_are_not_text_is_refused(tmp_path: Path) -> None:
+    # Found by fuzzing: OpenImageIO's message quotes the header's bytes, which need not be
+    # UTF-8 (here a channel list's type name), and reading the message raised UnicodeDecodeError.
+    write_image(tmp_path / "sky.exr", sky())
+    data = (tmp_path / "sky.exr").read_bytes()
+    assert b"chlist\x00" in data
+    (tmp_path / "sky.exr").write_bytes(data.replace(b"chlist\x00", b"chlist\xb4\x99\xbd\x00", 1))
+    scene = write_scene(tmp_path, environment=environment("sky.exr"))
+    with pytest.raises(SceneError) as error:
+        load_scene(scene)
+    check_error(error.value, scene, "sky.exr", "cannot read 'sky.exr' as an image")
+
+
 def test_huge_images_are_refused_before_their_pixels_are_read(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -8,6 +8,7 @@ before any pixel is read, so a huge or corrupt file costs nothing.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -24,11 +25,20 @@ class ImageInputError(ValueError):
     """An input image that cannot be used; the message says why and what to do."""
 
 
+def _details(geterror: Callable[[], str], fallback: str) -> str:
+    """OpenImageIO's message, or `fallback` when it has none or it is not text (a corrupt
+    file's bytes can end up in it)."""
+    try:
+        return geterror().strip() or fallback
+    except UnicodeDecodeError:
+        return fallback
+
+
 def read_linear_image(path: Path, *, raw: bool = False) -> np.ndarray:
     """The image at `path` as float32 (height, width, channels), linear unless `raw`."""
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        detail = oiio.geterror().strip() or "not an image OpenImageIO can read"
+        detail = _details(oiio.geterror, "not an image OpenImageIO can read")
         raise ImageInputError(f"cannot read '{path.name}' as an image ({detail})")
     try:
         spec = inp.spec()
@@ -41,7 +51,7 @@ def read_linear_image(path: Path, *, raw: bool = False) -> np.ndarray:
         stored_as_float = spec.format.basetype in (oiio.HALF, oiio.FLOAT, oiio.DOUBLE)
         pixels = inp.read_image(oiio.FLOAT)
         if pixels is None:
-            detail = inp.geterror().strip() or "truncated or corrupt"
+            detail = _details(inp.geterror, "truncated or corrupt")
             raise ImageInputError(f"cannot read the pixels of '{path.name}' ({detail})")
     finally:
         inp.close()

@@ -783,15 +783,9 @@ class _SceneParser:
         return EnvironmentImage(texels, scale, rotation, candidate, self.origin(element))
 
     def sky(self, element: XmlElement) -> SkySpec:
-        sky = types_of("environment")["sky"]
-        for child in element.children:
-            if child.tag != "type" and child.tag not in sky.xml_names:
-                raise self.error(
-                    child,
-                    f"unknown parameter <{child.tag}> for a sky; "
-                    f"{_suggest(child.tag, sky.xml_names, element=True)}a sky takes: "
-                    f"{_one_of(sky.xml_names)}",
-                )
+        environments = types_of("environment")
+        sky = environments["sky"]
+        self.refuse_foreign_children(element, environments, "sky", "a sky", "a sky")
         self.check(element, attributes=("type",), children=("type", *sky.xml_names))
         return SkySpec(self.parameters(element, sky, "the sky"), self.origin(element))
 
@@ -812,22 +806,8 @@ class _SceneParser:
         kind = self.choice(element, kind, light_types, "light type")
         light_type = light_types[kind]
         allowed = light_type.xml_names
-        for child in element.children:
-            if child.tag == "type" or child.tag in allowed:
-                continue
-            owners = [t.type for t in light_types.values() if child.tag in t.xml_names]
-            takes = f"a {kind} light takes: {_one_of(allowed)}"
-            if owners:
-                message = (
-                    f"<{child.tag}> is not a parameter of a {kind} light (it belongs to "
-                    f"{_one_of(owners)}); {takes}"
-                )
-            else:
-                message = (
-                    f"unknown parameter <{child.tag}> for a {kind} light; "
-                    f"{_suggest(child.tag, allowed, element=True)}{takes}"
-                )
-            raise self.error(child, message)
+        subject = f"a {kind} light"
+        self.refuse_foreign_children(element, light_types, kind, subject, subject)
         self.check(element, attributes=("type", "name"), children=("type", *allowed))
         params = self.parameters(element, light_type, f"a {kind} light")
         return LightSpec(kind, params, self.origin(element))
@@ -902,25 +882,42 @@ class _SceneParser:
             raise self.error(element, "the material has no name; add <name>...</name>")
         material_type = materials[kind]
         allowed = material_type.xml_names
-        for child in element.children:
-            if child.tag in ("type", "name") or child.tag in allowed:
-                continue
-            takes = f"{kind} takes: {_one_of(allowed)}"
-            owners = [t.type for t in materials.values() if child.tag in t.xml_names]
-            if owners:
-                message = (
-                    f"<{child.tag}> is not a parameter of material type '{kind}' (it belongs "
-                    f"to {_one_of(owners)}); {takes}"
-                )
-            else:
-                message = (
-                    f"unknown parameter <{child.tag}> for material type '{kind}'; "
-                    f"{_suggest(child.tag, allowed, element=True)}{takes}"
-                )
-            raise self.error(child, message)
+        self.refuse_foreign_children(
+            element, materials, kind, f"material type '{kind}'", kind, own=("type", "name")
+        )
         self.check(element, attributes=("type", "name"), children=("type", "name", *allowed))
         params = self.parameters(element, material_type, f"a {kind} material")
         return MaterialSpec(name, kind, params, self.origin(element))
+
+    def refuse_foreign_children(
+        self,
+        element: XmlElement,
+        types: dict[str, TypeSchema],
+        kind: str,
+        subject: str,
+        label: str,
+        own: tuple[str, ...] = ("type",),
+    ) -> None:
+        """Refuse a child of ``element`` (of type ``kind`` among ``types``) that is neither one
+        of ``own`` nor a parameter of its type, naming the types it belongs to or the parameter
+        meant. ``subject`` ("material type 'glass'") and ``label`` ("glass") word the message."""
+        allowed = types[kind].xml_names
+        for child in element.children:
+            if child.tag in own or child.tag in allowed:
+                continue
+            takes = f"{label} takes: {_one_of(allowed)}"
+            owners = [t.type for t in types.values() if child.tag in t.xml_names]
+            if owners:
+                message = (
+                    f"<{child.tag}> is not a parameter of {subject} (it belongs to "
+                    f"{_one_of(owners)}); {takes}"
+                )
+            else:
+                message = (
+                    f"unknown parameter <{child.tag}> for {subject}; "
+                    f"{_suggest(child.tag, allowed, element=True)}{takes}"
+                )
+            raise self.error(child, message)
 
     def parameters(self, element: XmlElement, schema: TypeSchema, owner: str) -> dict[str, Any]:
         """The values of the parameters ``schema`` declares, given as children of ``element``,

@@ -74,7 +74,7 @@ public:
     // are where the ray along wi meets the light. Zero for delta lights.
     virtual float pdf_li(const LightSampleContext& ctx, const Vec3& wi, const Vec3& p_light, const Vec3& n_light) const = 0;
 
-    // Area lights: radiance leaving surface point (p, n) toward unit w.
+    // Area lights: radiance leaving their surface, of normal n, toward unit w.
     virtual Spectrum radiance(const Vec3& n, const Vec3& w) const { return {}; }
     // Lights at infinity: radiance arriving along a ray that escapes the scene in unit direction d.
     virtual Spectrum le(const Vec3& d) const { return {}; }
@@ -93,13 +93,5 @@ public:
 private:
     LightType type_;
 };
-
-// Lights at infinity start their light paths on a disk of the scene's bounding sphere, facing
-// the direction they travel: the disk's area density, and the ray through the disk's point `u`
-// for light arriving from unit direction `wi`.
-inline float infinity_disk_pdf(float radius) { return 1.0f / (kPi * radius * radius); }
-Ray infinity_disk_ray(const Vec3& center, float radius, const Vec3& wi, Vec2 u);
-// A point standing in for a light at infinity in direction wi: beyond everything in the scene.
-inline Vec3 point_at_infinity(const Vec3& center, float radius, const Vec3& wi) { return center + wi * (4 * radius); }
 
 }  // namespace fiiray

@@ -1,20 +1,17 @@
 // A uniform environment: the same radiance from every direction.
+#include "fiiray/light_at_infinity.h"
 #include "fiiray/lights.h"
 #include "fiiray/sampling.h"
 
 namespace fiiray {
 namespace {
 
-class ConstantEnvironment final : public Light {
+class ConstantEnvironment final : public LightAtInfinity {
 public:
-    explicit ConstantEnvironment(Spectrum radiance) : Light(LightType::Infinite), radiance_(radiance) {}
+    explicit ConstantEnvironment(Spectrum radiance) : LightAtInfinity(LightType::Infinite), radiance_(radiance) {}
 
     const char* name() const override { return "constant"; }
 
-    void preprocess(const Vec3& center, float radius) override {
-        center_ = center;
-        radius_ = radius;
-    }
 
     // From a surface, directions are cosine-distributed about its normal, as a diffuse BSDF
     // samples them, so the two strategies agree where both apply; from no surface (and in
@@ -31,7 +28,7 @@ public:
             s.pdf = cosine_hemisphere_pdf(local.z);
         }
         s.radiance = radiance_;
-        s.p = point_at_infinity(center_, radius_, s.wi);
+        s.p = far_point(s.wi);
         s.at_infinity = true;
         return s;
     }
@@ -45,25 +42,23 @@ public:
     std::optional<LightLeSample> sample_le(const LightU& u_pos, Vec2 u_dir, float) const override {
         LightLeSample s;
         Vec3 wi = sample_uniform_sphere(u_dir);
-        s.ray = infinity_disk_ray(center_, radius_, wi, u_pos.u);
+        s.ray = disk_ray(wi, u_pos.u);
         s.p = s.ray.o;
         s.radiance = radiance_;
-        s.pdf_pos = infinity_disk_pdf(radius_);
+        s.pdf_pos = disk_pdf();
         s.pdf_dir = uniform_sphere_pdf();
         return s;
     }
 
     void pdf_le(const Vec3&, const Vec3&, const Vec3&, float& pdf_pos, float& pdf_dir) const override {
-        pdf_pos = infinity_disk_pdf(radius_);
+        pdf_pos = disk_pdf();
         pdf_dir = uniform_sphere_pdf();
     }
 
-    float power() const override { return 4 * kPi * kPi * radius_ * radius_ * luminance(radiance_); }
+    float power() const override { return 4 * kPi * kPi * scene_radius() * scene_radius() * luminance(radiance_); }
 
 private:
     Spectrum radiance_;
-    Vec3 center_;
-    float radius_ = 1;
 };
 
 }  // namespace

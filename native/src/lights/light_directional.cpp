@@ -4,16 +4,17 @@
 // none it is a delta direction that only next-event estimation and light paths reach.
 #include <cmath>
 #include <stdexcept>
+#include "fiiray/light_at_infinity.h"
 #include "fiiray/light_types.h"
 #include "fiiray/sampling.h"
 
 namespace fiiray {
 namespace {
 
-class DirectionalLight final : public Light {
+class DirectionalLight final : public LightAtInfinity {
 public:
     DirectionalLight(Vec3 direction, Spectrum irradiance, float half_angle)
-        : Light(half_angle > 0 ? LightType::Infinite : LightType::DeltaDirection),
+        : LightAtInfinity(half_angle > 0 ? LightType::Infinite : LightType::DeltaDirection),
           frame_(-normalize(direction)),
           irradiance_(irradiance),
           cos_max_(std::cos(half_angle)) {
@@ -25,10 +26,6 @@ public:
 
     const char* name() const override { return "directional"; }
 
-    void preprocess(const Vec3& center, float radius) override {
-        center_ = center;
-        radius_ = radius;
-    }
 
     std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU& u) const override {
         LightLiSample s;
@@ -41,7 +38,7 @@ public:
             s.radiance = radiance_;
             s.pdf = uniform_cone_pdf(cos_max_);
         }
-        s.p = point_at_infinity(center_, radius_, s.wi);
+        s.p = far_point(s.wi);
         s.at_infinity = true;
         return s;
     }
@@ -62,18 +59,18 @@ public:
             s.radiance = radiance_;
             s.pdf_dir = uniform_cone_pdf(cos_max_);
         }
-        s.ray = infinity_disk_ray(center_, radius_, wi, u_pos.u);
+        s.ray = disk_ray(wi, u_pos.u);
         s.p = s.ray.o;
-        s.pdf_pos = infinity_disk_pdf(radius_);
+        s.pdf_pos = disk_pdf();
         return s;
     }
 
     void pdf_le(const Vec3&, const Vec3&, const Vec3& d, float& pdf_pos, float& pdf_dir) const override {
-        pdf_pos = infinity_disk_pdf(radius_);
+        pdf_pos = disk_pdf();
         pdf_dir = type() == LightType::DeltaDirection ? 1.0f : pdf_li({}, -d, {}, {});  // a delta counts as certain
     }
 
-    float power() const override { return kPi * radius_ * radius_ * luminance(irradiance_); }
+    float power() const override { return kPi * scene_radius() * scene_radius() * luminance(irradiance_); }
 
 private:
     bool in_disk(const Vec3& wi) const { return type() == LightType::Infinite && dot(wi, frame_.n) >= cos_max_; }
@@ -81,8 +78,6 @@ private:
     Frame frame_;  // n: toward the light
     Spectrum irradiance_, radiance_;
     float cos_max_;
-    Vec3 center_;
-    float radius_ = 1;
 };
 
 }  // namespace

@@ -10,17 +10,18 @@
 #include <cmath>
 #include <stdexcept>
 #include "fiiray/distribution.h"
+#include "fiiray/light_at_infinity.h"
 #include "fiiray/lights.h"
 #include "fiiray/sampling.h"
 
 namespace fiiray {
 namespace {
 
-class ImageEnvironment final : public Light {
+class ImageEnvironment final : public LightAtInfinity {
 public:
     ImageEnvironment(std::shared_ptr<const std::vector<float>> rgb, int width, int height, float scale,
                      const Transform& to_world)
-        : Light(LightType::Infinite), rgb_(std::move(rgb)), width_(width), height_(height), scale_(scale) {
+        : LightAtInfinity(LightType::Infinite), rgb_(std::move(rgb)), width_(width), height_(height), scale_(scale) {
         for (int r = 0; r < 3; ++r)
             for (int c = 0; c < 3; ++c) rotation_[r][c] = to_world.m[r][c];
         std::vector<double> weights(size_t(width) * size_t(height));
@@ -43,10 +44,6 @@ public:
 
     const char* name() const override { return "image"; }
 
-    void preprocess(const Vec3& center, float radius) override {
-        center_ = center;
-        radius_ = radius;
-    }
 
     std::optional<LightLiSample> sample_li(const LightSampleContext&, const LightU& u) const override {
         float pdf_uv;
@@ -58,7 +55,7 @@ public:
         s.wi = wi;
         s.radiance = lookup(uv);
         s.pdf = pdf;
-        s.p = point_at_infinity(center_, radius_, wi);
+        s.p = far_point(wi);
         s.at_infinity = true;
         return s;
     }
@@ -81,20 +78,20 @@ public:
         Vec3 wi = direction(uv, pdf_uv, pdf);
         if (!(pdf > 0)) return std::nullopt;
         LightLeSample s;
-        s.ray = infinity_disk_ray(center_, radius_, wi, u_pos.u);
+        s.ray = disk_ray(wi, u_pos.u);
         s.p = s.ray.o;
         s.radiance = lookup(uv);
-        s.pdf_pos = infinity_disk_pdf(radius_);
+        s.pdf_pos = disk_pdf();
         s.pdf_dir = pdf;
         return s;
     }
 
     void pdf_le(const Vec3&, const Vec3&, const Vec3& d, float& pdf_pos, float& pdf_dir) const override {
-        pdf_pos = infinity_disk_pdf(radius_);
+        pdf_pos = disk_pdf();
         pdf_dir = pdf_li({}, -d, {}, {});
     }
 
-    float power() const override { return kPi * radius_ * radius_ * radiance_integral_; }
+    float power() const override { return kPi * scene_radius() * scene_radius() * radiance_integral_; }
     size_t memory_bytes() const override { return rgb_->size() * sizeof(float) + distribution_.memory_bytes(); }
 
 private:
@@ -150,8 +147,6 @@ private:
     float rotation_[3][3];
     Distribution2D distribution_;
     float radiance_integral_ = 0;  // of luminance over the sphere
-    Vec3 center_;
-    float radius_ = 1;
 };
 
 }  // namespace
