@@ -20,7 +20,7 @@ import numpy as np
 
 from bench import meshes
 from bench.config import BenchConfig, Section
-from bench.report import plt, table
+from bench.report import new_figure, save_figure, table
 from fiiray import _native, load_scene
 
 
@@ -114,15 +114,12 @@ def run(cfg: BenchConfig) -> Section:
     note, rows, per = _many_lights(cfg)
     build_rows = _build_time(cfg)
     cornell_rows = _cornell_rate(cfg)
-    fig, ax = plt.subplots(figsize=(5, 3.2))
+    fig, ax = new_figure(5, 3.2)
     names = list(per)
     ax.bar(names, [per[n][2] for n in names], color=["#999999", "#3366aa"])
     ax.set_ylabel("relMSE x seconds (lower is better)")
     ax.set_title("many-lights room: light selection")
-    plot = cfg.results_dir / "lights.png"
-    fig.tight_layout()
-    fig.savefig(plot, dpi=120)
-    plt.close(fig)
+    plot = save_figure(fig, cfg.results_dir / "lights.png")
     markdown = "\n\n".join(
         [
             note,

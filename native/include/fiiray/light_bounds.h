@@ -27,4 +27,9 @@ LightBounds union_bounds(const LightBounds& a, const LightBounds& b);
 // The orientation part of the build cost (the solid-angle measure of the emission cone).
 float orientation_measure(const LightBounds& b);
 
+// acos to within kAcosError radians (Abramowitz & Stegun 4.4.45), several times faster than the
+// library's: the BVH build forms cones of many lights with it, widening them by the error.
+float approximate_acos(float x);
+constexpr float kAcosError = 4e-4f;
+
 }  // namespace fiiray

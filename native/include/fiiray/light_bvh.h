@@ -1,7 +1,9 @@
 // A bounding volume hierarchy over the lights that have bounds (Conty Estevez & Kulla 2018;
 // pbrt-v4's BVHLightSampler): a light is chosen by descending from the root, picking each child
 // in proportion to its estimated contribution at the shading point, so nearby, bright lights
-// facing the point are chosen most. Built once per scene, deterministically.
+// facing the point are chosen most. A leaf holds a few lights that splitting would not tell
+// apart (the two triangles of a quad lamp), chosen among by power. Built once per scene,
+// deterministically.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -20,27 +22,34 @@ public:
     int sample(const Vec3& p, const Vec3& n, double u, float& pmf, double& u_rest) const;
     // The probability sample() gives `light` at (p, n); zero for lights not in the tree.
     float pmf(const Vec3& p, const Vec3& n, int light) const;
-    size_t memory_bytes() const { return nodes_.size() * sizeof(Node) + trails_.size() * sizeof(Trail); }
+    size_t memory_bytes() const;
 
 private:
     struct Node {
         LightBounds bounds;
         int32_t second_child = -1;  // interior: index of the second child (the first follows)
-        int32_t light = -1;         // leaf: the light
+        int32_t first = 0, count = 0;  // leaf: its lights in leaf_lights_ (count > 0)
     };
     struct Trail {
         uint64_t bits = 0;  // the path from the root: bit i set = second child at depth i
         int32_t depth = -1;
+        float share = 0;    // the light's share of its leaf's power
     };
     struct Build {
         std::vector<LightBounds> bounds;
         std::vector<int> lights;  // the light of each bounds
         std::vector<int> order;   // into bounds, partitioned as the tree is built
     };
-    int build(Build& b, int begin, int end, uint64_t bits, int depth);
+    // `known`: the bounds of the lights in [begin, end), when the caller has them.
+    int build(Build& b, int begin, int end, uint64_t bits, int depth, const LightBounds* known);
+    int make_leaf(Build& b, int begin, int end, const LightBounds& bounds, uint64_t bits, int depth);
+    // Probability of reaching node `child` from its parent, whose other child is `sibling`.
+    static double branch_probability(const Node& child, const Node& sibling, const Vec3& p, const Vec3& n);
 
     std::vector<Node> nodes_;
-    std::vector<Trail> trails_;  // by light index
+    std::vector<int> leaf_lights_;
+    std::vector<double> leaf_cdf_;  // per leaf light: power share summed within its leaf
+    std::vector<Trail> trails_;     // by light index
 };
 
 }  // namespace fiiray

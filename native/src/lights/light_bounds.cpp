@@ -3,7 +3,8 @@
 namespace fiiray {
 namespace {
 
-float safe_acos(float x) { return std::acos(std::clamp(x, -1.0f, 1.0f)); }
+
+
 float safe_sqrt(float x) { return std::sqrt(std::max(x, 0.0f)); }
 
 // cos(max(0, a - b)) from the cosines and sines of a and b.
@@ -58,6 +59,12 @@ float LightBounds::importance(const Vec3& p, const Vec3& n) const {
     return std::max(result, 0.0f);
 }
 
+float approximate_acos(float x) {
+    float a = std::fabs(std::clamp(x, -1.0f, 1.0f));
+    float r = std::sqrt(1 - a) * (1.5707288f + a * (-0.2121144f + a * (0.0742610f - 0.0187293f * a)));
+    return x < 0 ? kPi - r : r;
+}
+
 LightBounds union_bounds(const LightBounds& a, const LightBounds& b) {
     if (a.phi == 0) return b;
     if (b.phi == 0) return a;
@@ -67,9 +74,15 @@ LightBounds union_bounds(const LightBounds& a, const LightBounds& b) {
     u.phi = a.phi + b.phi;
     u.two_sided = a.two_sided || b.two_sided;
     u.cos_theta_e = std::min(a.cos_theta_e, b.cos_theta_e);
-    // The smallest cone holding both cones (pbrt-v4's DirectionCone union).
-    float theta_a = safe_acos(a.cos_theta_o), theta_b = safe_acos(b.cos_theta_o);
-    float theta_d = safe_acos(dot(a.w, b.w));
+    // The smallest cone holding both cones (pbrt-v4's DirectionCone union), widened by the
+    // error of the approximate angles.
+    if (a.cos_theta_o == b.cos_theta_o && a.w.x == b.w.x && a.w.y == b.w.y && a.w.z == b.w.z) {
+        u.w = a.w;
+        u.cos_theta_o = a.cos_theta_o;
+        return u;
+    }
+    float theta_a = approximate_acos(a.cos_theta_o), theta_b = approximate_acos(b.cos_theta_o);
+    float theta_d = approximate_acos(dot(a.w, b.w)) + kAcosError;
     if (std::min(theta_d + theta_b, kPi) <= theta_a) {
         u.w = a.w;
         u.cos_theta_o = a.cos_theta_o;
@@ -80,7 +93,7 @@ LightBounds union_bounds(const LightBounds& a, const LightBounds& b) {
         u.cos_theta_o = b.cos_theta_o;
         return u;
     }
-    float theta_o = 0.5f * (theta_a + theta_d + theta_b);
+    float theta_o = 0.5f * (theta_a + theta_d + theta_b) + kAcosError;
     if (theta_o >= kPi) {
         u.w = a.w;
         u.cos_theta_o = -1;
@@ -102,7 +115,7 @@ LightBounds union_bounds(const LightBounds& a, const LightBounds& b) {
 }
 
 float orientation_measure(const LightBounds& b) {
-    float theta_o = safe_acos(b.cos_theta_o), theta_e = safe_acos(b.cos_theta_e);
+    float theta_o = approximate_acos(b.cos_theta_o), theta_e = approximate_acos(b.cos_theta_e);
     float theta_w = std::min(theta_o + theta_e, kPi);
     float sin_o = std::sin(theta_o);
     return 2 * kPi * (1 - b.cos_theta_o) +

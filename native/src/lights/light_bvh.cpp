@@ -8,15 +8,59 @@ constexpr int kBuckets = 12;
 // Below this depth splits halve the lights instead of minimising the cost, so that no trail
 // needs more than its 64 bits (a depth of 40 + log2 of 2^24 lights).
 constexpr int kCostSplitDepth = 40;
+// Leaves may hold this many lights when no split is estimated to separate them better.
+constexpr int kMaxLeafLights = 8;
+// Nodes of more lights than this try splits along one axis only.
+constexpr int kAllAxesLights = 256;
 
 // The split cost of a group (pbrt-v4's surface area orientation heuristic, without the constant).
-float group_cost(const LightBounds& b, const Vec3& diagonal_of_parent, int axis) {
+float group_cost(const LightBounds& b, float regularise) {
     Vec3 d = b.box.diagonal();
     float area = 2 * (d.x * d.y + d.y * d.z + d.z * d.x);
-    float longest = max_component(diagonal_of_parent);
-    // Thin boxes split badly along their short axes: the regularisation pbrt uses.
-    float regularise = diagonal_of_parent[axis] > 0 ? longest / diagonal_of_parent[axis] : 0.0f;
     return b.phi * orientation_measure(b) * area * regularise;
+}
+
+// The bounds of the lights in each of kBuckets slices of [lo, lo + extent) along `axis`. A
+// bucket's cone is centred on its lights' power-weighted mean axis and just wide enough for
+// every light's own cone: as valid as the union of cone pairs, and far cheaper to form.
+void fill_buckets(const std::vector<LightBounds>& bounds, const std::vector<int>& order, int begin, int end,
+                  int axis, float lo, float extent, LightBounds* buckets) {
+    auto bucket_of = [&](const LightBounds& lb) {
+        return std::min(kBuckets - 1, int(kBuckets * ((lb.box.center()[axis] - lo) / extent)));
+    };
+    Vec3 axis_sum[kBuckets];
+    for (int i = begin; i < end; ++i) {
+        const LightBounds& lb = bounds[size_t(order[size_t(i)])];
+        LightBounds& bucket = buckets[bucket_of(lb)];
+        axis_sum[bucket_of(lb)] += lb.w * lb.phi;
+        if (bucket.phi == 0) {
+            bucket = lb;
+            continue;
+        }
+        bucket.box.extend(lb.box);
+        bucket.phi += lb.phi;
+        bucket.cos_theta_e = std::min(bucket.cos_theta_e, lb.cos_theta_e);
+        bucket.two_sided = bucket.two_sided || lb.two_sided;
+    }
+    float theta[kBuckets] = {};
+    for (int k = 0; k < kBuckets; ++k) {
+        float len = length(axis_sum[k]);
+        if (len > 1e-6f * buckets[k].phi) buckets[k].w = axis_sum[k] / len;
+        else theta[k] = kPi;  // the normals cancel out: any direction
+    }
+    for (int i = begin; i < end; ++i) {
+        const LightBounds& lb = bounds[size_t(order[size_t(i)])];
+        int k = bucket_of(lb);
+        if (theta[k] >= kPi) continue;
+        float own = lb.cos_theta_o >= 1 ? 0.0f : approximate_acos(lb.cos_theta_o);
+        theta[k] = std::max(theta[k], approximate_acos(dot(lb.w, buckets[k].w)) + own);
+    }
+    for (int k = 0; k < kBuckets; ++k) {
+        if (buckets[k].phi == 0) continue;
+        // Widened by the approximation's error, so the cone still holds every light's.
+        float t = theta[k] + kAcosError;
+        buckets[k].cos_theta_o = t >= kPi ? -1.0f : std::cos(t);
+    }
 }
 
 }  // namespace
@@ -34,55 +78,81 @@ LightBvh::LightBvh(const std::vector<LightBounds>& bounds, const std::vector<int
     trails_.assign(size_t(max_light + 1), Trail{});
     if (b.bounds.empty()) return;
     nodes_.reserve(2 * b.bounds.size());
-    build(b, 0, int(b.order.size()), 0, 0);
+    build(b, 0, int(b.order.size()), 0, 0, nullptr);
 }
 
-int LightBvh::build(Build& b, int begin, int end, uint64_t bits, int depth) {
-    int index = int(nodes_.size());
-    nodes_.push_back({});
-    if (end - begin == 1) {
-        int k = b.order[size_t(begin)];
-        nodes_[size_t(index)].bounds = b.bounds[size_t(k)];
-        nodes_[size_t(index)].light = b.lights[size_t(k)];
-        trails_[size_t(b.lights[size_t(k)])] = {bits, depth};
-        return index;
+int LightBvh::make_leaf(Build& b, int begin, int end, const LightBounds& bounds, uint64_t bits, int depth) {
+    Node leaf;
+    leaf.bounds = bounds;
+    leaf.first = int(leaf_lights_.size());
+    leaf.count = end - begin;
+    double total = 0;
+    for (int i = begin; i < end; ++i) total += b.bounds[size_t(b.order[size_t(i)])].phi;
+    double running = 0;
+    for (int i = begin; i < end; ++i) {
+        int k = b.order[size_t(i)];
+        double phi = b.bounds[size_t(k)].phi;
+        running += phi;
+        leaf_lights_.push_back(b.lights[size_t(k)]);
+        leaf_cdf_.push_back(i + 1 == end ? 1.0 : running / total);
+        trails_[size_t(b.lights[size_t(k)])] = {bits, depth, float(phi / total)};
     }
+    nodes_.push_back(leaf);
+    return int(nodes_.size() - 1);
+}
+
+int LightBvh::build(Build& b, int begin, int end, uint64_t bits, int depth, const LightBounds* known) {
+    // The bounds of the node's lights: known from the parent's split when it split by buckets.
     LightBounds node_bounds;
     Bounds3 centroids;
     for (int i = begin; i < end; ++i) {
         const LightBounds& lb = b.bounds[size_t(b.order[size_t(i)])];
-        node_bounds = union_bounds(node_bounds, lb);
+        if (!known) node_bounds = union_bounds(node_bounds, lb);
         centroids.extend(lb.box.center());
     }
+    if (known) node_bounds = *known;
+    if (end - begin == 1) return make_leaf(b, begin, end, node_bounds, bits, depth);
     Vec3 diagonal = node_bounds.box.diagonal();
+    float longest = max_component(diagonal);
 
-    // The cheapest bucket boundary over the three axes.
+    // The cheapest bucket boundary over the three axes, from sweeps over the buckets' bounds.
     float best_cost = kInf;
     int best_axis = -1, best_bucket = -1;
+    LightBounds best_below, best_above;
+    // Large nodes try only the axis along which their lights spread most (it is almost always
+    // the best there, and filling the buckets is most of the build's time).
+    const int widest = max_dimension(centroids.diagonal());
     for (int axis = 0; axis < 3 && depth < kCostSplitDepth; ++axis) {
+        if (end - begin > kAllAxesLights && axis != widest) continue;
         float lo = centroids.lo[axis], extent = centroids.hi[axis] - lo;
         if (!(extent > 0)) continue;
         LightBounds buckets[kBuckets];
-        for (int i = begin; i < end; ++i) {
-            const LightBounds& lb = b.bounds[size_t(b.order[size_t(i)])];
-            int k = std::min(kBuckets - 1, int(kBuckets * ((lb.box.center()[axis] - lo) / extent)));
-            buckets[k] = union_bounds(buckets[k], lb);
-        }
+        fill_buckets(b.bounds, b.order, begin, end, axis, lo, extent, buckets);
+        LightBounds below[kBuckets], above[kBuckets];
+        below[0] = buckets[0];
+        for (int k = 1; k < kBuckets; ++k) below[k] = union_bounds(below[k - 1], buckets[k]);
+        above[kBuckets - 1] = buckets[kBuckets - 1];
+        for (int k = kBuckets - 2; k >= 0; --k) above[k] = union_bounds(above[k + 1], buckets[k]);
+        // Thin boxes split badly along their short axes: the regularisation pbrt uses.
+        float regularise = diagonal[axis] > 0 ? longest / diagonal[axis] : 0.0f;
         for (int split = 0; split < kBuckets - 1; ++split) {
-            LightBounds below, above;
-            for (int k = 0; k <= split; ++k) below = union_bounds(below, buckets[k]);
-            for (int k = split + 1; k < kBuckets; ++k) above = union_bounds(above, buckets[k]);
-            if (below.phi == 0 || above.phi == 0) continue;
-            float cost = group_cost(below, diagonal, axis) + group_cost(above, diagonal, axis);
+            if (below[split].phi == 0 || above[split + 1].phi == 0) continue;
+            float cost = group_cost(below[split], regularise) + group_cost(above[split + 1], regularise);
             if (cost < best_cost) {
                 best_cost = cost;
                 best_axis = axis;
                 best_bucket = split;
+                best_below = below[split];
+                best_above = above[split + 1];
             }
         }
     }
+    // A few lights that no split separates better than keeping them together form a leaf.
+    if (end - begin <= kMaxLeafLights && (best_axis < 0 || best_cost >= group_cost(node_bounds, 1.0f)))
+        return make_leaf(b, begin, end, node_bounds, bits, depth);
 
     int mid;
+    bool by_buckets = false;
     if (best_axis < 0) {
         // Every centroid in one place, or deep in the tree: halve, in the order lights came.
         mid = (begin + end) / 2;
@@ -93,13 +163,21 @@ int LightBvh::build(Build& b, int begin, int end, uint64_t bits, int depth) {
             return std::min(kBuckets - 1, int(kBuckets * ((c - lo) / extent))) <= best_bucket;
         };
         mid = int(std::stable_partition(b.order.begin() + begin, b.order.begin() + end, below) - b.order.begin());
-        if (mid == begin || mid == end) mid = (begin + end) / 2;
+        by_buckets = mid != begin && mid != end;
+        if (!by_buckets) mid = (begin + end) / 2;
     }
-    build(b, begin, mid, bits, depth + 1);
-    int second = build(b, mid, end, bits | (uint64_t(1) << depth), depth + 1);
+    int index = int(nodes_.size());
+    nodes_.push_back({});
+    build(b, begin, mid, bits, depth + 1, by_buckets ? &best_below : nullptr);
+    int second = build(b, mid, end, bits | (uint64_t(1) << depth), depth + 1, by_buckets ? &best_above : nullptr);
     nodes_[size_t(index)].bounds = node_bounds;
     nodes_[size_t(index)].second_child = second;
     return index;
+}
+
+double LightBvh::branch_probability(const Node& child, const Node& sibling, const Vec3& p, const Vec3& n) {
+    double a = child.bounds.importance(p, n), b = sibling.bounds.importance(p, n);
+    return a + b > 0 ? a / (a + b) : 0.0;
 }
 
 int LightBvh::sample(const Vec3& p, const Vec3& n, double u, float& pmf, double& u_rest) const {
@@ -107,19 +185,12 @@ int LightBvh::sample(const Vec3& p, const Vec3& n, double u, float& pmf, double&
     if (nodes_.empty()) return -1;
     double prob = 1;
     int node = 0;
-    for (;;) {
+    while (nodes_[size_t(node)].count == 0) {
         const Node& nd = nodes_[size_t(node)];
-        if (nd.light >= 0) {
-            // A single light at the root is chosen whatever its importance, as a power sampler would.
-            if (node != 0 && !(nd.bounds.importance(p, n) > 0)) return -1;
-            pmf = float(prob);
-            u_rest = u;
-            return nd.light;
-        }
-        float a = nodes_[size_t(node + 1)].bounds.importance(p, n);
-        float b = nodes_[size_t(nd.second_child)].bounds.importance(p, n);
+        double a = nodes_[size_t(node + 1)].bounds.importance(p, n);
+        double b = nodes_[size_t(nd.second_child)].bounds.importance(p, n);
         if (!(a + b > 0)) return -1;
-        double pa = double(a) / (double(a) + double(b));
+        double pa = a / (a + b);
         if (u < pa) {
             u = std::min(u / pa, std::nextafter(1.0, 0.0));
             prob *= pa;
@@ -130,6 +201,15 @@ int LightBvh::sample(const Vec3& p, const Vec3& n, double u, float& pmf, double&
             node = nd.second_child;
         }
     }
+    // Within the leaf, by power.
+    const Node& leaf = nodes_[size_t(node)];
+    auto first = leaf_cdf_.begin() + leaf.first, last = first + leaf.count;
+    auto it = std::min(std::upper_bound(first, last, u), last - 1);
+    double lo = it == first ? 0.0 : *(it - 1);
+    double share = *it - lo;
+    u_rest = std::clamp((u - lo) / share, 0.0, std::nextafter(1.0, 0.0));
+    pmf = float(prob * share);
+    return leaf_lights_[size_t(leaf.first + (it - first))];
 }
 
 float LightBvh::pmf(const Vec3& p, const Vec3& n, int light) const {
@@ -139,15 +219,18 @@ float LightBvh::pmf(const Vec3& p, const Vec3& n, int light) const {
     int node = 0;
     for (int depth = 0; depth < trail.depth; ++depth) {
         const Node& nd = nodes_[size_t(node)];
-        float a = nodes_[size_t(node + 1)].bounds.importance(p, n);
-        float b = nodes_[size_t(nd.second_child)].bounds.importance(p, n);
-        if (!(a + b > 0)) return 0;
         bool second = (trail.bits >> depth) & 1;
-        prob *= double(second ? b : a) / (double(a) + double(b));
-        node = second ? nd.second_child : node + 1;
+        int next = second ? nd.second_child : node + 1, other = second ? node + 1 : nd.second_child;
+        prob *= branch_probability(nodes_[size_t(next)], nodes_[size_t(other)], p, n);
+        if (!(prob > 0)) return 0;
+        node = next;
     }
-    if (node != 0 && !(nodes_[size_t(node)].bounds.importance(p, n) > 0)) return 0;
-    return float(prob);
+    return float(prob * trail.share);
+}
+
+size_t LightBvh::memory_bytes() const {
+    return nodes_.size() * sizeof(Node) + leaf_lights_.size() * (sizeof(int) + sizeof(double)) +
+           trails_.size() * sizeof(Trail);
 }
 
 }  // namespace fiiray
