@@ -98,8 +98,9 @@ def _cornell_rate(cfg: BenchConfig) -> list[list[object]]:
     base = {"width": w, "height": w, "max_depth": 8, "integrator": "path", "filter": "box"}
     spp = 2 if cfg.quick else 16
     best = {"bvh": np.inf, "power": np.inf}
-    for _ in range(cfg.repeats):
-        for name in best:
+    # Each order as often as the other: the first of a pair tends to run slower.
+    for rep in range(2 * cfg.repeats):
+        for name in ("bvh", "power") if rep % 2 == 0 else ("power", "bvh"):
             _, t = _render(scene, {**base, "light_sampler": name}, spp, 1)
             best[name] = min(best[name], t)
     rate = {name: w * w * spp / t / 1e6 for name, t in best.items()}
