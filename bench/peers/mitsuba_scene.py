@@ -14,6 +14,11 @@ fiiRay -> Mitsuba 3:
   ``specular_transmittance`` (fiiRay tints refraction only);
 - one-sided ``emitter`` (radiance) -> ``area`` emitter on a black ``diffuse``;
 - constant environment -> ``constant`` emitter;
+- image environment -> ``envmap`` with the same file and scale; fiiRay's map frame (Blender's:
+  top row +z, middle column +x, u = 1/4 toward +y) is Mitsuba's (top +y, u = 1/4 toward +x,
+  u = 1/2 toward +z) turned by ``MITSUBA_ENVMAP_FRAME``, then by the scene's own rotation. The
+  two place texel centres half a texel apart along u, so compare each renderer with its own
+  converged image on maps with sharp detail;
 - ``pinhole`` camera -> ``perspective``, ``fov_axis`` = ``y``, ``to_world`` = look_at;
 - box filter, independent sampler -> ``box`` rfilter, ``independent`` sampler;
 - ``path`` integrator, max_depth -> ``path``, the same ``max_depth``, ``rr_depth`` = 3.
@@ -55,6 +60,8 @@ __all__ = ["UnsupportedFeature", "import_mitsuba", "to_mitsuba"]
 # Mitsuba's LLVM variants need an LLVM that knows the intrinsics Dr.Jit emits (LLVM 14/15 abort
 # with "Cannot select: fminimum"), and 2 cores gain little from them; scalar_rgb always works.
 DEFAULT_VARIANT = "scalar_rgb"
+# Mitsuba's envmap frame in fiiRay's map frame (columns: Mitsuba's x, y, z axes).
+MITSUBA_ENVMAP_FRAME = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 # fiiRay's Russian roulette starts after the bounce at this vertex (see the module docstring).
 FIIRAY_RR_DEPTH = 3
 
@@ -232,7 +239,19 @@ def to_mitsuba(
     extent = float(np.linalg.norm(np.max(highs, axis=0) - np.min(lows, axis=0)))
     extent = extent if math.isfinite(extent) and extent > 0 else 1.0
 
-    if any(c > 0 for c in description.environment):
+    if description.lights or description.sky is not None:
+        raise UnsupportedFeature("lamps and skies do not convert (yet)")
+    image = description.environment_image
+    if image is not None:
+        to_world = np.eye(4)
+        to_world[:3, :3] = image.rotation @ MITSUBA_ENVMAP_FRAME
+        scene["environment"] = {
+            "type": "envmap",
+            "filename": str(image.path),
+            "scale": float(image.scale),
+            "to_world": mi.ScalarTransform4f(to_world.tolist()),
+        }
+    elif any(c > 0 for c in description.environment):
         scene["environment"] = {"type": "constant", "radiance": _rgb(description.environment)}
     scene["sensor"] = _sensor(mi, description, width, height, spp, extent)
     scene["integrator"] = {
