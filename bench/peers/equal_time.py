@@ -88,7 +88,7 @@ def _next_pass(done: int, count: int, pass_seconds: float, time_left: float) -> 
 
 
 def render_fiiray(
-    scene: fiiray.Scene, size: tuple[int, int], extra: dict[str, str], budget: float
+    scene: fiiray.Scene, size: tuple[int, int], extra: dict[str, str], budget: float, seed: int = 7
 ) -> Curve:
     settings = {**_fiiray_settings(size), **extra}
     seconds: list[float] = []
@@ -97,7 +97,7 @@ def render_fiiray(
     done, elapsed, count = 0, 0.0, 1
     while elapsed < budget:
         start = time.perf_counter()
-        chunk = fiiray.render_chunk(scene, settings, samples=(done, count), seed=7)
+        chunk = fiiray.render_chunk(scene, settings, samples=(done, count), seed=seed)
         pass_seconds = time.perf_counter() - start
         elapsed += pass_seconds
         total = chunk if total is None else total.accumulate(chunk)
@@ -108,7 +108,9 @@ def render_fiiray(
     return Curve(seconds, images, done * size[0] * size[1] / elapsed)
 
 
-def render_mitsuba(mi: Any, scene_dict: dict[str, Any], budget: float, pixels: int) -> Curve:
+def render_mitsuba(
+    mi: Any, scene_dict: dict[str, Any], budget: float, pixels: int, first_seed: int = 0
+) -> Curve:
     scene = mi.load_dict(scene_dict)
     mi.render(scene, spp=1, seed=10_000)  # compiles and warms up outside the clock
     seconds: list[float] = []
@@ -117,7 +119,7 @@ def render_mitsuba(mi: Any, scene_dict: dict[str, Any], budget: float, pixels: i
     done, elapsed, count, batch = 0, 0.0, 1, 0
     while elapsed < budget:
         start = time.perf_counter()
-        image = np.array(mi.render(scene, spp=count, seed=batch), dtype=np.float64)
+        image = np.array(mi.render(scene, spp=count, seed=first_seed + batch), dtype=np.float64)
         pass_seconds = time.perf_counter() - start
         elapsed += pass_seconds
         total = image * count if done == 0 else total + image * count

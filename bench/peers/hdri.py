@@ -3,9 +3,11 @@
 A diffuse sphere, a mirror sphere and a diffuse floor lit only by the studio map of
 scenes/hdri-studio (a warm softbox, a rim light, a sky gradient), rendered by fiiRay `path`
 (Sobol and independent samplers) and by Mitsuba 3 `path` with its `envmap` emitter (every
-sampler it has), on 2 threads each, one after the other in one run. Each renderer's error is
-measured against its own converged image, as the two renderers place the map's texel centres
-half a texel apart (bench/peers/mitsuba_scene.py); the converged images are compared too.
+sampler it has), on 2 threads each, one after the other in one run. Each configuration renders
+twice with other seeds and its error is read from the two renders' difference: the renderers
+place the map's texel centres half a texel apart (bench/peers/mitsuba_scene.py), so neither's
+converged image is the other's reference, and a reference of either would need far more samples
+than a minute gives for its own noise not to set the error's floor.
 Mitsuba runs its fastest CPU variant, `llvm_ad_rgb`, which needs an LLVM it can load:
 `apt-get install libllvm19` and `DRJIT_LIBLLVM_PATH` naming the libLLVM.so.19 file.
 Writes bench/results/peers-hdri.md.
@@ -22,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 import fiiray
-from bench.convergence import relative_mse
-from bench.peers.equal_time import CHECKPOINTS, THREADS, errors_at, render_fiiray, render_mitsuba
+from bench.convergence import EPSILON
+from bench.peers.equal_time import THREADS, Curve, render_fiiray, render_mitsuba
 from bench.peers.mitsuba_scene import import_mitsuba, to_mitsuba
 from bench.report import table
 from fiiray.scene_loader import parse_scene
@@ -62,7 +64,21 @@ def _scene_folder(folder: Path) -> Path:
     return path
 
 
-def run(budget: float, width: int, reference_spp: int, max_depth: int) -> str:
+CHECKPOINTS_HERE = (5.0, 15.0)
+
+
+def _error_at(a: Curve, b: Curve, t: float) -> float:
+    """relMSE at time t of one render, from two independent ones: their difference has twice
+    each one's variance, so no reference (whose own noise would set a floor) is needed. Each
+    curve's image at the last pass before t."""
+    ia = max(int(np.searchsorted(a.seconds, t, side="right")) - 1, 0)
+    ib = max(int(np.searchsorted(b.seconds, t, side="right")) - 1, 0)
+    x, y = a.images[ia].astype(np.float64), b.images[ib].astype(np.float64)
+    mean = 0.5 * (x + y)
+    return float(np.mean((x - y) ** 2 / (mean**2 + EPSILON)) / 2)
+
+
+def run(budget: float, width: int, max_depth: int) -> str:
     mi = import_mitsuba("llvm_ad_rgb")
     with tempfile.TemporaryDirectory(prefix="fiiray-hdri-") as tmp:
         path = _scene_folder(Path(tmp))
@@ -71,52 +87,45 @@ def run(budget: float, width: int, reference_spp: int, max_depth: int) -> str:
         size = (width, height)
         scene = fiiray.load_scene(path)
         extra = {"max_depth": max_depth, "integrator": "path"}
-        rows, curves = [], {}
-        ref_settings = {"width": width, "height": height, "filter": "box", "threads": 0, **extra}
-        fi_ref = fiiray.render_chunk(
-            scene, ref_settings, samples=(0, reference_spp), seed=99
-        ).image()
+        curves: dict[str, tuple[Curve, Curve]] = {}
         for sampler in ("sobol", "independent"):
+            settings = {**extra, "sampler": sampler}
             curves[f"fiiRay path ({sampler})"] = (
-                render_fiiray(scene, size, {**extra, "sampler": sampler}, budget),
-                fi_ref,
+                render_fiiray(scene, size, settings, budget, seed=7),
+                render_fiiray(scene, size, settings, budget, seed=8),
             )
         base = to_mitsuba(mi, description, width=width, height=height, spp=1, max_depth=max_depth)
-        ref_dict = {
-            **base,
-            "sensor": {
-                **base["sensor"],
-                "sampler": {"type": "independent", "sample_count": reference_spp},
-            },
-        }
-        mi_ref = np.array(mi.render(mi.load_dict(ref_dict), seed=12_345), dtype=np.float32)
         for sampler in MITSUBA_SAMPLERS:
-            scene_dict = {
-                **base,
-                "sensor": {**base["sensor"], "sampler": {"type": sampler, "sample_count": 1}},
-            }
+            sensor = {**base["sensor"], "sampler": {"type": sampler, "sample_count": 1}}
+            scene_dict = {**base, "sensor": sensor}
             curves[f"Mitsuba path ({sampler})"] = (
-                render_mitsuba(mi, scene_dict, budget, width * height),
-                mi_ref,
+                render_mitsuba(mi, scene_dict, budget, width * height, first_seed=0),
+                render_mitsuba(mi, scene_dict, budget, width * height, first_seed=100_000),
             )
-        for name, (curve, ref) in curves.items():
-            errors = errors_at(curve, ref, relative_mse)
-            rows.append([name, curve.samples_per_second / 1e6, *errors])
-        best_mitsuba = min(rows[2:], key=lambda r: r[-1])
-        ratio_rows = [
-            [r[0], *(r[i] / best_mitsuba[i] for i in range(2, 2 + len(CHECKPOINTS)))]
-            for r in rows[:2]
-        ]
-        agreement = float(np.mean(fi_ref)) / float(np.mean(mi_ref))
-    headers = ["renderer", "Msamples/s", *(f"relMSE at {c:g} s" for c in CHECKPOINTS)]
+        rows = []
+        for name, (a, b) in curves.items():
+            speed = 0.5 * (a.samples_per_second + b.samples_per_second) / 1e6
+            rows.append([name, speed, *(_error_at(a, b, t) for t in CHECKPOINTS_HERE)])
+        fi_image = np.mean(
+            [c[0].images[-1] for n, c in curves.items() if n.startswith("fiiRay")], axis=0
+        )
+        mi_image = np.mean(
+            [c[0].images[-1] for n, c in curves.items() if n.startswith("Mitsuba")], axis=0
+        )
+    mitsuba_rows = [r for r in rows if r[0].startswith("Mitsuba")]
+    best = [min(r[2 + i] for r in mitsuba_rows) for i in range(len(CHECKPOINTS_HERE))]
+    ratio_rows = [[r[0], *(r[2 + i] / best[i] for i in range(len(best)))] for r in rows[:2]]
+    headers = ["renderer", "Msamples/s", *(f"relMSE at {c:g} s" for c in CHECKPOINTS_HERE)]
     return "\n\n".join(
         [
             f"# HDRI-lit objects, fiiRay vs Mitsuba 3 (llvm_ad_rgb), {width}x{height}, "
-            f"{THREADS} threads, max depth {max_depth}, references {reference_spp} spp",
+            f"{THREADS} threads, max depth {max_depth}",
+            "relMSE from two independent renders of each configuration (half the mean squared "
+            "difference over the squared mean, +0.01), so no reference's noise enters.",
             table(headers, rows),
-            f"fiiRay's relMSE / the best Mitsuba sampler's ({best_mitsuba[0]}):",
-            table(["renderer", *(f"at {c:g} s" for c in CHECKPOINTS)], ratio_rows),
-            f"Converged image means, fiiRay / Mitsuba: {agreement:.4f}",
+            "fiiRay's relMSE / the best Mitsuba sampler's at each time:",
+            table(["renderer", *(f"at {c:g} s" for c in CHECKPOINTS_HERE)], ratio_rows),
+            f"Image means, fiiRay / Mitsuba: {float(fi_image.mean()) / float(mi_image.mean()):.4f}",
         ]
     )
 
@@ -124,14 +133,13 @@ def run(budget: float, width: int, reference_spp: int, max_depth: int) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench.peers.hdri", description=__doc__)
     parser.add_argument(
-        "--budget", type=float, default=CHECKPOINTS[-1], help="seconds per renderer"
+        "--budget", type=float, default=CHECKPOINTS_HERE[-1], help="seconds per render"
     )
     parser.add_argument("--width", type=int, default=128)
-    parser.add_argument("--reference-spp", type=int, default=4096)
     parser.add_argument("--max-depth", type=int, default=8)
     parser.add_argument("--output", type=Path, default=ROOT / "bench" / "results" / "peers-hdri.md")
     args = parser.parse_args(argv)
-    report = run(args.budget, args.width, args.reference_spp, args.max_depth)
+    report = run(args.budget, args.width, args.max_depth)
     args.output.write_text(report + "\n", encoding="utf-8")
     print(report)
     return 0
