@@ -27,6 +27,9 @@ public:
 
 private:
     std::vector<double> cdf_;  // size() + 1 entries, from 0 to 1
+    // guide_[k]: the first cdf entry above k / (guide_.size() - 1), so a search for u starts
+    // and ends at most one guide cell apart (environment maps sample it twice per ray).
+    std::vector<uint32_t> guide_;
     double total_ = 0;
 };
 

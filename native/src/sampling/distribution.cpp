@@ -18,11 +18,18 @@ Distribution1D::Distribution1D(const std::vector<double>& weights) : cdf_(weight
         cdf_[i + 1] = running / (uniform ? n : sum);
     }
     if (!weights.empty()) cdf_.back() = 1.0;
+    const size_t cells = std::max<size_t>(1, weights.size());
+    guide_.resize(cells + 1);
+    for (size_t k = 0; k <= cells; ++k)
+        guide_[k] = uint32_t(std::upper_bound(cdf_.begin(), cdf_.end(), double(k) / double(cells)) - cdf_.begin());
 }
 
 size_t Distribution1D::sample_discrete(double u, double* u_remapped) const {
     // The last cdf entry below or at u; zero-weight items are never chosen.
-    size_t i = size_t(std::upper_bound(cdf_.begin(), cdf_.end(), u) - cdf_.begin());
+    const size_t cells = guide_.size() - 1;
+    const size_t k = std::min(size_t(std::max(u, 0.0) * double(cells)), cells - 1);
+    auto first = cdf_.begin() + guide_[k], last = cdf_.begin() + std::min<size_t>(guide_[k + 1] + 1, cdf_.size());
+    size_t i = size_t(std::upper_bound(first, last, u) - cdf_.begin());
     const size_t n = size();
     i = std::clamp<size_t>(i, 1, n) - 1;
     while (pmf(i) == 0 && i + 1 < n) ++i;
