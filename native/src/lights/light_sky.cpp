@@ -153,10 +153,6 @@ Colour sky_radiance(D3 d, D3 sun, const SkyDesc& sky, const SunDepthTable& sun_d
 
 constexpr float kDeg = kPi / 180;
 
-ParamSpec degrees_param(std::string name, double fallback, double lo, double hi, std::string doc) {
-    return number_param(std::move(name), fallback, lo, hi, std::move(doc));
-}
-
 }  // namespace
 
 const TypeSchema& sky_schema() {
@@ -164,8 +160,8 @@ const TypeSchema& sky_schema() {
         "environment",
         "sky",
         "a physical sky and sun: single scattering in an atmosphere of air and dust",
-        {degrees_param("sunElevation", 30.0, -90.0, 90.0, "the sun's height above the horizon, degrees"),
-         degrees_param("sunAzimuth", 0.0, -360.0, 360.0, "the sun's direction: degrees from +x toward +y"),
+        {number_param("sunElevation", 30.0, -90.0, 90.0, "the sun's height above the horizon, degrees"),
+         number_param("sunAzimuth", 0.0, -360.0, 360.0, "the sun's direction: degrees from +x toward +y"),
          optional_vector_param("sunDirection", "toward the sun (instead of elevation and azimuth)",
                                "from sunElevation and sunAzimuth"),
          number_param("airDensity", 1.0, 0.0, 10.0, "air molecules relative to a clear day (Rayleigh: blue sky)"),
