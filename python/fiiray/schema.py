@@ -7,13 +7,14 @@ gives typed access to ``fiiray._native.parameter_schema()``, which returns plain
     [{"category": "material", "type": "glass", "doc": "...",
       "params": [{"name": "ior", "xml_name": "ior", "kind": "number", "doc": "...",
                   "default": 1.5, "default_doc": "", "required": False,
-                  "low": 1.0, "high": 10.0, "choices": []}, ...]}, ...]
+                  "low": 1.0, "high": 10.0, "choices": [], "texturable": False}, ...]}, ...]
 
-``kind`` is one of "number", "integer", "colour" (r, g, b), "vector" (x, y, z), "texture",
+``kind`` is one of "number", "integer", "colour" (r, g, b), "vector" (x, y, z),
 "bool", "enum" (one of ``choices``) or "material_reference"; ``low``/``high`` bound numbers and
 each component of colours and vectors, inclusive, None where unbounded (values must be finite);
 ``default`` is None when the parameter is required or derived (``default_doc`` says how);
-``xml_name`` is the scene file's element for the parameter.
+``xml_name`` is the scene file's element for the parameter; ``texturable`` numbers and colours
+may also be given by a texture.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ class ParamSpec:
     low: float | None
     high: float | None
     choices: tuple[str, ...]
+    texturable: bool
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@
 #pragma once
 #include <memory>
 #include <optional>
+#include "fiiray/texture.h"
 #include "fiiray/vec.h"
 
 namespace fiiray {
@@ -15,7 +16,7 @@ enum class TransportMode { Radiance, Importance };
 
 struct BSDFContext {
     TransportMode mode = TransportMode::Radiance;
-    Vec2 uv;  // for textured parameters
+    TextureEvalContext tex;  // where textured parameters are looked up
 };
 
 struct BSDFSample {

@@ -37,9 +37,10 @@ public:
         b = {p.v1[0][lane], p.v1[1][lane], p.v1[2][lane]};
         c = {p.v2[0][lane], p.v2[1][lane], p.v2[2][lane]};
     }
-    // Interpolated shading normal and uv at barycentrics (b1, b2) of vertices 1 and 2.
+    // Interpolated shading normal at barycentrics (b1, b2) of vertices 1 and 2.
     Vec3 shading_normal(uint32_t prim, float b1, float b2) const;
-    Vec2 uv(uint32_t prim, float b1, float b2) const;
+    // The uvs of a triangle's corners; without uvs, (0,0), (1,0), (0,1): uv is then (b1, b2).
+    void triangle_uvs(uint32_t prim, Vec2& a, Vec2& b, Vec2& c) const;
 
 private:
     // Vertex positions live only in the packets; indices are kept only to interpolate normals

@@ -1,4 +1,4 @@
-// The parameters each material, camera (and later light and texture) type takes, declared once
+// The parameters each material, camera, light and texture type takes, declared once
 // beside its implementation. Factories read their values through these specs (params.h), the
 // binding exports them, and the scene loader and docs/scene-format.md are checked against them.
 #pragma once
@@ -16,12 +16,11 @@ enum class ParamKind {
     Integer,
     Colour,             // (r, g, b), each component within the bounds
     Vector,             // a point or direction (x, y, z), finite
-    Texture,            // a colour or number that may vary over the surface (textures come later)
     Bool,
     Enum,               // one of `choices`
     MaterialReference,  // an earlier material, by its index in the builder
 };
-// "number", "integer", "colour", "vector", "texture", "bool", "enum", "material_reference".
+// "number", "integer", "colour", "vector", "bool", "enum", "material_reference".
 const char* kind_name(ParamKind kind);
 
 // No default (std::monostate): the parameter is required, or derived as default_doc says.
@@ -37,11 +36,14 @@ struct ParamSpec {
     bool required = false;
     std::string xml_name;     // the scene file's element when it differs from name
     std::string default_doc;  // how a missing value is derived, when that is not a constant
+    bool texturable = false;  // a number or colour that may also be given as a texture
 
     // The same parameter written <element> in scene files.
     ParamSpec in_xml_as(std::string element) const;
     // The same parameter with no constant default: when missing, the value is derived (`how`).
     ParamSpec derived(std::string how) const;
+    // The same number or colour parameter, which a texture may also give.
+    ParamSpec textured() const;
     bool admits(double v) const { return std::isfinite(v) && v >= lo && v <= hi; }
 };
 
@@ -52,7 +54,7 @@ ParamSpec vector_param(std::string name, std::string doc);            // require
 ParamSpec material_reference_param(std::string name, std::string doc);  // required
 
 struct TypeSchema {
-    std::string category;  // "material", "camera"; "light" and "texture" plug in the same way
+    std::string category;  // "material", "camera", "light", "environment", "texture"
     std::string type;      // the name scene descriptions use
     std::string doc;       // one line
     std::vector<ParamSpec> params;

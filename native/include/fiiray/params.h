@@ -9,11 +9,12 @@
 #include <string>
 #include <variant>
 #include "fiiray/param_schema.h"
+#include "fiiray/texture.h"
 #include "fiiray/vec.h"
 
 namespace fiiray {
 
-using ParamValue = std::variant<bool, double, Vec3>;
+using ParamValue = std::variant<bool, double, Vec3, TexturePtr>;
 
 class ParamMap {
 public:
@@ -27,6 +28,9 @@ public:
     Vec3 colour(const ParamSpec& spec) const;
     Vec3 vector(const ParamSpec& spec) const { return colour(spec); }  // the same checks
     bool flag(const ParamSpec& spec) const;
+    // Parameters declared texturable: a constant, or a texture whose values lie in the range.
+    SpectrumInput colour_input(const ParamSpec& spec) const;
+    FloatInput number_input(const ParamSpec& spec) const;
     // The index of one of the `count` materials built before this one.
     size_t material_index(const ParamSpec& spec, size_t count) const;
     // Throws naming the first parameter the schema does not declare, and the ones it does.
@@ -43,6 +47,7 @@ private:
     const ParamValue* find(const std::string& name) const;
     const ParamValue* given(const ParamSpec& spec) const;  // nullptr: use the default
     double checked_number(const ParamSpec& spec, const ParamValue& v) const;
+    const TexturePtr* texture_given(const ParamSpec& spec, Spectrum lo, Spectrum hi) const;
     [[noreturn]] void unknown(const std::string& name, const std::string& known) const;
     std::string owner_;
     std::map<std::string, ParamValue> values_;

@@ -34,8 +34,13 @@ struct SurfaceInteraction {
     Vec3 ng;     // geometric normal (unit; winding order gives the front side)
     Frame shading;  // shading frame around the (interpolated) shading normal, on ng's side
     Vec2 uv;
+    Vec3 p_object;          // p in the mesh's own space, for projected texture mappings
+    float uv_density = 0;   // uv units per unit of world length on this triangle
     const Material* material = nullptr;
     int light = -1;
+
+    // Texture lookups at this point for a footprint `width` wide in world units (0: finest).
+    TextureEvalContext texture_context(float width = 0) const { return {uv, width * uv_density, p_object}; }
 };
 
 struct SceneFeatures {

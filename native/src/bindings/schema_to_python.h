@@ -44,6 +44,7 @@ inline pybind11::list schema_to_python() {
             d["low"] = schema_bound_to_python(p.lo);
             d["high"] = schema_bound_to_python(p.hi);
             d["choices"] = py::cast(p.choices);
+            d["texturable"] = p.texturable;
             params.append(d);
         }
         py::dict d;

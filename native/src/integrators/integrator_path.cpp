@@ -58,7 +58,7 @@ public:
             if (ctx.max_depth > 0 && depth >= ctx.max_depth) break;
 
             const BSDF& bsdf = *mat.bsdf;
-            BSDFContext bctx{TransportMode::Radiance, si.uv};
+            BSDFContext bctx{TransportMode::Radiance, si.texture_context()};
             Vec3 wo = si.shading.to_local(wo_world);
             // Seen from a side the shading normal disagrees with: no consistent reflection exists.
             if (!consistent_side(si, wo_world, wo)) break;

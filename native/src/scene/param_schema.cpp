@@ -12,7 +12,6 @@ const char* kind_name(ParamKind kind) {
         case ParamKind::Integer: return "integer";
         case ParamKind::Colour: return "colour";
         case ParamKind::Vector: return "vector";
-        case ParamKind::Texture: return "texture";
         case ParamKind::Bool: return "bool";
         case ParamKind::Enum: return "enum";
         case ParamKind::MaterialReference: return "material_reference";
@@ -30,6 +29,12 @@ ParamSpec ParamSpec::derived(std::string how) const {
     ParamSpec p = *this;
     p.fallback = std::monostate{};
     p.default_doc = std::move(how);
+    return p;
+}
+
+ParamSpec ParamSpec::textured() const {
+    ParamSpec p = *this;
+    p.texturable = true;
     return p;
 }
 

@@ -75,6 +75,40 @@ bool ParamMap::flag(const ParamSpec& spec) const {
     return *b;
 }
 
+const TexturePtr* ParamMap::texture_given(const ParamSpec& spec, Spectrum lo, Spectrum hi) const {
+    const ParamValue* v = given(spec);
+    const TexturePtr* t = v ? std::get_if<TexturePtr>(v) : nullptr;
+    if (!t) return nullptr;
+    if (!spec.texturable)
+        throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' cannot be a texture; give a constant");
+    for (int i = 0; i < 3; ++i) {
+        if (lo[i] < spec.lo || hi[i] > spec.hi || !std::isfinite(lo[i]) || !std::isfinite(hi[i])) {
+            std::ostringstream msg;
+            msg << owner_ << ": the texture given as '" << spec.name << "' has values in [" << lo[i] << ", "
+                << hi[i] << "]; " << range_text(spec) << " (scale the texture, or give a constant)";
+            throw std::invalid_argument(msg.str());
+        }
+    }
+    return t;
+}
+
+SpectrumInput ParamMap::colour_input(const ParamSpec& spec) const {
+    const ParamValue* v = find(spec.name);
+    if (const TexturePtr* t = v ? std::get_if<TexturePtr>(v) : nullptr)
+        return SpectrumInput(*texture_given(spec, (*t)->min_value(), (*t)->max_value()));
+    return SpectrumInput(colour(spec));
+}
+
+FloatInput ParamMap::number_input(const ParamSpec& spec) const {
+    const ParamValue* v = find(spec.name);
+    if (const TexturePtr* t = v ? std::get_if<TexturePtr>(v) : nullptr) {
+        // Luminance has positive weights, so it is bounded by the luminances of the bounds.
+        Spectrum lo(luminance((*t)->min_value())), hi(luminance((*t)->max_value()));
+        return FloatInput(*texture_given(spec, lo, hi));
+    }
+    return FloatInput(static_cast<float>(number(spec)));
+}
+
 size_t ParamMap::material_index(const ParamSpec& spec, size_t count) const {
     const double* d = std::get_if<double>(given(spec));
     if (!d || !(*d >= 0 && *d < static_cast<double>(count)) || *d != std::floor(*d))

@@ -137,6 +137,8 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     const Mesh& mesh = *meshes_[inst.mesh];
     Vec3 a, b, c;
     mesh.triangle(hit.prim, a, b, c);
+    SurfaceInteraction si;
+    si.p_object = a * (1 - hit.b1 - hit.b2) + b * hit.b1 + c * hit.b2;
     Vec3 ea, eb, ec;
     if (!inst.identity) {
         ea = inst.transform.point_error(a);
@@ -146,7 +148,6 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
         b = inst.transform.point(b);
         c = inst.transform.point(c);
     }
-    SurfaceInteraction si;
     // Barycentric interpolation is far more accurate than o + t d far from the origin.
     si.p = a * (1 - hit.b1 - hit.b2) + b * hit.b1 + c * hit.b2;
     si.p_error = interpolation_error(a, b, c, hit.b1, hit.b2, ea, eb, ec);
@@ -169,7 +170,13 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     // Shading and geometric normals always point into the same hemisphere.
     if (dot(ns, si.ng) < 0) ns = -ns;
     si.shading = Frame(ns);
-    si.uv = mesh.uv(hit.prim, hit.b1, hit.b2);
+    Vec2 ta, tb, tc;
+    mesh.triangle_uvs(hit.prim, ta, tb, tc);
+    si.uv = ta * (1 - hit.b1 - hit.b2) + tb * hit.b1 + tc * hit.b2;
+    // Both areas are doubled; their ratio is the uv area per world area.
+    float uv_area = std::fabs((tb.x - ta.x) * (tc.y - ta.y) - (tc.x - ta.x) * (tb.y - ta.y));
+    float world_area = length(n);
+    si.uv_density = world_area > 0 ? std::sqrt(uv_area / world_area) : 0;
     si.material = &materials_[inst.material];
     si.light = inst.light < 0 ? -1 : inst.light + int(hit.prim);
     return si;

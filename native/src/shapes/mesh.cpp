@@ -85,10 +85,13 @@ Vec3 Mesh::shading_normal(uint32_t prim, float b1, float b2) const {
     return n;
 }
 
-Vec2 Mesh::uv(uint32_t prim, float b1, float b2) const {
-    if (uvs_.empty()) return {b1, b2};
+void Mesh::triangle_uvs(uint32_t prim, Vec2& a, Vec2& b, Vec2& c) const {
+    if (uvs_.empty()) {
+        a = {0, 0}, b = {1, 0}, c = {0, 1};
+        return;
+    }
     const uint32_t* i = &indices_[3 * prim];
-    return uvs_[i[0]] * (1 - b1 - b2) + uvs_[i[1]] * b1 + uvs_[i[2]] * b2;
+    a = uvs_[i[0]], b = uvs_[i[1]], c = uvs_[i[2]];
 }
 
 }  // namespace fiiray
