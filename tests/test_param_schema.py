@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from fiiray import _native
@@ -20,7 +21,6 @@ KINDS = {
     "integer",
     "colour",
     "vector",
-    "texture",
     "bool",
     "enum",
     "material_reference",
@@ -83,6 +83,9 @@ def _make(schema: TypeSchema, params: dict[str, Any]) -> None:
         builder.add_light(schema.type, params)
     elif schema.category == "environment":
         builder.set_environment_sky(params)
+    elif schema.category == "texture":
+        pixels = np.zeros((2, 2, 3), np.float32) if schema.type == "image" else None
+        builder.add_texture(schema.type, params, pixels)
     else:
         builder.set_camera(schema.type, params)
 

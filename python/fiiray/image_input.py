@@ -1,4 +1,4 @@
-"""Images that scenes read as input (environment maps now, textures later), as linear float.
+"""Images that scenes read as input: environment maps and textures.
 
 Floating-point files (EXR, HDR, float TIFF) hold linear values and are taken as they are;
 8- and 16-bit files hold sRGB-encoded values and are decoded to linear unless marked raw (data
@@ -34,8 +34,8 @@ def _details(geterror: Callable[[], str], fallback: str) -> str:
         return fallback
 
 
-def read_linear_image(path: Path, *, raw: bool = False) -> np.ndarray:
-    """The image at `path` as float32 (height, width, channels), linear unless `raw`."""
+def _open_checked(path: Path) -> oiio.ImageInput:
+    """The image at `path`, opened, its size checked against the limits."""
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
         detail = _details(oiio.geterror, "not an image OpenImageIO can read")
@@ -48,18 +48,70 @@ def read_linear_image(path: Path, *, raw: bool = False) -> np.ndarray:
                 f"'{path.name}' is {w} x {h} texels; images may have at most {MAX_TEXELS:,} "
                 f"texels and {MAX_SIDE} per side: scale it down"
             )
+    except BaseException:
+        inp.close()
+        raise
+    return inp
+
+
+def _read_pixels(inp: oiio.ImageInput, path: Path, fmt: object) -> np.ndarray:
+    pixels = inp.read_image(fmt)
+    if pixels is None:
+        detail = _details(inp.geterror, "truncated or corrupt")
+        raise ImageInputError(f"cannot read the pixels of '{path.name}' ({detail})")
+    spec = inp.spec()
+    return np.asarray(pixels).reshape(spec.height, spec.width, -1)
+
+
+def read_linear_image(path: Path, *, raw: bool = False) -> np.ndarray:
+    """The image at `path` as float32 (height, width, channels), linear unless `raw`."""
+    inp = _open_checked(path)
+    try:
+        spec = inp.spec()
         stored_as_float = spec.format.basetype in (oiio.HALF, oiio.FLOAT, oiio.DOUBLE)
-        pixels = inp.read_image(oiio.FLOAT)
-        if pixels is None:
-            detail = _details(inp.geterror, "truncated or corrupt")
-            raise ImageInputError(f"cannot read the pixels of '{path.name}' ({detail})")
+        a = _read_pixels(inp, path, oiio.FLOAT).astype(np.float32, copy=False)
     finally:
         inp.close()
-    a = np.asarray(pixels, dtype=np.float32).reshape(h, w, -1)
     if not stored_as_float and not raw:
-        colour = min(a.shape[2], 3)
+        colour = _colour_channels(a.shape[2])
         a[..., :colour] = srgb_eotf(a[..., :colour])
     return a
+
+
+def _colour_channels(channels: int) -> int:
+    """How many leading channels hold colour (the rest is alpha)."""
+    return 3 if channels >= 3 else 1
+
+
+MAX_TEXTURE_CHANNELS = 4
+
+
+def read_texture_image(path: Path, color_space: str) -> tuple[np.ndarray, bool]:
+    """A texture's texels and whether they are linear: 8-bit files stay uint8 (sRGB-encoded
+    unless ``color_space`` is "linear"; the native side decodes them by table), others become
+    linear float32. ``color_space`` is "auto" (float files linear, integer files sRGB), "srgb"
+    or "linear"."""
+    inp = _open_checked(path)
+    try:
+        spec = inp.spec()
+        if spec.nchannels > MAX_TEXTURE_CHANNELS:
+            raise ImageInputError(
+                f"'{path.name}' has {spec.nchannels} channels; a texture takes 1 to 4 "
+                "(grey, grey + alpha, RGB, RGBA): save it with fewer"
+            )
+        stored_as_float = spec.format.basetype in (oiio.HALF, oiio.FLOAT, oiio.DOUBLE)
+        linear = color_space == "linear" or (color_space == "auto" and stored_as_float)
+        if spec.format.basetype == oiio.UINT8:
+            return np.ascontiguousarray(_read_pixels(inp, path, oiio.UINT8)), linear
+        a = _read_pixels(inp, path, oiio.FLOAT).astype(np.float32, copy=False)
+    finally:
+        inp.close()
+    if not linear:
+        colour = _colour_channels(a.shape[2])
+        a[..., :colour] = srgb_eotf(a[..., :colour])
+    if not np.isfinite(a).all():
+        raise ImageInputError(f"'{path.name}' has NaN or infinite texels; repair or re-export it")
+    return np.ascontiguousarray(a), True
 
 
 def read_environment_map(path: Path) -> np.ndarray:

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from fiiray.errors import SceneError
-from fiiray.image_input import ImageInputError, read_environment_map
+from fiiray.image_input import ImageInputError, read_environment_map, read_texture_image
 from fiiray.meshio import MeshData, read_meshes
 from fiiray.meshio.msh import read_msh_located
 from fiiray.safe_xml import XmlElement, parse_xml_file
@@ -139,6 +139,27 @@ class MaterialSpec:
     origin: Origin
 
 
+@dataclass(frozen=True)
+class TextureRef:
+    """A parameter given by a texture: ``<color texture="wood"/>``."""
+
+    name: str
+
+
+@dataclass
+class TextureSpec:
+    """A <texture>: native type, parameters (TextureRefs for textures it takes), and for
+    image textures the texels as read (uint8 or float32) and whether they are linear."""
+
+    name: str
+    type: str
+    params: dict[str, Any]
+    origin: Origin
+    pixels: np.ndarray | None = None
+    linear: bool = False
+    path: Path | None = None
+
+
 @dataclass
 class MeshSpec:
     """A mesh and where it came from; ``key`` identifies the data (file, index in the file),
@@ -210,6 +231,7 @@ class SceneDescription:
     meshes: dict[str, MeshSpec]
     instances: list[InstanceSpec]
     lights: list[LightSpec] = field(default_factory=list)
+    textures: dict[str, TextureSpec] = field(default_factory=dict)  # each after those it uses
     environment_image: EnvironmentImage | None = None
     sky: SkySpec | None = None
     warnings: list[str] = field(default_factory=list)
@@ -306,6 +328,7 @@ class _SceneParser:
         self.warnings: list[str] = []
         self.files: list[str] = []
         self.meshes: dict[str, MeshSpec] = {}
+        self.textures: dict[str, TextureSpec] = {}
         self._read_files: dict[Path, list[tuple[MeshData, str | None]]] = {}
 
     # ---- helpers -----------------------------------------------------------------------
@@ -481,7 +504,7 @@ class _SceneParser:
             )
         self.version = int(version)
         top = ("geometryFile", "mesh", "renderSettings", "environment", "camera")
-        top += ("materials", "objects", "lights")
+        top += ("materials", "objects", "lights", "textures")
         self.check(
             root,
             attributes=("version",),
@@ -504,6 +527,9 @@ class _SceneParser:
             )
         materials: dict[str, MaterialSpec] = {}
         objects: list[tuple[XmlElement, np.ndarray]] = []
+        textures_element = root.child("textures")
+        if textures_element is not None:
+            self.textures = self.texture_list(textures_element)
         for element in root.children:
             if element.tag == "geometryFile":
                 self.geometry_file(element)
@@ -549,6 +575,7 @@ class _SceneParser:
             meshes=self.meshes,
             instances=instances,
             lights=lights,
+            textures=self.textures,
             environment_image=environment_image,
             sky=sky,
             warnings=self.warnings,
@@ -932,6 +959,10 @@ class _SceneParser:
         return params
 
     def parameter(self, element: XmlElement, param: ParamSpec) -> Any:
+        if "texture" in element.attrib:
+            return self.texture_reference(element, param)
+        if param.kind == "enum":
+            return self.choice(element, self.text_of(element), param.choices, f"<{element.tag}>")
         if param.kind == "number":
             return self.real(element, _range_of(param))
         if param.kind == "colour":
@@ -945,6 +976,79 @@ class _SceneParser:
         raise self.error(
             element, f"<{element.tag}> is a {param.kind} parameter, which this loader cannot read"
         )
+
+    def texture_reference(self, element: XmlElement, param: ParamSpec) -> TextureRef:
+        if not param.texturable:
+            raise self.error(
+                element,
+                f"<{element.tag}> cannot be given by a texture; give a constant value",
+            )
+        self.check(element, attributes=("texture",))
+        name = element.attrib["texture"]
+        if name not in self.textures:
+            raise self.error(
+                element,
+                f"texture '{name}' is not defined; {_suggest(name, self.textures)}define it in "
+                "<textures> (a texture may use only textures listed before it)",
+            )
+        return TextureRef(name)
+
+    # ---- textures ----------------------------------------------------------------------
+
+    def texture_list(self, element: XmlElement) -> dict[str, TextureSpec]:
+        self.check(element, children=("texture",), repeated=("texture",))
+        # Filled as it goes, so a texture can refer only to the ones before it.
+        self.textures = {}
+        for child in element.children:
+            spec = self.texture(child)
+            if spec.name in self.textures:
+                raise self.error(
+                    child,
+                    f"texture name '{spec.name}' is already used "
+                    f"({self.textures[spec.name].origin}); give each texture a unique name",
+                )
+            self.textures[spec.name] = spec
+        return self.textures
+
+    def texture(self, element: XmlElement) -> TextureSpec:
+        texture_types = types_of("texture")
+        kind = element.attrib.get("type")
+        if kind is None:
+            raise self.error(
+                element,
+                f'the texture has no type; add type="..." with one of: {_one_of(texture_types)}',
+            )
+        kind = self.choice(element, kind, texture_types, "texture type")
+        name = element.attrib.get("name", "")
+        if not name:
+            raise self.error(element, 'the texture has no name; add name="..."')
+        texture_type = texture_types[kind]
+        subject = f"an {kind} texture" if kind[0] in "aeiou" else f"a {kind} texture"
+        self.refuse_foreign_children(element, texture_types, kind, subject, subject)
+        image = kind == "image"
+        self.check(
+            element,
+            attributes=("type", "name", "path", "colorSpace") if image else ("type", "name"),
+            required=("type", "name", "path") if image else ("type", "name"),
+            children=texture_type.xml_names,
+        )
+        params = self.parameters(element, texture_type, subject)
+        spec = TextureSpec(name, kind, params, self.origin(element))
+        if image:
+            color_space = self.choice(
+                element,
+                element.attrib.get("colorSpace", "auto"),
+                ("auto", "srgb", "linear"),
+                "colorSpace",
+            )
+            candidate, resolved = self.scene_file_path(element, "texture image")
+            try:
+                spec.pixels, spec.linear = read_texture_image(resolved, color_space)
+            except ImageInputError as error:
+                raise self.error(element, str(error)) from None
+            self.files.append(os.fspath(candidate))
+            spec.path = candidate
+        return spec
 
     def dependency_order(self, materials: dict[str, MaterialSpec]) -> dict[str, MaterialSpec]:
         """The materials with every mix after the materials it refers to; a loop is an error.
@@ -1218,10 +1322,25 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
                 "are degenerate (zero area or repeated vertices) and were dropped",
             )
 
+    # Each texture comes after the textures it uses.
+    textures: dict[str, Any] = {}
+
+    def resolved(params: dict[str, Any]) -> dict[str, Any]:
+        return {
+            key: textures[value.name] if isinstance(value, TextureRef) else value
+            for key, value in params.items()
+        }
+
+    for name, texture in description.textures.items():
+        with _native_errors(texture.origin, f"texture '{name}' was refused"):
+            textures[name] = builder.add_texture(
+                texture.type, resolved(texture.params), texture.pixels, texture.linear
+            )
+
     # parse_scene ordered the materials so that a mix comes after the materials it refers to.
     material_ids: dict[str, int] = {}
     for name, spec in description.materials.items():
-        params = dict(spec.params)
+        params = resolved(spec.params)
         for key, referenced in _references(spec).items():
             params[key] = material_ids[referenced]
         with _native_errors(spec.origin, f"material '{name}' was refused"):

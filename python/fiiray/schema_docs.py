@@ -52,17 +52,20 @@ def _bounds(param: ParamSpec) -> str:
 
 
 def _value(param: ParamSpec) -> str:
+    textured = ", or `texture=`" if param.texturable else ""
     if param.kind == "number":
-        return "number" + _bounds(param)
+        return "number" + _bounds(param) + textured
     if param.kind == "colour":
         bounds = _bounds(param)
-        return "`r=` `g=` `b=`" + (f", each{bounds}" if bounds else "")
+        return "`r=` `g=` `b=`" + (f", each{bounds}" if bounds else "") + textured
     if param.kind == "vector":
         return "`x=` `y=` `z=`"
     if param.kind == "bool":
         return "`true` or `false`"
     if param.kind == "material_reference":
         return "a material's name"
+    if param.kind == "enum":
+        return " or ".join(f"`{c}`" for c in param.choices)
     raise ValueError(f"no docs format for {param.kind} parameters ({param.name}); add one")
 
 
@@ -71,6 +74,8 @@ def _default(param: ParamSpec) -> str:
         return "required"
     if param.default_doc:
         return param.default_doc
+    if isinstance(param.default, str):
+        return f"`{param.default}`"
     if isinstance(param.default, bool):
         return f"`{str(param.default).lower()}`"
     if isinstance(param.default, tuple):

@@ -4,7 +4,7 @@
 
 namespace fiiray {
 
-BSDFPtr make_lambert(const Spectrum& reflectance);
+BSDFPtr make_lambert(const SpectrumInput& reflectance);
 BSDFPtr make_oren_nayar(const Spectrum& reflectance, float sigma_radians);
 BSDFPtr make_mirror(const Spectrum& tint);
 BSDFPtr make_dielectric(const Spectrum& tint, float ior);
@@ -14,8 +14,8 @@ BSDFPtr make_fresnel_coat(const Spectrum& diffuse, const Spectrum& specular, flo
 // the lobe (Fresnel-weighted) over a diffuse base.
 BSDFPtr make_blinn_phong(const Spectrum& diffuse, const Spectrum& specular, float exponent, float ior,
                          bool metal);
-// Constant-ratio mixture: `ratio` is the weight of a.
-BSDFPtr make_mix(BSDFPtr a, BSDFPtr b, float ratio);
+// Mixture by a ratio (a constant or a texture): `ratio` is the weight of a.
+BSDFPtr make_mix(BSDFPtr a, BSDFPtr b, const FloatInput& ratio);
 // Mixture weighted by the Fresnel reflectance at the outgoing direction: F for a, 1 - F for b.
 BSDFPtr make_fresnel_mix(BSDFPtr a, BSDFPtr b, float ior);
 // Black surface, used under emitters.

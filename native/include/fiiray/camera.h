@@ -43,6 +43,7 @@ CameraDesc make_camera_desc(const std::string& type, const ParamMap& params);
 struct CameraBasis {
     Vec3 pos, forward, right, up;  // right-handed, unit length
     float aspect;                  // width / height
+    float pixel;                   // a pixel's height on the image plane (screen units)
     Vec2 margin;                   // how far connections may land outside the film, in ndc
     // margin_pixels: a pixel filter wider than a pixel gathers camera samples from beyond the
     // film's edge, so connections (splats) must reach that far too.
@@ -66,9 +67,16 @@ struct CameraConnection {
     Vec2 ndc;            // where the connection lands on the film
 };
 
+// The footprint of a pixel's rays, as a cone: `width` at the camera, growing by `spread` per unit
+// of distance (Akenine-Möller et al. 2021's ray cones), for texture filtering.
+struct RayCone {
+    float width = 0, spread = 0;
+};
+
 class Camera {
 public:
     virtual ~Camera() = default;
+    virtual RayCone pixel_cone() const = 0;
     virtual Ray generate_ray(Vec2 ndc, Vec2 lens) const = 0;
     // Samples a point on the lens as seen from `p` and returns the connection, or nothing when
     // `p` projects outside the film or lies behind the camera. The importance is normalised so

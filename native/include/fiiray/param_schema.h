@@ -52,6 +52,7 @@ ParamSpec colour_param(std::string name, float fallback, float lo, float hi, std
 ParamSpec bool_param(std::string name, bool fallback, std::string doc);
 ParamSpec vector_param(std::string name, std::string doc);            // required
 ParamSpec material_reference_param(std::string name, std::string doc);  // required
+ParamSpec enum_param(std::string name, std::string fallback, std::vector<std::string> choices, std::string doc);
 
 struct TypeSchema {
     std::string category;  // "material", "camera", "light", "environment", "texture"

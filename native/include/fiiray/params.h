@@ -14,7 +14,7 @@
 
 namespace fiiray {
 
-using ParamValue = std::variant<bool, double, Vec3, TexturePtr>;
+using ParamValue = std::variant<bool, double, Vec3, TexturePtr, std::string>;
 
 class ParamMap {
 public:
@@ -28,6 +28,7 @@ public:
     Vec3 colour(const ParamSpec& spec) const;
     Vec3 vector(const ParamSpec& spec) const { return colour(spec); }  // the same checks
     bool flag(const ParamSpec& spec) const;
+    std::string choice(const ParamSpec& spec) const;  // one of an Enum spec's choices
     // Parameters declared texturable: a constant, or a texture whose values lie in the range.
     SpectrumInput colour_input(const ParamSpec& spec) const;
     FloatInput number_input(const ParamSpec& spec) const;
@@ -47,6 +48,7 @@ private:
     const ParamValue* find(const std::string& name) const;
     const ParamValue* given(const ParamSpec& spec) const;  // nullptr: use the default
     double checked_number(const ParamSpec& spec, const ParamValue& v) const;
+    void refuse_texture(const ParamSpec& spec, const ParamValue& v) const;
     const TexturePtr* texture_given(const ParamSpec& spec, Spectrum lo, Spectrum hi) const;
     [[noreturn]] void unknown(const std::string& name, const std::string& known) const;
     std::string owner_;

@@ -40,19 +40,21 @@ struct SurfaceInteraction {
     int light = -1;
 
     // Texture lookups at this point for a footprint `width` wide in world units (0: finest).
-    TextureEvalContext texture_context(float width = 0) const { return {uv, width * uv_density, p_object}; }
+    TextureEvalContext texture_context(float width = 0) const { return {uv, width, width * uv_density, p_object}; }
 };
 
 struct SceneFeatures {
-    bool area_lights = false, instancing = false, transforms = false, vertex_normals = false, uvs = false,
+    bool area_lights = false, instancing = false, transforms = false, vertex_normals = false, uvs = false, textures = false,
          delta_bsdfs = false, environment = false, delta_lights = false;
 };
 
 class Scene {
 public:
     // `lights`: every light but the emissive meshes, which the scene finds among its instances.
+    // `textures`: those the materials use, for the memory figures.
     Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instance> instances,
-          std::vector<Material> materials, CameraDesc camera, std::vector<std::shared_ptr<Light>> lights, int threads);
+          std::vector<Material> materials, CameraDesc camera, std::vector<std::shared_ptr<Light>> lights,
+          std::vector<TexturePtr> textures, int threads);
 
     bool intersect(const Ray& ray, Hit& hit) const;
     bool occluded(const Ray& ray) const;
@@ -70,6 +72,8 @@ public:
     const std::vector<std::shared_ptr<const Mesh>>& meshes() const { return meshes_; }
     const std::vector<Instance>& instances() const { return instances_; }
     const std::vector<Material>& materials() const { return materials_; }
+    const std::vector<TexturePtr>& textures() const { return textures_; }
+    size_t texture_bytes() const;
     size_t triangle_count() const;  // counting every instance
     size_t memory_bytes() const;
 
@@ -85,6 +89,7 @@ private:
     std::vector<uint32_t> traced_;  // indices of the instances with geometry
     std::vector<std::shared_ptr<const Light>> lights_;
     std::vector<int> infinite_lights_;
+    std::vector<TexturePtr> textures_;
     LightSampler light_sampler_;
     size_t emissive_instances_ = 0;
     SceneFeatures features_;

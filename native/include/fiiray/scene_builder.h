@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 #include "fiiray/scene.h"
+#include "fiiray/texture_types.h"
 
 namespace fiiray {
 
@@ -16,6 +17,8 @@ public:
                       std::vector<Vec2> uvs, int threads);
     size_t mesh_dropped(uint32_t mesh) const;
     uint32_t add_material(const std::string& type, const ParamMap& params);
+    // A texture for materials' parameters; the scene keeps it for its memory figures.
+    TexturePtr add_texture(const std::string& type, const ParamMap& params, ImageData* image);
     // matrix: 4x4 row-major, acting on column vectors; the last row must be (0, 0, 0, 1).
     uint32_t add_instance(uint32_t mesh, const double matrix[16], uint32_t material);
     void set_camera(const std::string& type, const ParamMap& params) { camera_ = make_camera_desc(type, params); }
@@ -32,6 +35,7 @@ public:
 private:
     std::vector<std::shared_ptr<const Mesh>> meshes_;
     std::vector<Material> materials_;
+    std::vector<TexturePtr> textures_;
     std::vector<Instance> instances_;
     CameraDesc camera_;
     // Lights are made afresh for every scene built: they size themselves by its bounds.

@@ -10,8 +10,9 @@ namespace fiiray {
 // Where a texture is looked up.
 struct TextureEvalContext {
     Vec2 uv;
-    // Width of the lookup's footprint in uv units (from the ray cone); 0 asks for the finest detail.
-    float uv_width = 0;
+    // Width of the lookup's footprint (from the ray cone) in world units and in uv units; 0 asks
+    // for the finest detail.
+    float width = 0, uv_width = 0;
     Vec3 p;  // object-space position, for the projected mappings (spherical, cylindrical, planar)
 };
 
@@ -37,6 +38,7 @@ public:
     explicit SpectrumInput(TexturePtr texture) : texture_(std::move(texture)) {}
     Spectrum eval(const TextureEvalContext& ctx) const { return texture_ ? texture_->eval(ctx) : value_; }
     bool is_constant() const { return !texture_; }
+    Spectrum min_value() const { return texture_ ? texture_->min_value() : value_; }
     Spectrum max_value() const { return texture_ ? texture_->max_value() : value_; }
 
 private:

@@ -35,6 +35,8 @@ ParamMap to_params(const std::string& owner, const py::dict& d) {
         std::string name = py::str(key);
         if (py::isinstance<py::bool_>(value)) p.set(name, value.cast<bool>());
         else if (is_number(value)) p.set(name, value.cast<double>());
+        else if (py::isinstance<py::str>(value)) p.set(name, value.cast<std::string>());
+        else if (py::isinstance<Texture>(value)) p.set(name, value.cast<TexturePtr>());
         else {
             std::vector<double> seq;
             if (!py::isinstance<py::str>(value) && py::isinstance<py::sequence>(value)) {
@@ -45,7 +47,7 @@ ParamMap to_params(const std::string& owner, const py::dict& d) {
             }
             if (seq.size() != 3)
                 throw std::invalid_argument(owner + ": parameter '" + name +
-                                            "' must be a number, true/false or an (r, g, b) triple");
+                                            "' must be a number, true/false, a name, a texture or an (r, g, b) triple");
             p.set(name, Vec3(float(seq[0]), float(seq[1]), float(seq[2])));
         }
     }
@@ -110,6 +112,8 @@ py::dict scene_info(const Scene& s) {
     d["emissive_triangles"] = s.lights().size() - (light_count - s.emissive_instances());
     d["light_types"] = light_types;
     d["materials"] = s.materials().size();
+    d["textures"] = s.textures().size();
+    d["texture_bytes"] = s.texture_bytes();
     const Bounds3& b = s.bounds();
     d["bounds"] = py::make_tuple(py::make_tuple(b.lo.x, b.lo.y, b.lo.z), py::make_tuple(b.hi.x, b.hi.y, b.hi.z));
     d["memory_bytes"] = s.memory_bytes();
@@ -123,6 +127,7 @@ py::dict scene_info(const Scene& s) {
     add(f.transforms, "transforms");
     add(f.vertex_normals, "vertex_normals");
     add(f.uvs, "uvs");
+    add(f.textures, "textures");
     add(f.delta_bsdfs, "delta_bsdfs");
     add(f.environment, "environment");
     add(f.delta_lights, "delta_lights");
@@ -387,6 +392,38 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     return out;
 }
 
+// An image texture's pixels: uint8 (sRGB-encoded unless `linear`) or float32, shape (h, w, c).
+ImageData image_data(const py::array& pixels, bool linear) {
+    if (pixels.ndim() != 3 || pixels.shape(2) < 1 || pixels.shape(2) > 4)
+        throw std::invalid_argument("a texture image must have shape (height, width, 1 to 4 channels)");
+    ImageData image;
+    image.height = int(pixels.shape(0));
+    image.width = int(pixels.shape(1));
+    image.channels = int(pixels.shape(2));
+    if (pixels.dtype().is(py::dtype::of<uint8_t>())) {
+        auto a = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(pixels);
+        image.bytes.assign(a.data(), a.data() + a.size());
+        image.encoding = linear ? TexelEncoding::Linear8 : TexelEncoding::Srgb8;
+    } else if (pixels.dtype().is(py::dtype::of<float>())) {
+        auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(pixels);
+        image.floats.assign(a.data(), a.data() + a.size());
+        image.encoding = TexelEncoding::Float32;
+    } else {
+        throw std::invalid_argument("a texture image must hold uint8 or float32 values");
+    }
+    return image;
+}
+
+TexturePtr add_texture_py(SceneBuilder* builder, const std::string& type, const py::dict& params,
+                          std::optional<py::array> pixels, bool linear) {
+    ParamMap p = to_params("texture '" + type + "'", params);
+    std::optional<ImageData> image;
+    if (pixels) image = image_data(*pixels, linear);
+    ImageData* data = image ? &*image : nullptr;
+    py::gil_scoped_release release;  // MIP maps of large images take a while
+    return builder ? builder->add_texture(type, p, data) : make_texture(type, p, data);
+}
+
 BSDFPtr make_bsdf_py(const std::string& type, const py::dict& params) {
     if (type == "mix" || type == "fresnelMix" || type == "emitter")
         throw std::invalid_argument("make_bsdf does not build '" + type + "'; build it through a scene");
@@ -468,6 +505,12 @@ PYBIND11_MODULE(_native, m) {
             py::arg("threads") = 0)
         .def("mesh_dropped", &SceneBuilder::mesh_dropped)
         .def(
+            "add_texture",
+            [](SceneBuilder& b, const std::string& type, const py::dict& params, std::optional<py::array> pixels,
+               bool linear) { return add_texture_py(&b, type, params, std::move(pixels), linear); },
+            py::arg("type"), py::arg("params") = py::dict(), py::arg("pixels") = py::none(), py::arg("linear") = false,
+            "A texture for add_material's parameters; pixels (h, w, c) uint8 or float32 for image textures.")
+        .def(
             "add_material",
             [](SceneBuilder& b, const std::string& type, const py::dict& params) {
                 return b.add_material(type, to_params("material '" + type + "'", params));
@@ -540,6 +583,34 @@ PYBIND11_MODULE(_native, m) {
         "Test hook: final states of Metropolis chains on a known density (see sampler_primary_space.h).");
     m.def("render_chunk", &render_chunk_py, py::arg("scene"), py::arg("settings"), py::arg("rect"), py::arg("samples"),
           py::arg("seed") = 0, py::arg("threads") = 0, py::arg("cancel") = nullptr, py::arg("progress") = py::none());
+
+    py::class_<Texture, std::shared_ptr<Texture>>(m, "Texture")
+        .def(
+            "eval",
+            [](const Texture& t, const FloatArray& uv, float uv_width, std::optional<FloatArray> points) {
+                auto st = rows<Vec2, 2>(uv, "uv");
+                std::vector<Vec3> p = points ? rows<Vec3, 3>(*points, "points") : std::vector<Vec3>(st.size());
+                if (p.size() != st.size()) throw std::invalid_argument("points must have as many rows as uv");
+                py::array_t<float> out({ssize_t(st.size()), ssize_t(3)});
+                auto o = out.mutable_unchecked<2>();
+                for (size_t i = 0; i < st.size(); ++i) {
+                    Spectrum v = t.eval(TextureEvalContext{st[i], 0, uv_width, p[i]});
+                    for (int c = 0; c < 3; ++c) o(ssize_t(i), c) = v[c];
+                }
+                return out;
+            },
+            py::arg("uv"), py::arg("uv_width") = 0.0f, py::arg("points") = py::none(),
+            "Test hook: lookups at uvs (n, 2) with a footprint uv_width wide (and object-space points).")
+        .def_property_readonly("memory_bytes", &Texture::memory_bytes)
+        .def_property_readonly("min_value", [](const Texture& t) { Spectrum v = t.min_value(); return py::make_tuple(v.x, v.y, v.z); })
+        .def_property_readonly("max_value", [](const Texture& t) { Spectrum v = t.max_value(); return py::make_tuple(v.x, v.y, v.z); });
+    m.def(
+        "make_texture",
+        [](const std::string& type, const py::dict& params, std::optional<py::array> pixels, bool linear) {
+            return add_texture_py(nullptr, type, params, std::move(pixels), linear);
+        },
+        py::arg("type"), py::arg("params") = py::dict(), py::arg("pixels") = py::none(), py::arg("linear") = false,
+        "A texture outside any scene (for tests and tools).");
 
     py::class_<BSDF, std::shared_ptr<BSDF>>(m, "BSDF")
         .def("eval",

@@ -58,6 +58,7 @@ CameraBasis::CameraBasis(const CameraDesc& d, int width, int height, float margi
     right = normalize(cross(forward, d.up));
     up = cross(right, forward);
     aspect = static_cast<float>(width) / static_cast<float>(height);
+    pixel = 2.0f / static_cast<float>(height);
 }
 
 std::unique_ptr<Camera> make_camera(const CameraDesc& d, int width, int height, float margin_pixels) {

@@ -7,6 +7,7 @@ namespace {
 class Orthographic final : public Camera {
 public:
     Orthographic(const CameraDesc& d, int w, int h, float margin) : b_(d, w, h, margin), scale_(d.scale) {}
+    RayCone pixel_cone() const override { return {b_.pixel * scale_, 0}; }
     Ray generate_ray(Vec2 ndc, Vec2) const override {
         Vec2 s = b_.screen(ndc) * scale_;
         return {b_.pos + b_.right * s.x + b_.up * s.y, b_.forward, kInf};

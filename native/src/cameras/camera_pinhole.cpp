@@ -8,6 +8,7 @@ namespace {
 class Pinhole final : public Camera {
 public:
     Pinhole(const CameraDesc& d, int w, int h, float margin) : b_(d, w, h, margin), tan_half_(std::tan(d.fov_degrees * kPi / 360)) {}
+    RayCone pixel_cone() const override { return {0, b_.pixel * tan_half_}; }
     Ray generate_ray(Vec2 ndc, Vec2) const override {
         Vec2 s = b_.screen(ndc) * tan_half_;
         return {b_.pos, normalize(b_.forward + b_.right * s.x + b_.up * s.y), kInf};

@@ -14,6 +14,8 @@ public:
           tan_half_(std::tan(d.fov_degrees * kPi / 360)),
           lens_radius_(d.focal_length / (2 * d.fstop)),
           focus_(d.focus_distance.value_or(length(d.look_at - d.pos))) {}
+    // The lens blur is left out: textures are filtered as for the pinhole at the lens centre.
+    RayCone pixel_cone() const override { return {0, b_.pixel * tan_half_}; }
     Ray generate_ray(Vec2 ndc, Vec2 lens) const override {
         Vec2 s = b_.screen(ndc) * tan_half_;
         // Point on the plane of focus seen through this pixel by the lens centre.

@@ -29,6 +29,10 @@ public:
         float prev_pdf = 0;
         LightSampleContext prev;
         Ray ray = primary;
+        // Texture footprints grow along the whole path by the camera's pixel cone; bounces do
+        // not widen it (a conservative, sharp choice for the rough bounces that would).
+        const RayCone cone = ctx.camera.pixel_cone();
+        float path_length = 0;
         if (ctx.max_depth == 0) return radiance;
 
         // Weight of light found by the bounce that left `prev`, against light sampling.
@@ -50,6 +54,7 @@ public:
             }
             SurfaceInteraction si = scene.interaction(ray, hit);
             Vec3 wo_world = -ray.d;  // unit: cameras and BSDF samples give unit directions
+            path_length += hit.t;
             const Material& mat = *si.material;
             if (si.light >= 0) {
                 Spectrum le = scene.light(si.light).radiance(si.ng, wo_world);
@@ -58,7 +63,10 @@ public:
             if (ctx.max_depth > 0 && depth >= ctx.max_depth) break;
 
             const BSDF& bsdf = *mat.bsdf;
-            BSDFContext bctx{TransportMode::Radiance, si.texture_context()};
+            // The footprint's long axis: the cone's width stretched by the surface's slant.
+            float cos_hit = std::max(std::fabs(dot(si.ng, wo_world)), 1e-3f);
+            BSDFContext bctx{TransportMode::Radiance,
+                             si.texture_context((cone.width + cone.spread * path_length) / cos_hit)};
             Vec3 wo = si.shading.to_local(wo_world);
             // Seen from a side the shading normal disagrees with: no consistent reflection exists.
             if (!consistent_side(si, wo_world, wo)) break;

@@ -3,6 +3,7 @@
 #include "fiiray/light_types.h"
 #include "fiiray/sky.h"
 #include "fiiray/material_types.h"
+#include "fiiray/texture_types.h"
 
 namespace fiiray {
 
@@ -84,6 +85,13 @@ ParamSpec material_reference_param(std::string name, std::string doc) {
     return p;
 }
 
+ParamSpec enum_param(std::string name, std::string fallback, std::vector<std::string> choices, std::string doc) {
+    ParamSpec p = spec_of(std::move(name), ParamKind::Enum, std::move(doc));
+    p.fallback = std::move(fallback);
+    p.choices = std::move(choices);
+    return p;
+}
+
 namespace {
 
 template <typename Factory>
@@ -98,6 +106,7 @@ std::vector<const TypeSchema*> parameter_schema() {
     add_schemas(all, material_types());
     add_schemas(all, camera_types());
     add_schemas(all, light_types());
+    add_schemas(all, texture_types());
     all.push_back(&sky_schema());
     return all;
 }

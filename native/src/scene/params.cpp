@@ -26,7 +26,13 @@ const ParamValue* ParamMap::given(const ParamSpec& spec) const {
     return v;
 }
 
+void ParamMap::refuse_texture(const ParamSpec& spec, const ParamValue& v) const {
+    if (std::holds_alternative<TexturePtr>(v))
+        throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' cannot be a texture; give a constant");
+}
+
 double ParamMap::checked_number(const ParamSpec& spec, const ParamValue& v) const {
+    refuse_texture(spec, v);
     const double* d = std::get_if<double>(&v);
     if (!d) throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' must be a number");
     if (!spec.admits(*d)) {
@@ -50,6 +56,7 @@ std::optional<double> ParamMap::number_if_given(const ParamSpec& spec) const {
 Vec3 ParamMap::colour(const ParamSpec& spec) const {
     const ParamValue* v = given(spec);
     if (!v) return std::get<Vec3>(spec.fallback);
+    refuse_texture(spec, *v);
     Vec3 c;
     if (const double* d = std::get_if<double>(v)) c = Vec3(static_cast<float>(*d));
     else if (const Vec3* p = std::get_if<Vec3>(v)) c = *p;
@@ -75,12 +82,23 @@ bool ParamMap::flag(const ParamSpec& spec) const {
     return *b;
 }
 
+std::string ParamMap::choice(const ParamSpec& spec) const {
+    const ParamValue* v = given(spec);
+    if (!v) return std::get<std::string>(spec.fallback);
+    const std::string* s = std::get_if<std::string>(v);
+    std::string list;
+    for (const std::string& c : spec.choices) list += (list.empty() ? "" : ", ") + c;
+    if (!s) throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' must be one of: " + list);
+    for (const std::string& c : spec.choices)
+        if (c == *s) return c;
+    throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' is '" + *s + "'; use one of: " + list);
+}
+
 const TexturePtr* ParamMap::texture_given(const ParamSpec& spec, Spectrum lo, Spectrum hi) const {
     const ParamValue* v = given(spec);
     const TexturePtr* t = v ? std::get_if<TexturePtr>(v) : nullptr;
     if (!t) return nullptr;
-    if (!spec.texturable)
-        throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' cannot be a texture; give a constant");
+    if (!spec.texturable) refuse_texture(spec, *v);
     for (int i = 0; i < 3; ++i) {
         if (lo[i] < spec.lo || hi[i] > spec.hi || !std::isfinite(lo[i]) || !std::isfinite(hi[i])) {
             std::ostringstream msg;

@@ -18,11 +18,14 @@ Bounds3 world_bounds(const Bounds3& b, const Transform& xf) {
 }  // namespace
 
 Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instance> instances,
-             std::vector<Material> materials, CameraDesc camera, std::vector<std::shared_ptr<Light>> lights, int threads)
+             std::vector<Material> materials, CameraDesc camera, std::vector<std::shared_ptr<Light>> lights,
+             std::vector<TexturePtr> textures, int threads)
     : meshes_(std::move(meshes)),
       instances_(std::move(instances)),
       materials_(std::move(materials)),
-      camera_(camera) {
+      camera_(camera),
+      textures_(std::move(textures)) {
+    features_.textures = !textures_.empty();
     std::vector<Bounds3> bounds;
     std::vector<std::shared_ptr<Light>> area_lights;
     std::vector<int> mesh_uses(meshes_.size(), 0);
@@ -188,11 +191,17 @@ size_t Scene::triangle_count() const {
     return n;
 }
 
+size_t Scene::texture_bytes() const {
+    size_t bytes = 0;
+    for (const TexturePtr& t : textures_) bytes += t->memory_bytes();
+    return bytes;
+}
+
 size_t Scene::memory_bytes() const {
     size_t bytes = tlas_.memory_bytes() + instances_.size() * sizeof(Instance) + traced_.size() * 4;
     for (const auto& m : meshes_) bytes += m->memory_bytes();
     for (const auto& l : lights_) bytes += l->memory_bytes();
-    bytes += light_sampler_.memory_bytes();
+    bytes += light_sampler_.memory_bytes() + texture_bytes();
     return bytes;
 }
 

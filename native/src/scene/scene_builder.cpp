@@ -28,6 +28,11 @@ size_t SceneBuilder::mesh_dropped(uint32_t mesh) const {
     return meshes_[mesh]->dropped_triangles();
 }
 
+TexturePtr SceneBuilder::add_texture(const std::string& type, const ParamMap& params, ImageData* image) {
+    textures_.push_back(make_texture(type, params, image));
+    return textures_.back();
+}
+
 uint32_t SceneBuilder::add_material(const std::string& type, const ParamMap& params) {
     materials_.push_back(make_material(type, params, materials_));
     return static_cast<uint32_t>(materials_.size() - 1);
@@ -112,7 +117,7 @@ std::shared_ptr<const Scene> SceneBuilder::build(int threads) {
     for (const auto& make : lights_) lights.push_back(make());
     if (environment_)
         for (auto& light : environment_()) lights.push_back(std::move(light));
-    return std::make_shared<const Scene>(meshes_, instances_, materials_, camera_, std::move(lights), threads);
+    return std::make_shared<const Scene>(meshes_, instances_, materials_, camera_, std::move(lights), textures_, threads);
 }
 
 }  // namespace fiiray

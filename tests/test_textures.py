@@ -1,0 +1,242 @@
+"""Textures: image lookups (orientation, colour spaces, wraps, MIP levels, memory), the
+procedural types, textured material parameters, and <textures> in scene files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_scene_lights import write_image
+from test_scene_loader import check_error, write_scene
+
+from fiiray import _native, load_scene, render
+from fiiray.errors import SceneError
+from fiiray.imageio import srgb_eotf
+from fiiray.meshio import MeshData, write_bmsh
+
+# An asymmetric 2 x 2 image, row 0 at the top: red, green / blue, white.
+CORNERS = np.array([[[255, 0, 0], [0, 255, 0]], [[0, 0, 255], [255, 255, 255]]], dtype=np.uint8)
+
+
+def lookup(texture: object, uv: list[tuple[float, float]], width: float = 0.0) -> np.ndarray:
+    return texture.eval(np.array(uv, np.float32), width)  # type: ignore[attr-defined]
+
+
+def test_uv_origin_is_the_bottom_left_corner() -> None:
+    t = _native.make_texture("image", {"filter": "nearest"}, CORNERS)
+    got = lookup(t, [(0.25, 0.75), (0.75, 0.75), (0.25, 0.25), (0.75, 0.25)])
+    np.testing.assert_array_equal(got, [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]])
+
+
+def test_8_bit_texels_are_decoded_from_srgb_unless_linear() -> None:
+    grey = np.full((1, 1, 1), 128, np.uint8)
+    srgb = lookup(_native.make_texture("image", {}, grey), [(0.5, 0.5)])
+    linear = lookup(_native.make_texture("image", {}, grey, linear=True), [(0.5, 0.5)])
+    assert srgb[0, 0] == pytest.approx(float(srgb_eotf(np.float32(128 / 255))), rel=1e-5)
+    assert linear[0, 0] == pytest.approx(128 / 255, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("wrap", "expected"),
+    [("repeat", [1, 0, 0]), ("clamp", [0, 1, 0]), ("mirror", [0, 1, 0])],
+)
+def test_wrap_modes(wrap: str, expected: list[float]) -> None:
+    t = _native.make_texture("image", {"filter": "nearest", "wrap": wrap}, CORNERS)
+    # u = 1.25 lies a quarter image past the right edge, in the top half.
+    np.testing.assert_array_equal(lookup(t, [(1.25, 0.75)])[0], expected)
+
+
+def test_channels_and_alpha() -> None:
+    rgba = np.zeros((1, 1, 4), np.float32)
+    rgba[0, 0] = (0.1, 0.2, 0.3, 0.6)
+    for channel, value in [("r", 0.1), ("g", 0.2), ("b", 0.3), ("a", 0.6)]:
+        t = _native.make_texture("image", {"channel": channel}, rgba)
+        np.testing.assert_allclose(lookup(t, [(0.5, 0.5)])[0], [value] * 3, rtol=1e-6)
+    opaque = _native.make_texture("image", {"channel": "a"}, CORNERS)
+    np.testing.assert_array_equal(lookup(opaque, [(0.5, 0.5)])[0], [1, 1, 1])
+
+
+def test_mip_level_follows_the_footprint() -> None:
+    rng = np.random.default_rng(3)
+    img = rng.random((16, 16, 1), dtype=np.float32)
+    t = _native.make_texture("image", {}, img)
+    level1 = img[:, :, 0].reshape(8, 2, 8, 2).mean(axis=(1, 3))
+    level2 = img[:, :, 0].reshape(4, 4, 4, 4).mean(axis=(1, 3))
+    # Texel centres of level 1 (8 x 8); a footprint two level-0 texels wide selects level 1.
+    uv = [((x + 0.5) / 8, 1 - (y + 0.5) / 8) for y in range(8) for x in range(8)]
+    np.testing.assert_allclose(lookup(t, uv, 2 / 16)[:, 0], level1.ravel(), rtol=1e-5)
+    # Half way between levels 1 and 2 in log2 of the width: the mean of the two.
+    uv2 = [((x + 0.5) / 4, 1 - (y + 0.5) / 4) for y in range(4) for x in range(4)]
+    mid = lookup(t, uv2, 2**1.5 / 16)[:, 0]
+    l1_at_l2_centres = level1.reshape(4, 2, 4, 2).mean(axis=(1, 3))  # bilinear at the centre
+    np.testing.assert_allclose(mid, 0.5 * (l1_at_l2_centres + level2).ravel(), rtol=1e-5)
+    # A footprint wider than the image: the image's mean.
+    assert lookup(t, [(0.3, 0.6)], 4.0)[0, 0] == pytest.approx(img.mean(), rel=1e-5)
+
+
+def test_8_bit_texels_cost_their_bytes_plus_a_third_for_the_pyramid() -> None:
+    img = np.zeros((256, 256, 3), np.uint8)
+    t = _native.make_texture("image", {}, img)
+    per_texel = t.memory_bytes / (256 * 256)
+    assert 3 * 4 / 3 <= per_texel < 3 * 4 / 3 * 1.01
+    floats = _native.make_texture("image", {}, img.astype(np.float32))
+    assert floats.memory_bytes / (256 * 256) < 12 * 4 / 3 * 1.01
+
+
+def test_checkerboard_matches_mitsuba_and_filters_to_the_mean() -> None:
+    t = _native.make_texture("checkerboard", {"color0": (1, 1, 1), "color1": (0, 0, 0)})
+    got = lookup(t, [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)])
+    np.testing.assert_array_equal(got[:, 0], [1, 0, 0, 1])
+    wide = lookup(t, [(0.1, 0.2), (3.3, 7.9)], 40.0)
+    np.testing.assert_allclose(wide[:, 0], 0.5, atol=0.02)
+
+
+def test_scale_multiplies_and_bounds_its_product() -> None:
+    base = _native.make_texture("image", {}, np.full((1, 1, 3), 0.5, np.float32))
+    t = _native.make_texture("scale", {"texture": base, "scale": (2, 1, 0.5)})
+    np.testing.assert_allclose(lookup(t, [(0.5, 0.5)])[0], [1, 0.5, 0.25])
+    assert t.max_value == pytest.approx((1, 0.5, 0.25))
+
+
+def test_projected_mappings() -> None:
+    t = _native.make_texture("image", {"filter": "nearest", "mapping": "spherical"}, CORNERS)
+    points = np.array([[0, -1, 0.5], [0, 1, -0.5]], np.float32)  # u = 0.25 and 0.75
+    got = t.eval(np.zeros((2, 2), np.float32), 0.0, points)
+    np.testing.assert_array_equal(got, [[1, 0, 0], [1, 1, 1]])
+    planar = _native.make_texture(
+        "image", {"filter": "nearest", "mapping": "planar", "scaleU": 0.5}, CORNERS
+    )
+    got = planar.eval(np.zeros((1, 2), np.float32), 0.0, np.array([[1.5, 0.2, 9]], np.float32))
+    np.testing.assert_array_equal(got, [[1, 1, 1]])  # (u, v) = (0.75, 0.2): bottom right
+
+
+def test_reflectance_textures_must_stay_within_the_parameter_range() -> None:
+    bright = _native.make_texture("image", {}, np.full((2, 2, 3), 1.5, np.float32))
+    with pytest.raises(ValueError, match="'color'.*\\[1.5, 1.5\\].*\\[0, 1\\]"):
+        _native.make_bsdf("diffuse", {"color": bright})
+    with pytest.raises(ValueError, match="'ior' cannot be a texture"):
+        _native.make_bsdf("glass", {"ior": bright})
+
+
+def test_textured_diffuse_reflects_the_texel_under_the_hit() -> None:
+    row = np.array([[[0, 0, 255], [255, 0, 0]]], np.uint8)  # blue | red
+    t = _native.make_texture("image", {"filter": "nearest"}, row)
+    bsdf = _native.make_bsdf("diffuse", {"color": t})
+    wo = np.array([0, 0, 1], np.float32)
+    wi = np.array([[0, 0, 1]], np.float32)
+    # The BSDF hook evaluates at uv (0, 0): the left texel.
+    np.testing.assert_allclose(bsdf.eval(wo, wi)[0], np.array([0, 0, 1]) / np.pi, rtol=1e-6)
+
+
+# --------------------------------------------------------------------------- scene files
+
+QUAD_UV = MeshData(
+    [[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]],
+    [[0, 1, 2], [0, 2, 3]],
+    uvs=[[0, 0], [1, 0], [1, 1], [0, 1]],
+    name="card",
+)
+
+CARD_PARTS = {
+    "geometry": '  <mesh name="card" path="card.bmsh"/>',
+    "settings": """  <renderSettings><imageWidth>32</imageWidth><imageHeight>32</imageHeight>
+    <spp>16</spp><integrator>path</integrator><threads>2</threads></renderSettings>""",
+    "environment": '  <environment type="constant"><color r="1" g="1" b="1"/></environment>',
+    "camera": """  <camera><type>orthographic</type><pos x="0" y="-5" z="0"/>
+    <lookAt x="0" y="0" z="0"/><up x="0" y="0" z="1"/><scale>1</scale></camera>""",
+    "objects": '  <objects><obj name="o"><prim name="card" type="mesh" material="card"/></obj>'
+    "</objects>",
+}
+
+
+def card_scene(folder: Path, textures: str, material: str) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    write_bmsh(folder / "card.bmsh", QUAD_UV)
+    write_image(folder / "corners.png", CORNERS, "uint8")
+    return write_scene(
+        folder,
+        **CARD_PARTS,
+        textures=f"  <textures>{textures}</textures>",
+        materials=f"  <materials>{material}</materials>",
+    )
+
+
+def test_a_textured_card_renders_the_image_upright(tmp_path: Path) -> None:
+    path = card_scene(
+        tmp_path,
+        '<texture type="image" name="corners" path="corners.png"><filter>nearest</filter>'
+        "</texture>",
+        '<mat type="diffuse" name="card"><color texture="corners"/></mat>',
+    )
+    scene = load_scene(path)
+    info = scene.info()
+    assert info["textures"] == 1 and "textures" in info["features"]
+    assert info["texture_bytes"] >= 12
+    img = render(scene)
+    # Quadrant means away from the edges the pixel filter blurs: under a white environment a
+    # diffuse card shows its albedo.
+    quads = img.reshape(2, 16, 2, 16, 3)[:, 3:13, :, 3:13].mean(axis=(1, 3))
+    np.testing.assert_allclose(quads[0, 0], [1, 0, 0], atol=0.02)
+    np.testing.assert_allclose(quads[0, 1], [0, 1, 0], atol=0.02)
+    np.testing.assert_allclose(quads[1, 0], [0, 0, 1], atol=0.02)
+    np.testing.assert_allclose(quads[1, 1], [1, 1, 1], atol=0.02)
+
+
+def test_texture_errors_name_the_element_and_the_fix(tmp_path: Path) -> None:
+    cases = [
+        (
+            '<texture type="image" name="corners" path="corners.png"/>',
+            '<mat type="diffuse" name="card"><color texture="coners"/></mat>',
+            'texture="coners"',
+            ["texture 'coners' is not defined", "did you mean 'corners'"],
+        ),
+        (
+            '<texture type="image" name="corners" path="corners.png"/>',
+            '<mat type="glass" name="card"><ior texture="corners"/></mat>',
+            '<ior texture="corners"/>',
+            ["<ior> cannot be given by a texture"],
+        ),
+        (
+            '<texture type="image" name="corners" path="../corners.png"/>',
+            '<mat type="diffuse" name="card"/>',
+            '<texture type="image"',
+            ["leads outside the scene's folder"],
+        ),
+        (
+            '<texture type="imag" name="corners" path="corners.png"/>',
+            '<mat type="diffuse" name="card"/>',
+            '<texture type="imag"',
+            ["unknown texture type 'imag'", "did you mean 'image'"],
+        ),
+        (
+            '<texture type="image" name="corners" path="corners.png"><wrap>tile</wrap></texture>',
+            '<mat type="diffuse" name="card"/>',
+            "<wrap>tile",
+            ["'tile'", "repeat", "mirror"],
+        ),
+        (
+            '<texture type="checkerboard" name="c"><filter>nearest</filter></texture>',
+            '<mat type="diffuse" name="card"/>',
+            "<filter>nearest",
+            ["not a parameter of a checkerboard texture", "image"],
+        ),
+    ]
+    for i, (textures, material, marker, phrases) in enumerate(cases):
+        folder = tmp_path / f"case{i}"
+        path = card_scene(folder, textures, material)
+        with pytest.raises(SceneError) as error:
+            load_scene(path)
+        check_error(error.value, path, marker, *phrases)
+
+
+def test_corrupt_and_oversized_texture_files_are_refused(tmp_path: Path) -> None:
+    path = card_scene(
+        tmp_path,
+        '<texture type="image" name="t" path="bad.png"/>',
+        '<mat type="diffuse" name="card"><color texture="t"/></mat>',
+    )
+    (tmp_path / "bad.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 40)
+    with pytest.raises(SceneError) as error:
+        load_scene(path)
+    check_error(error.value, path, "<texture", "bad.png")
