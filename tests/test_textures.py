@@ -3,6 +3,8 @@ procedural types, textured material parameters, and <textures> in scene files.""
 
 from __future__ import annotations
 
+import io
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -11,9 +13,11 @@ from test_scene_lights import write_image
 from test_scene_loader import check_error, write_scene
 
 from fiiray import _native, load_scene, render
+from fiiray.cli import format_info
 from fiiray.errors import SceneError
 from fiiray.imageio import srgb_eotf
 from fiiray.meshio import MeshData, write_bmsh
+from fiiray.submit import bundle_scene
 
 # An asymmetric 2 x 2 image, row 0 at the top: red, green / blue, white.
 CORNERS = np.array([[[255, 0, 0], [0, 255, 0]], [[0, 0, 255], [255, 255, 255]]], dtype=np.uint8)
@@ -173,6 +177,9 @@ def test_a_textured_card_renders_the_image_upright(tmp_path: Path) -> None:
     info = scene.info()
     assert info["textures"] == 1 and "textures" in info["features"]
     assert info["texture_bytes"] >= 12
+    assert "textures:    1 (" in format_info(info)
+    names = zipfile.ZipFile(io.BytesIO(bundle_scene(path)[1])).namelist()
+    assert "corners.png" in names  # farm uploads carry the scene's textures
     img = render(scene)
     # Quadrant means away from the edges the pixel filter blurs: under a white environment a
     # diffuse card shows its albedo.
@@ -240,3 +247,49 @@ def test_corrupt_and_oversized_texture_files_are_refused(tmp_path: Path) -> None
     with pytest.raises(SceneError) as error:
         load_scene(path)
     check_error(error.value, path, "<texture", "bad.png")
+
+
+FLOOR = MeshData(
+    [[-100, -100, 0], [100, -100, 0], [100, 100, 0], [-100, 100, 0]],
+    [[0, 1, 2], [0, 2, 3]],
+    uvs=[[0, 0], [1, 0], [1, 1], [0, 1]],
+    name="floor",
+)
+
+
+def horizon_scene(folder: Path, filter_name: str) -> Path:
+    """A checkered floor receding to the horizon under a white sky: each pixel shows the
+    mean albedo of the squares under it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    write_bmsh(folder / "floor.bmsh", FLOOR)
+    squares = (np.indices((64, 64)).sum(axis=0) // 8 % 2 * 255).astype(np.uint8)
+    write_image(folder / "checks.png", squares[..., None], "uint8")
+    return write_scene(
+        folder,
+        geometry='  <mesh name="floor" path="floor.bmsh"/>',
+        settings="""  <renderSettings><imageWidth>48</imageWidth><imageHeight>32</imageHeight>
+    <spp>4</spp><integrator>path</integrator><maxDepth>2</maxDepth><threads>2</threads>
+    </renderSettings>""",
+        environment='  <environment type="constant"><color r="1" g="1" b="1"/></environment>',
+        camera="""  <camera><pos x="0" y="-90" z="1"/><lookAt x="0" y="0" z="0.6"/>
+    <up x="0" y="0" z="1"/><angle>30</angle></camera>""",
+        textures=f"""  <textures><texture type="image" name="checks" path="checks.png">
+    <filter>{filter_name}</filter><scaleU>200</scaleU><scaleV>200</scaleV></texture></textures>""",
+        materials='  <materials><mat type="diffuse" name="f"><color texture="checks"/></mat></materials>',
+        objects='  <objects><obj name="o"><prim name="floor" type="mesh" material="f"/></obj></objects>',
+    )
+
+
+def test_a_checkerboard_receding_to_the_horizon_converges_without_aliasing(
+    tmp_path: Path,
+) -> None:
+    spread = {}
+    for filter_name in ("trilinear", "nearest"):
+        scene = load_scene(horizon_scene(tmp_path / filter_name, filter_name))
+        frames = np.stack([render(scene, seed=seed)[..., 0] for seed in range(6)])
+        # The far floor: the rows just below the horizon, where a pixel covers many squares.
+        far = frames[:, 17:24]
+        if filter_name == "trilinear":
+            assert far.mean() == pytest.approx(0.5, abs=0.03)
+        spread[filter_name] = far.var(axis=0).mean()
+    assert spread["trilinear"] < 0.1 * spread["nearest"], spread

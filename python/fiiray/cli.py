@@ -391,7 +391,7 @@ def format_info(info: dict[str, Any]) -> str:
         if "unique_triangles" in rest:
             tri += f" ({_format_count(rest.pop('unique_triangles'))} unique)"
         line("triangles", tri)
-    for key in ("meshes", "instances", "lights", "materials"):
+    for key in ("meshes", "instances", "lights", "materials", "textures"):
         if key in rest:
             text = _format_count(rest.pop(key))
             if key == "lights" and rest.get("light_types"):
@@ -400,13 +400,15 @@ def format_info(info: dict[str, Any]) -> str:
                 if rest.get("emissive_triangles"):
                     text += f"; {_format_count(rest.pop('emissive_triangles'))} emissive triangles"
             rest.pop("emissive_triangles", None)
+            if key == "textures" and "texture_bytes" in rest:
+                text += f" ({_format_bytes(float(rest.pop('texture_bytes')))})"
             line(key, text)
     if "bounds" in rest:
         lo, hi = rest.pop("bounds")
         size = [b - a for a, b in zip(lo, hi, strict=True)]
         line("bounds", f"{_format_vec(lo)} .. {_format_vec(hi)}, size {_format_vec(size)}")
     if "memory_bytes" in rest:
-        line("memory", _format_bytes(float(rest.pop("memory_bytes"))))
+        line("memory", _format_bytes(float(rest.pop("memory_bytes"))) + " (textures included)")
     if "features" in rest:
         line("features", ", ".join(rest.pop("features")) or "none")
     if "load_seconds" in rest:
