@@ -275,8 +275,10 @@ def horizon_scene(folder: Path, filter_name: str) -> Path:
     <up x="0" y="0" z="1"/><angle>30</angle></camera>""",
         textures=f"""  <textures><texture type="image" name="checks" path="checks.png">
     <filter>{filter_name}</filter><scaleU>200</scaleU><scaleV>200</scaleV></texture></textures>""",
-        materials='  <materials><mat type="diffuse" name="f"><color texture="checks"/></mat></materials>',
-        objects='  <objects><obj name="o"><prim name="floor" type="mesh" material="f"/></obj></objects>',
+        materials='  <materials><mat type="diffuse" name="f"><color texture="checks"/></mat>'
+        "</materials>",
+        objects='  <objects><obj name="o"><prim name="floor" type="mesh" material="f"/></obj>'
+        "</objects>",
     )
 
 
