@@ -1066,11 +1066,11 @@ def test_example_scene_loads_natively(name: str) -> None:
 
 # Parameters every type of a category needs before another can be tried at its bounds.
 _NEEDED: dict[str, dict[str, Any]] = {
-    "material": {"a": 0, "b": 0},
+    "material": {"a": 0, "b": 0, "material": 0},
     "camera": {"pos": (0.0, -5.0, 1.0), "lookAt": (0.0, 0.0, 0.0), "up": (0.0, 0.0, 1.0)},
 }
 _NEEDED_XML = {
-    "material": "<a>white</a><b>white</b>",
+    "material": "",  # each type's material references, written by _loader_accepts
     "camera": "<pos x='0' y='-5' z='1'/><lookAt x='0' y='0' z='0'/><up x='0' y='0' z='1'/>",
 }
 
@@ -1110,7 +1110,11 @@ def _loader_accepts(folder: Path, schema: TypeSchema, param: ParamSpec, value: f
         element = f"<{tag}>{written}</{tag}>"
     context = _NEEDED_XML[schema.category]
     if schema.category == "material":
-        refs = context if schema.by_xml_name("a") is not None else ""
+        refs = "".join(
+            f"<{p.xml_name}>white</{p.xml_name}>"
+            for p in schema.params
+            if p.kind == "material_reference"
+        )
         mat = f"<mat name='m' type='{schema.type}'>{refs}{element}</mat>"
         parts = {**_materials(WHITE, mat), **_objects("<obj name='o'><prim name='tri'/></obj>")}
     else:

@@ -295,3 +295,66 @@ def test_a_checkerboard_receding_to_the_horizon_converges_without_aliasing(
             assert far.mean() == pytest.approx(0.5, abs=0.03)
         spread[filter_name] = far.var(axis=0).mean()
     assert spread["trilinear"] < 0.1 * spread["nearest"], spread
+
+
+# --------------------------------------------------------------------------- normal and bump maps
+
+
+def lit_card(folder: Path, material: str, light_from: tuple[float, float, float]) -> np.ndarray:
+    """The card (facing -y, u along +x, v along +z) lit by a unit directional light arriving
+    from `light_from`, in a black world: each pixel is rho cos(n', l) / pi."""
+    folder.mkdir(parents=True, exist_ok=True)
+    ramp = np.tile(np.linspace(0, 1, 64, dtype=np.float32), (4, 1))[..., None]
+    write_image(folder / "ramp.exr", ramp)
+    travel = ", ".join(f'{axis}="{-v}"' for axis, v in zip("xyz", light_from, strict=True))
+    path = card_scene(
+        folder,
+        '<texture type="image" name="ramp" path="ramp.exr"><filter>bilinear</filter>'
+        "<wrap>clamp</wrap></texture>",
+        f'<mat type="diffuse" name="white"><color r="1" g="1" b="1"/></mat>{material}',
+    )
+    text = path.read_text().replace(
+        '<environment type="constant"><color r="1" g="1" b="1"/></environment>',
+        f'<lights><light type="directional"><direction {travel.replace(", ", " ")}/>'
+        "</light></lights>",
+    )
+    path.write_text(text)
+    return render(load_scene(path))[..., 0]
+
+
+def test_a_normal_map_turns_the_shading_normal(tmp_path: Path) -> None:
+    tilt = np.radians(30)
+    # The map's normal leans 30 degrees toward +u (world +x); the light arrives 60 degrees
+    # from the card's normal on that side, so it meets the mapped normal at 30 degrees.
+    colour = (0.5 + 0.5 * np.sin(tilt), 0.5, 0.5 + 0.5 * np.cos(tilt))
+    normals = f'<normals r="{colour[0]}" g="{colour[1]}" b="{colour[2]}"/>'
+    light = (np.sin(np.radians(60)), -np.cos(np.radians(60)), 0.0)
+    mapped = lit_card(
+        tmp_path / "mapped",
+        f'<mat type="normalmap" name="card"><material>white</material>{normals}</mat>',
+        light,
+    )
+    assert mapped[8:24, 8:24].mean() == pytest.approx(np.cos(np.radians(30)) / np.pi, rel=1e-3)
+    flat = lit_card(
+        tmp_path / "flat",
+        f'<mat type="normalmap" name="card"><material>white</material>{normals}'
+        "<strength>0</strength></mat>",
+        light,
+    )
+    assert flat[8:24, 8:24].mean() == pytest.approx(0.5 / np.pi, rel=1e-3)
+
+
+def test_a_bump_map_tilts_the_normal_by_the_height_slope(tmp_path: Path) -> None:
+    # Height rises along u by `scale` * 64/63 per unit of u across the ramp's texel centres;
+    # on the 2-unit-wide card that tilts the normal by atan(slope / 2) toward -x.
+    slope = 2 * np.tan(np.radians(30))
+    scale = slope * 63 / 64
+    light = (-np.sin(np.radians(60)), -np.cos(np.radians(60)), 0.0)
+    img = lit_card(
+        tmp_path,
+        f'<mat type="bumpmap" name="card"><material>white</material><height texture="ramp"/>'
+        f"<scale>{scale}</scale></mat>",
+        light,
+    )
+    middle = img[8:24, 12:20]  # u in (0.375, 0.625): inside the ramp's texel centres
+    assert middle.mean() == pytest.approx(np.cos(np.radians(30)) / np.pi, rel=2e-3)

@@ -17,6 +17,9 @@ enum class TransportMode { Radiance, Importance };
 struct BSDFContext {
     TransportMode mode = TransportMode::Radiance;
     TextureEvalContext tex;  // where textured parameters are looked up
+    // The surface's position derivatives along u and v in the local shading frame, for BSDFs
+    // that need a tangent frame (needs_tangents()); zero otherwise.
+    Vec3 dpdu, dpdv;
 };
 
 struct BSDFSample {
@@ -49,6 +52,9 @@ public:
     virtual bool is_delta() const { return false; }
     // True when some lobe is a Dirac delta (MIS must treat sampled delta directions specially).
     virtual bool has_delta() const { return is_delta(); }
+    // True when the BSDF needs the shading frame's s axis along dp/du and the position
+    // derivatives (normal and bump maps, anisotropic lobes); other surfaces skip computing them.
+    virtual bool needs_tangents() const { return false; }
 };
 
 using BSDFPtr = std::shared_ptr<const BSDF>;

@@ -12,6 +12,7 @@ struct Material {
     BSDFPtr bsdf;
     Spectrum emission;  // radiance leaving the front side (both sides when two_sided)
     bool two_sided = false;
+    bool tangents = false;  // bsdf->needs_tangents(), read at every hit
     bool is_emitter() const { return !is_black(emission); }
 };
 

@@ -20,6 +20,8 @@ const MaterialType& phong_material();            // bsdf_blinn_phong.cpp
 const MaterialType& emitter_material();          // material.cpp
 const MaterialType& mix_material();              // bsdf_mix.cpp
 const MaterialType& fresnel_mix_material();      // bsdf_mix.cpp
+const MaterialType& normal_map_material();       // bsdf_normal_map.cpp
+const MaterialType& bump_map_material();         // bsdf_bump_map.cpp
 
 // A material that reflects by `bsdf` and emits nothing: what most factories return.
 inline Material reflector(BSDFPtr bsdf) {
@@ -27,6 +29,9 @@ inline Material reflector(BSDFPtr bsdf) {
     m.bsdf = std::move(bsdf);
     return m;
 }
+
+// The BSDF of an earlier material that wraps or mixes it, which may not emit.
+BSDFPtr nested_bsdf(const ParamMap& p, const ParamSpec& spec, const std::vector<Material>& earlier);
 
 // Every material type, in the order the docs list them.
 const std::vector<const MaterialType*>& material_types();

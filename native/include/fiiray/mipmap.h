@@ -38,6 +38,8 @@ public:
     // Mitsuba's uv orientation); outside it the wrap mode applies.
     TexelValue nearest(Vec2 st) const;
     TexelValue bilinear(int level, Vec2 st) const;
+    // d bilinear(0, st) / d(s, t), per channel.
+    void bilinear_gradient(Vec2 st, TexelValue& d_ds, TexelValue& d_dt) const;
     // Between the two levels whose texels are nearest the footprint's width (in st units).
     TexelValue trilinear(Vec2 st, float width) const;
     // The continuous level whose texels are `width` wide, clamped to the pyramid.

@@ -22,6 +22,9 @@ public:
     virtual Spectrum eval(const TextureEvalContext& ctx) const = 0;
     // The texture as a number (roughness, a mix ratio): colour textures give their luminance.
     virtual float eval_float(const TextureEvalContext& ctx) const { return luminance(eval(ctx)); }
+    // d eval_float / d(u, v) at the finest detail, for bump maps. By central differences unless
+    // a texture knows better.
+    virtual Vec2 eval_float_gradient(const TextureEvalContext& ctx) const;
     // Per channel, bounds of every value a lookup can return (filtering never leaves them), so
     // a reflectance texture is checked against its parameter's range once, at load.
     virtual Spectrum min_value() const = 0;
@@ -52,6 +55,7 @@ public:
     FloatInput(float value = 0) : value_(value) {}  // NOLINT: constants convert
     explicit FloatInput(TexturePtr texture) : texture_(std::move(texture)) {}
     float eval(const TextureEvalContext& ctx) const { return texture_ ? texture_->eval_float(ctx) : value_; }
+    Vec2 gradient(const TextureEvalContext& ctx) const { return texture_ ? texture_->eval_float_gradient(ctx) : Vec2(); }
     bool is_constant() const { return !texture_; }
 
 private:

@@ -18,6 +18,11 @@ public:
     enum class Kind { UV, Spherical, Cylindrical, Planar };
     explicit TextureMapping(const ParamMap& params);
     TextureCoordinates map(const TextureEvalContext& ctx) const;
+    bool is_uv() const { return kind_ == Kind::UV; }
+    // A gradient over (s, t) carried back to (u, v), for the uv mapping (the transform's transpose).
+    Vec2 to_uv_gradient(Vec2 d_st) const {
+        return {m_[0][0] * d_st.x + m_[1][0] * d_st.y, m_[0][1] * d_st.x + m_[1][1] * d_st.y};
+    }
 
     // The parameters every texture type that maps coordinates declares after its own.
     static std::vector<ParamSpec> params();

@@ -7,6 +7,7 @@
 #include <map>
 #include <thread>
 #include "fiiray/bsdfs.h"
+#include "fiiray/material_types.h"
 #include "fiiray/render.h"
 #include "fiiray/sampler.h"
 #include "fiiray/sampler_primary_space.h"
@@ -425,7 +426,10 @@ TexturePtr add_texture_py(SceneBuilder* builder, const std::string& type, const 
 }
 
 BSDFPtr make_bsdf_py(const std::string& type, const py::dict& params) {
-    if (type == "mix" || type == "fresnelMix" || type == "emitter")
+    bool nests = false;
+    for (const ParamSpec& spec : find_type(material_types(), "material", type).schema.params)
+        nests = nests || spec.kind == ParamKind::MaterialReference;
+    if (nests || type == "emitter")
         throw std::invalid_argument("make_bsdf does not build '" + type + "'; build it through a scene");
     return make_material(type, to_params("material '" + type + "'", params), {}).bsdf;
 }

@@ -41,6 +41,7 @@ public:
     }
     bool is_delta() const override { return a_->is_delta() && b_->is_delta(); }
     bool has_delta() const override { return a_->has_delta() || b_->has_delta(); }
+    bool needs_tangents() const override { return a_->needs_tangents() || b_->needs_tangents(); }
 
 private:
     float weight_a(const BSDFContext& ctx, const Vec3& wo) const {
@@ -60,19 +61,6 @@ BSDFPtr make_fresnel_mix(BSDFPtr a, BSDFPtr b, float ior) {
     return std::make_shared<Mix>(std::move(a), std::move(b), 0.0f, ior);
 }
 
-namespace {
-
-// A mixture's component: an earlier material, which may not emit (the renderer finds lights by
-// material, and a light inside a mixture would have none).
-BSDFPtr component(const ParamMap& p, const ParamSpec& spec, const std::vector<Material>& earlier) {
-    const Material& m = earlier[p.material_index(spec, earlier.size())];
-    if (m.is_emitter())
-        throw std::invalid_argument("mixture parameter '" + spec.name + "' may not be an emitter");
-    return m.bsdf;
-}
-
-}  // namespace
-
 const MaterialType& mix_material() {
     static const ParamSpec a = material_reference_param("a", "the material chosen with probability `ratio`");
     static const ParamSpec b = material_reference_param("b", "the material chosen otherwise");
@@ -80,7 +68,7 @@ const MaterialType& mix_material() {
     static const MaterialType type{
         {"material", "mix", "`a` with probability `ratio`, else `b`", {a, b, ratio}},
         [](const ParamMap& p, const std::vector<Material>& earlier) {
-            return reflector(make_mix(component(p, a, earlier), component(p, b, earlier),
+            return reflector(make_mix(nested_bsdf(p, a, earlier), nested_bsdf(p, b, earlier),
                                              p.number_input(ratio)));
         }};
     return type;
@@ -94,7 +82,7 @@ const MaterialType& fresnel_mix_material() {
     static const MaterialType type{
         {"material", "fresnelMix", "`a` weighted by the Fresnel reflectance at the hit's angle, else `b`", {a, b, ior}},
         [](const ParamMap& p, const std::vector<Material>& earlier) {
-            return reflector(make_fresnel_mix(component(p, a, earlier), component(p, b, earlier),
+            return reflector(make_fresnel_mix(nested_bsdf(p, a, earlier), nested_bsdf(p, b, earlier),
                                                      static_cast<float>(p.number(ior))));
         }};
     return type;

@@ -109,7 +109,7 @@ float pdf_next(const RenderContext& ctx, const Vertex& v, const Vertex* prev, co
     Vec3 wo = si.shading.to_local(wo_world), wi = si.shading.to_local(wi_world);
     if (!consistent_side(si, wo_world, wo) || !consistent_side(si, wi_world, wi)) return 0;
     // The density does not depend on the transport mode.
-    float pdf = si.material->bsdf->pdf(BSDFContext{TransportMode::Radiance, si.texture_context()}, wo, wi);
+    float pdf = si.material->bsdf->pdf(si.bsdf_context(TransportMode::Radiance), wo, wi);
     return to_area(pdf, v, next);
 }
 
@@ -152,7 +152,7 @@ void random_walk(const RenderContext& ctx, Ray ray, Spectrum beta, float pdf_dir
         Vertex& before = path[path.size() - 2];
         const SurfaceInteraction& si = cur.si;
         const BSDF& bsdf = *si.material->bsdf;
-        BSDFContext bctx{mode, si.texture_context()};
+        BSDFContext bctx = si.bsdf_context(mode);
         Vec3 wo_world = -ray.d / length(ray.d);
         Vec3 wo = si.shading.to_local(wo_world);
         if (!consistent_side(si, wo_world, wo)) return;
@@ -254,7 +254,7 @@ Spectrum surface_f_dir(const Vertex& v, const Vec3& wo_world, const Vec3& wi_wor
     const SurfaceInteraction& si = v.si;
     Vec3 wo = si.shading.to_local(wo_world), wi = si.shading.to_local(wi_world);
     if (!consistent_side(si, wo_world, wo) || !consistent_side(si, wi_world, wi)) return {};
-    Spectrum f = si.material->bsdf->eval(BSDFContext{mode, si.texture_context()}, wo, wi);
+    Spectrum f = si.material->bsdf->eval(si.bsdf_context(mode), wo, wi);
     if (mode == TransportMode::Importance) f *= adjoint_correction(si, wo_world, wi_world);
     return f;
 }

@@ -69,7 +69,7 @@ public:
             if (!scene.intersect(ray, hit)) break;
             SurfaceInteraction si = scene.interaction(ray, hit);
             const BSDF& bsdf = *si.material->bsdf;
-            BSDFContext bctx{TransportMode::Importance, si.texture_context()};
+            BSDFContext bctx = si.bsdf_context(TransportMode::Importance);
             Vec3 wo_world = -ray.d / length(ray.d);
             Vec3 wo = si.shading.to_local(wo_world);
             if (!consistent_side(si, wo_world, wo)) break;

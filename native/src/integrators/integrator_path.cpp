@@ -65,8 +65,8 @@ public:
             const BSDF& bsdf = *mat.bsdf;
             // The footprint's long axis: the cone's width stretched by the surface's slant.
             float cos_hit = std::max(std::fabs(dot(si.ng, wo_world)), 1e-3f);
-            BSDFContext bctx{TransportMode::Radiance,
-                             si.texture_context((cone.width + cone.spread * path_length) / cos_hit)};
+            BSDFContext bctx =
+                si.bsdf_context(TransportMode::Radiance, (cone.width + cone.spread * path_length) / cos_hit);
             Vec3 wo = si.shading.to_local(wo_world);
             // Seen from a side the shading normal disagrees with: no consistent reflection exists.
             if (!consistent_side(si, wo_world, wo)) break;

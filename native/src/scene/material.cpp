@@ -10,6 +10,14 @@ ParamSpec reflectance_param(std::string name, float fallback, std::string doc) {
 
 ParamSpec ior_param(std::string doc) { return number_param("ior", 1.5, 1.0, 10.0, std::move(doc)); }
 
+BSDFPtr nested_bsdf(const ParamMap& p, const ParamSpec& spec, const std::vector<Material>& earlier) {
+    const Material& m = earlier[p.material_index(spec, earlier.size())];
+    if (m.is_emitter())
+        throw std::invalid_argument("parameter '" + spec.name + "' may not be an emitter (a light inside another "
+                                    "material would not be found by light sampling)");
+    return m.bsdf;
+}
+
 const MaterialType& emitter_material() {
     static const ParamSpec radiance = colour_param("radiance", 1.0f, 0.0f, 1e12f, "emitted radiance");
     static const ParamSpec two_sided = bool_param("twoSided", false, "emit from the back side too");
@@ -34,7 +42,8 @@ const std::vector<const MaterialType*>& material_types() {
     static const std::vector<const MaterialType*> types = {
         &diffuse_material(), &oren_nayar_material(), &perfect_specular_material(),
         &glass_material(),   &specular_material(),   &phong_material(),
-        &emitter_material(), &mix_material(),        &fresnel_mix_material()};
+        &emitter_material(), &mix_material(),        &fresnel_mix_material(),
+        &normal_map_material(), &bump_map_material()};
     return types;
 }
 
@@ -43,6 +52,7 @@ Material make_material(const std::string& type, const ParamMap& params, const st
     params.reject_unknown(t.schema);
     Material m = t.make(params, earlier);
     m.type = type;
+    m.tangents = m.bsdf->needs_tangents();
     return m;
 }
 

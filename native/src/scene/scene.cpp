@@ -135,6 +135,34 @@ bool Scene::occluded(const Ray& ray) const {
     return trace<true>(ray, hit);
 }
 
+namespace {
+
+// dp/du and dp/dv from the triangle's edges e1, e2 and their uv differences; the shading frame's
+// s axis along dp/du (orthogonalised), t on dp/dv's side of n x s, as MikkTSpace signs its
+// bitangent, so tangent-space normal maps read as Blender bakes them (and as Mitsuba reads them
+// where uvs are not mirrored). Degenerate uvs keep the arbitrary frame.
+void tangent_frame(SurfaceInteraction& si, const Vec3& e1, const Vec3& e2, Vec2 d1, Vec2 d2) {
+    float det = d1.x * d2.y - d2.x * d1.y;
+    if (!(std::fabs(det) > 1e-20f)) {
+        si.dpdu = si.shading.s;
+        si.dpdv = si.shading.t;
+        return;
+    }
+    float inv = 1 / det;
+    si.dpdu = (e1 * d2.y - e2 * d1.y) * inv;
+    si.dpdv = (e2 * d1.x - e1 * d2.x) * inv;
+    const Vec3& n = si.shading.n;
+    Vec3 s = si.dpdu - n * dot(n, si.dpdu);
+    float len = length(s);
+    if (!(len > 0) || !std::isfinite(len)) return;
+    s = s / len;
+    Vec3 t = cross(n, s);
+    if (dot(t, si.dpdv) < 0) t = -t;
+    si.shading = Frame(s, t, n);
+}
+
+}  // namespace
+
 SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     const Instance& inst = instances_[hit.instance];
     const Mesh& mesh = *meshes_[inst.mesh];
@@ -175,12 +203,13 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     si.shading = Frame(ns);
     Vec2 ta, tb, tc;
     mesh.triangle_uvs(hit.prim, ta, tb, tc);
+    si.material = &materials_[inst.material];
+    if (si.material->tangents) tangent_frame(si, b - a, c - a, tb - ta, tc - ta);
     si.uv = ta * (1 - hit.b1 - hit.b2) + tb * hit.b1 + tc * hit.b2;
     // Both areas are doubled; their ratio is the uv area per world area.
     float uv_area = std::fabs((tb.x - ta.x) * (tc.y - ta.y) - (tc.x - ta.x) * (tb.y - ta.y));
     float world_area = length(n);
     si.uv_density = world_area > 0 ? std::sqrt(uv_area / world_area) : 0;
-    si.material = &materials_[inst.material];
     si.light = inst.light < 0 ? -1 : inst.light + int(hit.prim);
     return si;
 }

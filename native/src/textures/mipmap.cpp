@@ -148,6 +148,21 @@ TexelValue MipMap::bilinear(int level, Vec2 st) const {
     return v;
 }
 
+void MipMap::bilinear_gradient(Vec2 st, TexelValue& d_ds, TexelValue& d_dt) const {
+    const Level& l = levels_[0];
+    float x = std::clamp(st.x * float(l.width) - 0.5f, -1e9f, 1e9f);
+    float y = std::clamp((1 - st.y) * float(l.height) - 0.5f, -1e9f, 1e9f);
+    float fx = std::floor(x), fy = std::floor(y);
+    float dx = x - fx, dy = y - fy;
+    int ix = int(fx), iy = int(fy);
+    TexelValue a = texel(0, ix, iy), b = texel(0, ix + 1, iy), c = texel(0, ix, iy + 1), d = texel(0, ix + 1, iy + 1);
+    // x grows with s; y grows as t falls (row 0 is the top).
+    for (int k = 0; k < channels_; ++k) {
+        d_ds.c[k] = float(l.width) * ((1 - dy) * (b.c[k] - a.c[k]) + dy * (d.c[k] - c.c[k]));
+        d_dt.c[k] = -float(l.height) * ((1 - dx) * (c.c[k] - a.c[k]) + dx * (d.c[k] - b.c[k]));
+    }
+}
+
 float MipMap::level_for(float width) const {
     float texels = width * float(std::max(levels_[0].width, levels_[0].height));
     if (!(texels > 1)) return 0;  // also NaN

@@ -23,6 +23,20 @@ public:
         return pick(lookup(ctx)).x;
     }
 
+    // Exact for the bilinear image (Mitsuba's bitmap does the same), whatever the filter.
+    Vec2 eval_float_gradient(const TextureEvalContext& ctx) const override {
+        if (!mapping_.is_uv()) return Texture::eval_float_gradient(ctx);
+        const int n = mip_.channels();
+        if (channel_ == Channel::A && n != 2 && n != 4) return {};  // opaque everywhere
+        TexelValue ds, dt;
+        mip_.bilinear_gradient(mapping_.map(ctx).st, ds, dt);
+        auto value = [&](const TexelValue& v) {
+            Spectrum c = pick(v);
+            return channel_ == Channel::RGB && mip_.channels() >= 3 ? luminance(c) : c.x;
+        };
+        return mapping_.to_uv_gradient({value(ds), value(dt)});
+    }
+
     Spectrum min_value() const override { return pick(mip_.min_value()); }
     Spectrum max_value() const override { return pick(mip_.max_value()); }
     size_t memory_bytes() const override { return sizeof(*this) + mip_.memory_bytes(); }
