@@ -358,3 +358,73 @@ def test_a_bump_map_tilts_the_normal_by_the_height_slope(tmp_path: Path) -> None
     )
     middle = img[8:24, 12:20]  # u in (0.375, 0.625): inside the ramp's texel centres
     assert middle.mean() == pytest.approx(np.cos(np.radians(30)) / np.pi, rel=2e-3)
+
+
+# --------------------------------------------------------------------------- alpha masks
+
+BACKDROP = MeshData(
+    [[-3, 2, -3], [3, 2, -3], [3, 2, 3], [-3, 2, 3]],
+    [[0, 1, 2], [0, 2, 3]],
+    name="backdrop",
+)
+
+
+def masked_card(
+    folder: Path, opacity: str, lit_by: str, max_depth: int = 5, view: float = 1
+) -> np.ndarray:
+    """The card in front of a red backdrop; the card's material is a white diffuse under a
+    mask whose opacity is `opacity` (a parameter element)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    write_bmsh(folder / "backdrop.bmsh", BACKDROP)
+    left_cut = np.zeros((1, 2, 4), np.float32)
+    left_cut[0, 1] = 1  # alpha 0 on the left half, 1 on the right
+    write_image(folder / "alpha.exr", left_cut)
+    path = card_scene(
+        folder,
+        '<texture type="image" name="alpha" path="alpha.exr"><channel>a</channel>'
+        "<filter>nearest</filter></texture>",
+        '<mat type="diffuse" name="white"><color r="1" g="1" b="1"/></mat>'
+        '<mat type="diffuse" name="red"><color r="1" g="0" b="0"/></mat>'
+        f'<mat type="mask" name="card"><material>white</material>{opacity}</mat>',
+    )
+    text = path.read_text()
+    text = text.replace(
+        '<mesh name="card" path="card.bmsh"/>',
+        '<mesh name="card" path="card.bmsh"/><mesh name="backdrop" path="backdrop.bmsh"/>',
+    )
+    text = text.replace(
+        "</objects>",
+        '<obj name="b"><prim name="backdrop" type="mesh" material="red"/></obj></objects>',
+    )
+    text = text.replace(
+        '<environment type="constant"><color r="1" g="1" b="1"/></environment>', lit_by
+    ).replace("<scale>1</scale>", f"<scale>{view}</scale>")
+    path.write_text(text)
+    return render(load_scene(path), spp=64, max_depth=max_depth)
+
+
+def test_cut_away_parts_of_a_mask_let_camera_and_shadow_rays_through(tmp_path: Path) -> None:
+    # A sun from the camera's side, slanted so the card's shadow falls one unit to the right
+    # on the backdrop; the view is widened to [-2, 2] to see beside the card. Direct light only.
+    sun = '<lights><light type="directional"><direction x="1" y="2" z="0"/></light></lights>'
+    img = masked_card(tmp_path, '<opacity texture="alpha"/>', sun, max_depth=2, view=2)
+    lit = 2 / np.sqrt(5) / np.pi  # the backdrop's and the card's cosine to the sun
+
+    def column(x0: int, x1: int) -> np.ndarray:
+        return img[10:22, x0:x1].mean(axis=(0, 1))
+
+    np.testing.assert_allclose(column(2, 6), [lit, 0, 0], rtol=1e-3, atol=1e-4)  # beside
+    np.testing.assert_allclose(column(10, 14), [lit, 0, 0], rtol=1e-3, atol=1e-4)  # cut half
+    np.testing.assert_allclose(column(18, 22), [lit] * 3, rtol=1e-3)  # the opaque half
+    np.testing.assert_allclose(column(26, 30), [0, 0, 0], atol=1e-6)  # its shadow
+
+
+def test_a_half_opaque_surface_blocks_half_of_every_kind_of_ray(tmp_path: Path) -> None:
+    sky = '<environment type="constant"><color r="1" g="1" b="1"/></environment>'
+    img = masked_card(tmp_path, "<opacity>0.3</opacity>", sky)
+    seen = img[8:24, 8:24].mean(axis=(0, 1))
+    # Camera rays: 30% white card (albedo 1 under the sky, its back half-hidden by nothing),
+    # 70% the red backdrop, which itself sees the sky through the card 70% of the time where
+    # the card covers its view: only its red channel reflects.
+    assert seen[1] == pytest.approx(0.3, abs=0.03)
+    assert 0.3 + 0.7 * 0.5 < seen[0] < 1.0

@@ -4,6 +4,7 @@
 #include <vector>
 #include "fiiray/bsdf.h"
 #include "fiiray/params.h"
+#include "fiiray/texture.h"
 
 namespace fiiray {
 
@@ -13,6 +14,9 @@ struct Material {
     Spectrum emission;  // radiance leaving the front side (both sides when two_sided)
     bool two_sided = false;
     bool tangents = false;  // bsdf->needs_tangents(), read at every hit
+    // An alpha mask: where opacity is below 1, rays pass the surface with that probability.
+    bool masked = false;
+    FloatInput opacity{1.0f};
     bool is_emitter() const { return !is_black(emission); }
 };
 

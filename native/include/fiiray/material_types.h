@@ -22,6 +22,7 @@ const MaterialType& mix_material();              // bsdf_mix.cpp
 const MaterialType& fresnel_mix_material();      // bsdf_mix.cpp
 const MaterialType& normal_map_material();       // bsdf_normal_map.cpp
 const MaterialType& bump_map_material();         // bsdf_bump_map.cpp
+const MaterialType& mask_material();             // material_mask.cpp
 
 // A material that reflects by `bsdf` and emits nothing: what most factories return.
 inline Material reflector(BSDFPtr bsdf) {

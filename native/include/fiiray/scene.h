@@ -8,6 +8,7 @@
 #include "fiiray/light_sampler.h"
 #include "fiiray/material.h"
 #include "fiiray/mesh.h"
+#include "fiiray/triangle_intersect.h"
 
 namespace fiiray {
 
@@ -17,6 +18,7 @@ struct Instance {
     Transform transform;
     bool identity = true;  // skips the ray transform entirely
     int light = -1;        // the scene's light of triangle 0 when the material emits (one per triangle)
+    bool masked = false;   // its material has an alpha mask: hits are tested against it
 };
 
 // A closest hit, before shading data is computed.
@@ -50,6 +52,7 @@ struct SurfaceInteraction {
 
 struct SceneFeatures {
     bool area_lights = false, instancing = false, transforms = false, vertex_normals = false, uvs = false, textures = false,
+         alpha_masks = false,
          delta_bsdfs = false, environment = false, delta_lights = false;
 };
 
@@ -85,6 +88,9 @@ public:
 private:
     template <bool AnyHit>
     bool trace(const Ray& ray, Hit& hit) const;
+    // Whether a ray meets the masked instance's surface at this hit (opacity against a hash
+    // of the ray and the triangle).
+    bool opaque_at(const Instance& inst, const Ray& ray, const TriangleHit& hit) const;
 
     std::vector<std::shared_ptr<const Mesh>> meshes_;
     std::vector<Instance> instances_;

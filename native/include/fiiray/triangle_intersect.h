@@ -83,8 +83,16 @@ inline double refined_t(const WatertightRay& r, const TrianglePacket& p, int lan
 }
 }  // namespace detail
 
-// Tests `count` lanes of the packet; on a closer hit than `best.t` updates `best` and returns true.
-inline bool intersect_packet(const WatertightRay& r, const TrianglePacket& p, uint32_t count, TriangleHit& best) {
+// Hits every candidate counts (unmasked surfaces).
+struct AcceptEveryHit {
+    bool operator()(const TriangleHit&) const { return true; }
+};
+
+// Tests `count` lanes of the packet; on a closer hit than `best.t` that `accept` takes (alpha
+// masks refuse hits where the surface is cut away) updates `best` and returns true.
+template <typename Accept = AcceptEveryHit>
+inline bool intersect_packet(const WatertightRay& r, const TrianglePacket& p, uint32_t count, TriangleHit& best,
+                             const Accept& accept = {}) {
     const __m128 ox = _mm_set1_ps(r.o[r.kx]), oy = _mm_set1_ps(r.o[r.ky]), oz = _mm_set1_ps(r.o[r.kz]);
     const __m128 sx = _mm_set1_ps(r.sx), sy = _mm_set1_ps(r.sy), sz = _mm_set1_ps(r.sz);
     auto load = [&](const float (*v3)[4], __m128& x, __m128& y, __m128& z) {
@@ -170,8 +178,9 @@ inline bool intersect_packet(const WatertightRay& r, const TrianglePacket& p, ui
     _mm_store_ps(b2, _mm_mul_ps(w, inv_det));
     bool hit = false;
     for (int lane = 0; lane < 4; ++lane) {
-        if ((mask & (1 << lane)) && tt[lane] < best.t) {
-            best = {tt[lane], b1[lane], b2[lane], p.prim[lane]};
+        TriangleHit candidate{tt[lane], b1[lane], b2[lane], p.prim[lane]};
+        if ((mask & (1 << lane)) && tt[lane] < best.t && accept(candidate)) {
+            best = candidate;
             hit = true;
         }
     }

@@ -129,6 +129,7 @@ py::dict scene_info(const Scene& s) {
     add(f.vertex_normals, "vertex_normals");
     add(f.uvs, "uvs");
     add(f.textures, "textures");
+    add(f.alpha_masks, "alpha_masks");
     add(f.delta_bsdfs, "delta_bsdfs");
     add(f.environment, "environment");
     add(f.delta_lights, "delta_lights");

@@ -15,6 +15,9 @@ BSDFPtr nested_bsdf(const ParamMap& p, const ParamSpec& spec, const std::vector<
     if (m.is_emitter())
         throw std::invalid_argument("parameter '" + spec.name + "' may not be an emitter (a light inside another "
                                     "material would not be found by light sampling)");
+    if (m.masked)
+        throw std::invalid_argument("parameter '" + spec.name + "' may not be a mask: a mask must be the "
+                                    "material objects use (put the other material inside the mask)");
     return m.bsdf;
 }
 
@@ -43,7 +46,7 @@ const std::vector<const MaterialType*>& material_types() {
         &diffuse_material(), &oren_nayar_material(), &perfect_specular_material(),
         &glass_material(),   &specular_material(),   &phong_material(),
         &emitter_material(), &mix_material(),        &fresnel_mix_material(),
-        &normal_map_material(), &bump_map_material()};
+        &normal_map_material(), &bump_map_material(), &mask_material()};
     return types;
 }
 

@@ -1,4 +1,6 @@
+#include <bit>
 #include "fiiray/scene.h"
+#include "fiiray/sampler.h"
 #include "fiiray/bvh_traverse.h"
 #include "fiiray/lights.h"
 #include "fiiray/triangle_intersect.h"
@@ -33,6 +35,8 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
         Instance& inst = instances_[i];
         const Mesh& mesh = *meshes_[inst.mesh];
         inst.identity = inst.transform.is_identity();
+        inst.masked = materials_[inst.material].masked;
+        features_.alpha_masks |= inst.masked;
         // Instances of empty meshes (every triangle degenerate) have no bounds and stay out of the BVH.
         if (mesh.triangle_count() > 0) {
             traced_.push_back(static_cast<uint32_t>(i));
@@ -76,6 +80,26 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
     light_sampler_ = LightSampler(lights_);
 }
 
+bool Scene::opaque_at(const Instance& inst, const Ray& ray, const TriangleHit& h) const {
+    const Material& m = materials_[inst.material];
+    const Mesh& mesh = *meshes_[inst.mesh];
+    Vec2 ta, tb, tc;
+    mesh.triangle_uvs(h.prim, ta, tb, tc);
+    Vec3 a, b, c;
+    mesh.triangle(h.prim, a, b, c);
+    float b0 = 1 - h.b1 - h.b2;
+    TextureEvalContext ctx{ta * b0 + tb * h.b1 + tc * h.b2, 0, 0, a * b0 + b * h.b1 + c * h.b2};
+    float opacity = m.opacity.eval(ctx);
+    if (opacity >= 1) return true;
+    if (!(opacity > 0)) return false;
+    // The same ray always decides the same way, so renders stay deterministic; different rays
+    // through the same point decide independently, so on average a fraction `opacity` is stopped.
+    auto bits = [](float f) { return uint64_t(std::bit_cast<uint32_t>(f)); };
+    uint64_t key = mix64(bits(ray.o.x) ^ (bits(ray.o.y) << 32)) ^ mix64(bits(ray.o.z) ^ (bits(ray.d.x) << 32)) ^
+                   mix64(bits(ray.d.y) ^ (bits(ray.d.z) << 32) ^ (uint64_t(h.prim) * 0x9E3779B97F4A7C15ULL));
+    return u64_to_unit_float(mix64(key)) < opacity;
+}
+
 template <bool AnyHit>
 bool Scene::trace(const Ray& world_ray, Hit& hit) const {
     float tmax = world_ray.tmax;
@@ -91,7 +115,12 @@ bool Scene::trace(const Ray& world_ray, Hit& hit) const {
             auto trace_mesh = [&](const WatertightRay& wr, const RayBoxData& box, float dt) {
                 TriangleHit best{t_limit - dt, 0, 0, 0};
                 auto mesh_leaf = [&](uint32_t packet, uint32_t n, float& t_mesh) {
-                    if (!intersect_packet(wr, mesh.packets()[packet], n, best)) return false;
+                    const TrianglePacket& tp = mesh.packets()[packet];
+                    bool found_here = inst.masked ? intersect_packet(wr, tp, n, best, [&](const TriangleHit& h) {
+                        return opaque_at(inst, world_ray, h);
+                    })
+                                                  : intersect_packet(wr, tp, n, best);
+                    if (!found_here) return false;
                     t_mesh = best.t;
                     return true;
                 };
