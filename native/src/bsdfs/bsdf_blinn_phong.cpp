@@ -13,27 +13,28 @@ namespace {
 
 class BlinnPhong final : public BSDF {
 public:
-    BlinnPhong(const Spectrum& diffuse, const Spectrum& specular, float exponent, float ior, bool metal)
-        : diffuse_(metal ? Spectrum() : diffuse), specular_(specular), n_(exponent), ior_(ior), metal_(metal) {}
+    BlinnPhong(SpectrumInput diffuse, SpectrumInput specular, float exponent, float ior, bool metal)
+        : diffuse_(metal ? SpectrumInput() : std::move(diffuse)), specular_(std::move(specular)), n_(exponent),
+          ior_(ior), metal_(metal) {}
 
-    Spectrum eval(const BSDFContext&, const Vec3& wo_in, const Vec3& wi_in) const override {
+    Spectrum eval(const BSDFContext& ctx, const Vec3& wo_in, const Vec3& wi_in) const override {
         Vec3 wo = wo_in, wi = wi_in;
         flip_to_upper(wo, wi);
         if (wi.z <= 0 || wo.z <= 0) return {};
         Vec3 h = wo + wi;
         float hw = half_vector_cosine(wo, wi);
-        Spectrum f = specular_ * (lobe_fresnel(hw) * distribution(h) * wi.z / (4 * hw * std::max(wi.z, wo.z)));
+        Spectrum f = specular_.eval(ctx.tex) * (lobe_fresnel(hw) * distribution(h) * wi.z / (4 * hw * std::max(wi.z, wo.z)));
         if (!metal_)
-            f += diffuse_ * (kInvPi * (1 - fresnel_dielectric(wi.z, ior_)) *
+            f += diffuse_.eval(ctx.tex) * (kInvPi * (1 - fresnel_dielectric(wi.z, ior_)) *
                              (1 - fresnel_dielectric(wo.z, ior_)) * wi.z);
         return f;
     }
 
-    float pdf(const BSDFContext&, const Vec3& wo_in, const Vec3& wi_in) const override {
+    float pdf(const BSDFContext& ctx, const Vec3& wo_in, const Vec3& wi_in) const override {
         Vec3 wo = wo_in, wi = wi_in;
         flip_to_upper(wo, wi);
         if (wo.z <= 0 || wi.z <= 0) return 0;
-        float ps = lobe_probability(wo.z);
+        float ps = lobe_probability(ctx, wo.z);
         Vec3 h = wo + wi;
         float p = ps * distribution(h) / (4 * half_vector_cosine(wo, wi));
         if (ps < 1) p += (1 - ps) * cosine_hemisphere_pdf(wi.z);
@@ -45,7 +46,7 @@ public:
         bool flipped = wo_in.z < 0;
         Vec3 wo = {wo_in.x, wo_in.y, std::fabs(wo_in.z)};
         Vec3 wi;
-        if (uc < lobe_probability(wo.z)) {
+        if (uc < lobe_probability(ctx, wo.z)) {
             // cos(theta_h) = u^(1/(n+1)), in double so huge exponents keep their resolution.
             double cos_h = std::pow(double(u.x), 1.0 / (double(n_) + 1.0));
             double sin_h = std::sqrt(std::max(0.0, 1.0 - cos_h * cos_h));
@@ -83,28 +84,28 @@ private:
     }
     float lobe_fresnel(float cos_hw) const { return metal_ ? 1.0f : fresnel_dielectric(cos_hw, ior_); }
     // Chance of sampling the lobe rather than the diffuse base, from the lobes' rough weights.
-    float lobe_probability(float cos_o) const {
+    float lobe_probability(const BSDFContext& ctx, float cos_o) const {
         if (metal_) return 1;
-        float s = luminance(specular_) * fresnel_dielectric(cos_o, ior_);
-        float d = luminance(diffuse_) * (1 - fresnel_dielectric(cos_o, ior_));
+        float s = luminance(specular_.eval(ctx.tex)) * fresnel_dielectric(cos_o, ior_);
+        float d = luminance(diffuse_.eval(ctx.tex)) * (1 - fresnel_dielectric(cos_o, ior_));
         if (s + d <= 0) return 0.5f;
         return std::clamp(s / (s + d), 0.1f, 0.9f);
     }
-    Spectrum diffuse_, specular_;
+    SpectrumInput diffuse_, specular_;
     float n_, ior_;
     bool metal_;
 };
 
 }  // namespace
 
-BSDFPtr make_blinn_phong(const Spectrum& diffuse, const Spectrum& specular, float exponent, float ior,
+BSDFPtr make_blinn_phong(const SpectrumInput& diffuse, const SpectrumInput& specular, float exponent, float ior,
                          bool metal) {
     return std::make_shared<BlinnPhong>(diffuse, specular, exponent, ior, metal);
 }
 
 const MaterialType& phong_material() {
-    static const ParamSpec color = reflectance_param("color", 0.5f, "reflectance of the diffuse base (plastic only)");
-    static const ParamSpec specular_color = reflectance_param("specularColor", 0.5f, "tint of the lobe");
+    static const ParamSpec color = reflectance_param("color", 0.5f, "reflectance of the diffuse base (plastic only)").textured();
+    static const ParamSpec specular_color = reflectance_param("specularColor", 0.5f, "tint of the lobe").textured();
     static const ParamSpec exponent =
         number_param("exponent", 50.0, 0.0, 1e7, "sharpness of the lobe: 0 ≈ diffuse, large ≈ mirror");
     static const ParamSpec ior = ior_param("index of refraction of the Fresnel weights (plastic only)");
@@ -114,7 +115,7 @@ const MaterialType& phong_material() {
     static const MaterialType type{
         {"material", "phong", "energy-normalised Blinn–Phong", {color, specular_color, exponent, ior, metal}},
         [](const ParamMap& p, const std::vector<Material>&) {
-            return reflector(make_blinn_phong(p.colour(color), p.colour(specular_color),
+            return reflector(make_blinn_phong(p.colour_input(color), p.colour_input(specular_color),
                                                      static_cast<float>(p.number(exponent)),
                                                      static_cast<float>(p.number(ior)), p.flag(metal)));
         }};

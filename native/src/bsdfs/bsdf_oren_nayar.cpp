@@ -10,16 +10,16 @@ namespace {
 
 class OrenNayar final : public BSDF {
 public:
-    OrenNayar(const Spectrum& r, float sigma) : r_(r) {
+    OrenNayar(SpectrumInput r, float sigma) : r_(std::move(r)) {
         float s2 = sigma * sigma;
         a_ = 1 - 0.5f * s2 / (s2 + 0.33f);
         b_ = 0.45f * s2 / (s2 + 0.09f);
     }
-    Spectrum eval(const BSDFContext&, const Vec3& wo_in, const Vec3& wi_in) const override {
+    Spectrum eval(const BSDFContext& ctx, const Vec3& wo_in, const Vec3& wi_in) const override {
         Vec3 wo = wo_in, wi = wi_in;
         flip_to_upper(wo, wi);
         if (wi.z <= 0 || wo.z <= 0) return {};
-        return r_ * (kInvPi * factor(wo, wi) * wi.z);
+        return r_.eval(ctx.tex) * (kInvPi * factor(wo, wi) * wi.z);
     }
     float pdf(const BSDFContext&, const Vec3& wo_in, const Vec3& wi_in) const override {
         Vec3 wo = wo_in, wi = wi_in;
@@ -37,7 +37,7 @@ public:
             wo_up.z = -wo.z;
         }
         Vec3 wi_up = {wi.x, wi.y, std::fabs(wi.z)};
-        return BSDFSample{wi, r_ * factor(wo_up, wi_up), pdf, false};
+        return BSDFSample{wi, r_.eval(ctx.tex) * factor(wo_up, wi_up), pdf, false};
     }
 
 private:
@@ -61,24 +61,24 @@ private:
         }
         return a_ + b_ * max_cos * sin_alpha * tan_beta;
     }
-    Spectrum r_;
+    SpectrumInput r_;
     float a_, b_;
 };
 
 }  // namespace
 
-BSDFPtr make_oren_nayar(const Spectrum& reflectance, float sigma) {
+BSDFPtr make_oren_nayar(const SpectrumInput& reflectance, float sigma) {
     return std::make_shared<OrenNayar>(reflectance, sigma);
 }
 
 const MaterialType& oren_nayar_material() {
-    static const ParamSpec color = reflectance_param("color", 0.8f, "reflectance");
+    static const ParamSpec color = reflectance_param("color", 0.8f, "reflectance").textured();
     static const ParamSpec sigma =
         number_param("sigma", 0.3, 0.0, 10.0, "standard deviation of the facets' slope angle, radians");
     static const MaterialType type{
         {"material", "orenNayar", "rough diffuse reflector (Oren–Nayar)", {color, sigma}},
         [](const ParamMap& p, const std::vector<Material>&) {
-            return reflector(make_oren_nayar(p.colour(color), static_cast<float>(p.number(sigma))));
+            return reflector(make_oren_nayar(p.colour_input(color), static_cast<float>(p.number(sigma))));
         }};
     return type;
 }
