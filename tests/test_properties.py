@@ -83,17 +83,37 @@ sigmas = st.one_of(st.sampled_from([0.0, 1e-6, 0.3, 3.0, 10.0]), st.floats(0, 10
 
 
 @st.composite
+def textures(draw: st.DrawFn, channels: int = 3) -> Any:
+    """A small random image texture: any size, channels, filter, wrap and mapping."""
+    h, w = draw(st.integers(1, 9)), draw(st.integers(1, 9))
+    seed = draw(st.integers(0, 2**16))
+    pixels = np.random.default_rng(seed).integers(0, 256, (h, w, channels), dtype=np.uint8)
+    params = {
+        "filter": draw(st.sampled_from(["trilinear", "bilinear", "nearest"])),
+        "wrap": draw(st.sampled_from(["repeat", "clamp", "mirror"])),
+        "mapping": draw(st.sampled_from(["uv", "spherical", "cylindrical", "planar"])),
+        "scaleU": draw(st.sampled_from([1.0, -3.0, 1e-3, 1e3])),
+        "rotation": draw(st.floats(-360, 360)),
+    }
+    return _native.make_texture("image", params, pixels, linear=draw(st.booleans()))
+
+
+def maybe_textured(draw: st.DrawFn, value: Any) -> Any:
+    return draw(textures()) if draw(st.integers(0, 3)) == 0 else value
+
+
+@st.composite
 def base_materials(draw: st.DrawFn) -> Material:
     kind = draw(
         st.sampled_from(["diffuse", "orenNayar", "perfectSpecular", "glass", "specular", "phong"])
     )
-    params: dict[str, Any] = {"color": draw(colors)}
+    params: dict[str, Any] = {"color": maybe_textured(draw, draw(colors))}
     if kind == "orenNayar":
         params["sigma"] = draw(sigmas)
     elif kind in ("glass", "specular"):
         params["ior"] = draw(iors)
     if kind in ("specular", "phong"):
-        params["specularColor"] = draw(colors)
+        params["specularColor"] = maybe_textured(draw, draw(colors))
     if kind == "phong":
         params.update(
             exponent=draw(exponents), ior=draw(iors), specularReflection=draw(st.booleans())
@@ -107,12 +127,25 @@ def material_lists(draw: st.DrawFn, offset: int) -> list[Material]:
 
     offset: how many materials precede these in the scene, for the mixes' a/b indices.
     """
-    kind = draw(st.sampled_from(["base", "base", "mix", "fresnelMix"]))
+    kind = draw(st.sampled_from(["base", "base", "mix", "fresnelMix", "wrapped"]))
     if kind == "base":
         return [draw(base_materials())]
+    if kind == "wrapped":
+        wrapper = draw(st.sampled_from(["normalmap", "bumpmap", "mask"]))
+        params: dict[str, Any] = {"material": offset}
+        if wrapper == "normalmap":
+            params.update(
+                normals=draw(textures()), strength=draw(st.sampled_from([0.0, 1.0, 10.0]))
+            )
+        elif wrapper == "bumpmap":
+            params.update(height=draw(textures(1)), scale=draw(st.sampled_from([1e-3, 1.0, 1e3])))
+        else:
+            params["opacity"] = draw(st.one_of(unit, textures(1)))
+        return [draw(base_materials()), (wrapper, params)]
     a, b = draw(base_materials()), draw(base_materials())
     if kind == "mix":
-        mix: Material = ("mix", {"a": offset, "b": offset + 1, "ratio": draw(unit)})
+        ratio = maybe_textured(draw, draw(unit)) if draw(st.booleans()) else draw(unit)
+        mix: Material = ("mix", {"a": offset, "b": offset + 1, "ratio": ratio})
     else:
         mix = ("fresnelMix", {"a": offset, "b": offset + 1, "ior": draw(iors)})
     return [a, b, mix]
