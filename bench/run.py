@@ -13,7 +13,18 @@ import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from bench import build, convergence, farm, lights, load, rays, skips, stress, transport
+from bench import (
+    build,
+    convergence,
+    farm,
+    lights,
+    load,
+    rays,
+    skips,
+    stress,
+    textures,
+    transport,
+)
 from bench.config import BenchConfig, Section
 from bench.report import load_average, write_results
 
@@ -27,6 +38,7 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "stress": ("(g) Scheduler stress", stress.run),
     "transport": ("(h) Light transport: path, bidir, pssmlt", transport.run),
     "lights": ("(i) Lights: light BVH vs power selection", lights.run),
+    "textures": ("(j) Textures: memory, load time, cost of a lookup", textures.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

@@ -1336,6 +1336,9 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
             textures[name] = builder.add_texture(
                 texture.type, resolved(texture.params), texture.pixels, texture.linear
             )
+        # The native texture holds its own copy: let this one go now, so a scene's textures
+        # are never all held twice while the rest is built.
+        texture.pixels = None
 
     # parse_scene ordered the materials so that a mix comes after the materials it refers to.
     material_ids: dict[str, int] = {}
