@@ -11,14 +11,15 @@ namespace fiiray {
 enum class TexelEncoding { Srgb8, Linear8, Float32 };
 enum class WrapMode { Repeat, Clamp, Mirror };
 
-// Pixels as the loader read them: row 0 is the image's top row; `bytes` or `floats` holds
-// width * height * channels values by the encoding. In sRGB images only the colour channels
-// (the first, or the first three of three or four) are encoded; alpha is linear.
+// Pixels as the loader read them (a view: the MIP map copies them once, into its own storage):
+// row 0 is the image's top row; `bytes` or `floats` holds width * height * channels values by
+// the encoding. In sRGB images only the colour channels (the first, or the first three of three
+// or four) are encoded; alpha is linear.
 struct ImageData {
     int width = 0, height = 0, channels = 0;
     TexelEncoding encoding = TexelEncoding::Float32;
-    std::vector<uint8_t> bytes;
-    std::vector<float> floats;
+    const uint8_t* bytes = nullptr;
+    const float* floats = nullptr;
 };
 
 // Linear channel values of one lookup.
@@ -28,7 +29,8 @@ struct TexelValue {
 
 class MipMap {
 public:
-    MipMap(ImageData image, WrapMode wrap);
+    // Builds the levels on `threads` threads (0: every core).
+    MipMap(const ImageData& image, WrapMode wrap, int threads = 0);
 
     int channels() const { return channels_; }
     int levels() const { return static_cast<int>(levels_.size()); }
@@ -56,7 +58,10 @@ private:
         size_t offset;  // of texel (0, 0), in values
     };
     int wrap(int i, int n) const;
-    void append_level(int width, int height, const std::vector<float>& linear);
+    bool is_colour(int channel) const { return encoding_ == TexelEncoding::Srgb8 && channel < colour_channels_; }
+    void store(size_t index, int channel, float linear);
+    void build_level(const Level& from, const Level& to, int threads);
+    void find_range();
 
     std::vector<Level> levels_;
     std::vector<uint8_t> bytes_;

@@ -394,21 +394,21 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     return out;
 }
 
-// An image texture's pixels: uint8 (sRGB-encoded unless `linear`) or float32, shape (h, w, c).
+// An image texture's pixels: uint8 (sRGB-encoded unless `linear`) or float32, shape (h, w, c),
+// C-contiguous (the MIP map copies them once, straight from the array).
 ImageData image_data(const py::array& pixels, bool linear) {
     if (pixels.ndim() != 3 || pixels.shape(2) < 1 || pixels.shape(2) > 4)
         throw std::invalid_argument("a texture image must have shape (height, width, 1 to 4 channels)");
+    if (!(pixels.flags() & py::array::c_style)) throw std::invalid_argument("a texture image must be C-contiguous");
     ImageData image;
     image.height = int(pixels.shape(0));
     image.width = int(pixels.shape(1));
     image.channels = int(pixels.shape(2));
     if (pixels.dtype().is(py::dtype::of<uint8_t>())) {
-        auto a = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(pixels);
-        image.bytes.assign(a.data(), a.data() + a.size());
+        image.bytes = static_cast<const uint8_t*>(pixels.data());
         image.encoding = linear ? TexelEncoding::Linear8 : TexelEncoding::Srgb8;
     } else if (pixels.dtype().is(py::dtype::of<float>())) {
-        auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(pixels);
-        image.floats.assign(a.data(), a.data() + a.size());
+        image.floats = static_cast<const float*>(pixels.data());
         image.encoding = TexelEncoding::Float32;
     } else {
         throw std::invalid_argument("a texture image must hold uint8 or float32 values");
@@ -422,7 +422,8 @@ TexturePtr add_texture_py(SceneBuilder* builder, const std::string& type, const 
     std::optional<ImageData> image;
     if (pixels) image = image_data(*pixels, linear);
     ImageData* data = image ? &*image : nullptr;
-    py::gil_scoped_release release;  // MIP maps of large images take a while
+    // `pixels` keeps the array alive while the MIP map is built without the GIL.
+    py::gil_scoped_release release;
     return builder ? builder->add_texture(type, p, data) : make_texture(type, p, data);
 }
 

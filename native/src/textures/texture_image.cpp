@@ -95,7 +95,7 @@ const TextureType& image_texture() {
             Channel ch = c == "r" ? Channel::R : c == "g" ? Channel::G : c == "b" ? Channel::B
                        : c == "a" ? Channel::A : Channel::RGB;
             TextureMapping mapping(p);
-            return std::make_shared<ImageTexture>(MipMap(std::move(*image), mode), fm, ch, mapping);
+            return std::make_shared<ImageTexture>(MipMap(*image, mode), fm, ch, mapping);
         }};
     return type;
 }
