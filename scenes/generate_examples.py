@@ -12,6 +12,8 @@ Writes, each scene in its own folder so it is self-contained:
   many-lights/many-lights.xml, *.obj          a room under 120 small ceiling panels (the scene
                                               file too: it lists every panel)
   sun-sky/*.obj                               a street of blocks for the physical sky
+  textured/*.png, *.ply, studio.exr           tiles (colour, normal and roughness maps) and a
+                                              wood texture, generated, under the studio map
 
 The Cornell box is the Cornell University Program of Computer Graphics measurement data
 (https://www.graphics.cornell.edu/online/box/data.html), converted from millimetres to metres.
@@ -23,6 +25,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import OpenImageIO as oiio
 
 from fiiray.imageio import write_image
 from fiiray.meshio import MeshData, write_bmsh, write_msh, write_ply
@@ -345,6 +348,71 @@ def hdri_studio() -> None:
     write_ply(folder / "sphere.ply", uv_sphere(1.0, 48, 96), binary=True)
 
 
+def write_png8(path: Path, values: np.ndarray) -> None:
+    """8-bit PNG of `values` in [0, 1] as they are (encode sRGB colours before calling)."""
+    pixels = np.round(np.clip(values, 0, 1) * 255).astype(np.uint8)
+    if pixels.ndim == 2:
+        pixels = pixels[..., None]
+    h, w, c = pixels.shape
+    out = oiio.ImageOutput.create(str(path))
+    out.open(str(path), oiio.ImageSpec(w, h, c, oiio.UINT8))
+    out.write_image(pixels)
+    out.close()
+
+
+def srgb_encode(linear: np.ndarray) -> np.ndarray:
+    return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
+
+
+def tile_maps(side: int = 512, tiles: int = 8) -> tuple[np.ndarray, ...]:
+    """Colour (sRGB), tangent-space normal and roughness maps of square tiles with grout."""
+    rng = np.random.default_rng(11)
+    y, x = (np.indices((side, side)) + 0.5) / side * tiles
+    fx, fy = x - np.floor(x), y - np.floor(y)
+    ix, iy = np.floor(x).astype(int), np.floor(y).astype(int)
+    # Height: 1 on a tile, falling over a bevel to 0 in the grout (Chebyshev distance to edge).
+    edge = np.minimum(np.minimum(fx, 1 - fx), np.minimum(fy, 1 - fy))
+    height = np.clip((edge - 0.03) / 0.05, 0, 1)
+    shade = rng.uniform(0.75, 1.0, (tiles, tiles))[iy, ix]
+    tile_colour = np.array([0.62, 0.56, 0.48]) * shade[..., None]
+    colour = np.where(height[..., None] > 0, tile_colour, np.array([0.08, 0.08, 0.08]))
+    # Normals from the height's slope; rows run down the image, v up: dh/dv = -dh/drow.
+    dh_dx = np.gradient(height, axis=1) * side / tiles * 0.05
+    dh_dy = -np.gradient(height, axis=0) * side / tiles * 0.05
+    n = np.stack([-dh_dx, -dh_dy, np.ones_like(height)], axis=-1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    roughness = np.where(height > 0, rng.uniform(0.15, 0.35, (tiles, tiles))[iy, ix], 0.8)
+    return srgb_encode(colour), 0.5 * (n + 1), roughness
+
+
+def wood_map(side: int = 512) -> np.ndarray:
+    """sRGB wood-like rings: distance from an off-centre axis, perturbed, in two browns."""
+    y, x = (np.indices((side, side)) + 0.5) / side
+    r = np.hypot(x - 0.3, 0.6 * (y - 1.4)) * 40 + 2 * np.sin(8 * y + 3 * x)
+    ring = 0.5 + 0.5 * np.sin(r) ** 3
+    colour = (1 - ring)[..., None] * np.array([0.36, 0.2, 0.09]) + ring[..., None] * np.array(
+        [0.6, 0.38, 0.2]
+    )
+    return srgb_encode(colour)
+
+
+def textured() -> None:
+    """Tiles with normal and roughness maps, a wooden sphere, a rough gold and a rough glass
+    sphere under the studio map."""
+    folder = HERE / "textured"
+    folder.mkdir(exist_ok=True)
+    colour, normal, roughness = tile_maps()
+    write_png8(folder / "tiles.png", colour)
+    write_png8(folder / "tiles-normal.png", normal)
+    write_png8(folder / "tiles-roughness.png", roughness)
+    write_png8(folder / "wood.png", wood_map())
+    write_image(folder / "studio.exr", studio_map())
+    floor = np.array([[-6, -6, 0], [6, -6, 0], [6, 6, 0], [-6, 6, 0]], dtype=np.float64)
+    uvs = np.array([[0, 0], [3, 0], [3, 3], [0, 3]], dtype=np.float64)
+    write_ply(folder / "floor.ply", MeshData(floor, [[0, 1, 2], [0, 2, 3]], uvs=uvs, name="floor"))
+    write_ply(folder / "sphere.ply", uv_sphere(1.0, 48, 96), binary=True)
+
+
 def spot_lights() -> None:
     """A stage (floor and back wall) with a sphere and a block for spot lamps to pick out."""
     folder = HERE / "spot-lights"
@@ -460,6 +528,7 @@ def main() -> None:
     spot_lights()
     many_lights()
     sun_sky()
+    textured()
 
 
 if __name__ == "__main__":
