@@ -136,7 +136,7 @@ def test_bad_parameters_are_rejected() -> None:
         _native.make_bsdf("diffuse", {"color": (1.5, 0, 0)})
     with pytest.raises(ValueError, match="'ior'"):
         _native.make_bsdf("glass", {"ior": 0.5})
-    with pytest.raises(ValueError, match="'color' must be a number, true/false or an"):
+    with pytest.raises(ValueError, match="'color' must be an \\(r, g, b\\) triple"):
         _native.make_bsdf("diffuse", {"color": "red"})
     with pytest.raises(ValueError, match="'color' must be"):
         _native.make_bsdf("diffuse", {"color": (1, 0)})

@@ -942,6 +942,8 @@ class _SceneParser:
             return self.boolean(element)
         if param.kind == "material_reference":
             return self.text_of(element)  # a name here; build_scene turns it into an index
+        if param.kind == "enum":
+            return self.choice(element, self.text_of(element), param.choices, f"<{element.tag}>")
         raise self.error(
             element, f"<{element.tag}> is a {param.kind} parameter, which this loader cannot read"
         )

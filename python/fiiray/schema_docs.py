@@ -63,6 +63,8 @@ def _value(param: ParamSpec) -> str:
         return "`true` or `false`"
     if param.kind == "material_reference":
         return "a material's name"
+    if param.kind == "enum":
+        return " or ".join(f"`{c}`" for c in param.choices)
     raise ValueError(f"no docs format for {param.kind} parameters ({param.name}); add one")
 
 
@@ -73,6 +75,8 @@ def _default(param: ParamSpec) -> str:
         return param.default_doc
     if isinstance(param.default, bool):
         return f"`{str(param.default).lower()}`"
+    if isinstance(param.default, str):
+        return f"`{param.default}`"
     if isinstance(param.default, tuple):
         if len(set(param.default)) == 1:
             return _number(param.default[0])

@@ -50,6 +50,7 @@ struct ParamSpec {
 ParamSpec number_param(std::string name, double fallback, double lo, double hi, std::string doc);
 ParamSpec colour_param(std::string name, float fallback, float lo, float hi, std::string doc);
 ParamSpec bool_param(std::string name, bool fallback, std::string doc);
+ParamSpec enum_param(std::string name, std::string fallback, std::vector<std::string> choices, std::string doc);
 ParamSpec vector_param(std::string name, std::string doc);            // required
 ParamSpec material_reference_param(std::string name, std::string doc);  // required
 

@@ -14,7 +14,7 @@
 
 namespace fiiray {
 
-using ParamValue = std::variant<bool, double, Vec3, TexturePtr>;
+using ParamValue = std::variant<bool, double, Vec3, TexturePtr, std::string>;
 
 class ParamMap {
 public:
@@ -28,6 +28,8 @@ public:
     Vec3 colour(const ParamSpec& spec) const;
     Vec3 vector(const ParamSpec& spec) const { return colour(spec); }  // the same checks
     bool flag(const ParamSpec& spec) const;
+    // An enum parameter: one of the spec's choices.
+    std::string choice(const ParamSpec& spec) const;
     // Parameters declared texturable: a constant, or a texture whose values lie in the range.
     SpectrumInput colour_input(const ParamSpec& spec) const;
     FloatInput number_input(const ParamSpec& spec) const;

@@ -35,6 +35,7 @@ ParamMap to_params(const std::string& owner, const py::dict& d) {
         std::string name = py::str(key);
         if (py::isinstance<py::bool_>(value)) p.set(name, value.cast<bool>());
         else if (is_number(value)) p.set(name, value.cast<double>());
+        else if (py::isinstance<py::str>(value)) p.set(name, value.cast<std::string>());  // enums
         else {
             std::vector<double> seq;
             if (!py::isinstance<py::str>(value) && py::isinstance<py::sequence>(value)) {

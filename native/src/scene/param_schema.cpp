@@ -72,6 +72,13 @@ ParamSpec bool_param(std::string name, bool fallback, std::string doc) {
     return p;
 }
 
+ParamSpec enum_param(std::string name, std::string fallback, std::vector<std::string> choices, std::string doc) {
+    ParamSpec p = spec_of(std::move(name), ParamKind::Enum, std::move(doc));
+    p.fallback = std::move(fallback);
+    p.choices = std::move(choices);
+    return p;
+}
+
 ParamSpec vector_param(std::string name, std::string doc) {
     ParamSpec p = spec_of(std::move(name), ParamKind::Vector, std::move(doc));
     p.required = true;

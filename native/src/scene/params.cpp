@@ -75,6 +75,19 @@ bool ParamMap::flag(const ParamSpec& spec) const {
     return *b;
 }
 
+std::string ParamMap::choice(const ParamSpec& spec) const {
+    const ParamValue* v = given(spec);
+    if (!v) return std::get<std::string>(spec.fallback);
+    const std::string* s = std::get_if<std::string>(v);
+    std::string names;
+    for (const std::string& c : spec.choices) {
+        if (s && *s == c) return c;
+        names += (names.empty() ? "" : ", ") + c;
+    }
+    throw std::invalid_argument(owner_ + ": parameter '" + spec.name + "' " +
+                                (s ? "is '" + *s + "'" : std::string("must be a name")) + "; use one of: " + names);
+}
+
 const TexturePtr* ParamMap::texture_given(const ParamSpec& spec, Spectrum lo, Spectrum hi) const {
     const ParamValue* v = given(spec);
     const TexturePtr* t = v ? std::get_if<TexturePtr>(v) : nullptr;
