@@ -17,6 +17,12 @@ const MaterialType& perfect_specular_material(); // bsdf_mirror.cpp
 const MaterialType& glass_material();            // bsdf_dielectric.cpp
 const MaterialType& specular_material();         // bsdf_fresnel_coat.cpp
 const MaterialType& phong_material();            // bsdf_blinn_phong.cpp
+const MaterialType& conductor_material();        // bsdf_conductor.cpp
+const MaterialType& rough_conductor_material();  // bsdf_rough_conductor.cpp
+const MaterialType& rough_dielectric_material(); // bsdf_rough_dielectric.cpp
+const MaterialType& thin_dielectric_material();  // bsdf_thin_dielectric.cpp
+const MaterialType& plastic_material();          // bsdf_plastic.cpp
+const MaterialType& rough_plastic_material();    // bsdf_rough_plastic.cpp
 const MaterialType& emitter_material();          // material.cpp
 const MaterialType& mix_material();              // bsdf_mix.cpp
 const MaterialType& fresnel_mix_material();      // bsdf_mix.cpp

@@ -34,6 +34,8 @@ const std::vector<const MaterialType*>& material_types() {
     static const std::vector<const MaterialType*> types = {
         &diffuse_material(), &oren_nayar_material(), &perfect_specular_material(),
         &glass_material(),   &specular_material(),   &phong_material(),
+        &conductor_material(), &rough_conductor_material(), &rough_dielectric_material(),
+        &thin_dielectric_material(), &plastic_material(), &rough_plastic_material(),
         &emitter_material(), &mix_material(),        &fresnel_mix_material()};
     return types;
 }
