@@ -56,7 +56,7 @@ public:
             float mu = std::max(1e-6f, float(j) / (kRes - 1));
             Vec3 w(std::sqrt(1 - mu * mu), 0, mu);
             t_ext_[j] = interface_albedo(mf_, w, eta_, true, 32);
-            r_int += interface_albedo(mf_, w, 1 / eta_, false, 48) * mu;
+            r_int += interface_albedo(mf_, w, 1 / eta_, false, 32) * mu;
         }
         r_int_ = float(2 * r_int / kRes);
     }

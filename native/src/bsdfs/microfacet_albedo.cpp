@@ -6,8 +6,11 @@
 namespace fiiray {
 namespace {
 
-constexpr int kMu = 32, kAlpha = 32;  // mu at cell centres (j + 1/2) / kMu; alpha at i / (kAlpha - 1)
-constexpr int kStrata = 20;           // per axis of the visible-normal quadrature
+// mu = x^2 with x at j / (kMu - 1), dense at grazing angles where E changes fastest (the first
+// node at mu = 1e-4); alpha = y^2 with y at i / (kAlpha - 1), dense where smooth surfaces change
+// fastest.
+constexpr int kMu = 32, kAlpha = 32;
+constexpr int kStrata = 32;  // per axis of the visible-normal quadrature
 
 struct AlbedoTable {
     std::array<float, kMu * kAlpha> e;
@@ -15,11 +18,10 @@ struct AlbedoTable {
 
     explicit AlbedoTable(MicrofacetType type) {
         for (int i = 0; i < kAlpha; ++i) {
-            float alpha = float(i) / (kAlpha - 1);
+            float y = float(i) / (kAlpha - 1), alpha = y * y;
             Microfacet mf(type, alpha, alpha);
-            double avg = 0;
             for (int j = 0; j < kMu; ++j) {
-                float mu = (j + 0.5f) / kMu;
+                float x = float(j) / (kMu - 1), mu = std::max(x * x, 1e-4f);
                 Vec3 wo(std::sqrt(1 - mu * mu), 0, mu);
                 // E = expected G2 / G1(wo) over the visible normals, wi the mirror direction.
                 double sum = 0;
@@ -32,8 +34,18 @@ struct AlbedoTable {
                     }
                 float albedo = float(sum / (kStrata * kStrata));
                 e[i * kMu + j] = albedo;
-                avg += 2.0 * albedo * mu / kMu;
             }
+            // E_avg = int E 2 mu dmu = int E 4 x^3 dx of the table as looked up (linear in x):
+            // the compensation lobe's normalisation must match the lookups exactly, as 1 - E_avg
+            // is tiny for smooth surfaces and divides the lobe.
+            double avg = 0;
+            constexpr int sub = 16;
+            for (int j = 0; j + 1 < kMu; ++j)
+                for (int k = 0; k < sub; ++k) {
+                    double t = (k + 0.5) / sub, x = (j + t) / (kMu - 1);
+                    double albedo = e[i * kMu + j] + t * (e[i * kMu + j + 1] - e[i * kMu + j]);
+                    avg += albedo * 4 * x * x * x / ((kMu - 1) * sub);
+                }
             e_avg[i] = float(avg);
         }
     }
@@ -59,8 +71,8 @@ std::pair<int, float> grid(float x, int n) {
 
 float microfacet_albedo(MicrofacetType type, float alpha, float mu) {
     const AlbedoTable& t = table(type);
-    auto [i, fa] = grid(alpha * (kAlpha - 1), kAlpha);
-    auto [j, fm] = grid(mu * kMu - 0.5f, kMu);
+    auto [i, fa] = grid(std::sqrt(std::max(alpha, 0.0f)) * (kAlpha - 1), kAlpha);
+    auto [j, fm] = grid(std::sqrt(std::max(mu, 0.0f)) * (kMu - 1), kMu);
     auto at = [&](int a, int m) { return t.e[a * kMu + m]; };
     float lo = at(i, j) + fm * (at(i, j + 1) - at(i, j));
     float hi = at(i + 1, j) + fm * (at(i + 1, j + 1) - at(i + 1, j));
@@ -69,7 +81,7 @@ float microfacet_albedo(MicrofacetType type, float alpha, float mu) {
 
 float microfacet_average_albedo(MicrofacetType type, float alpha) {
     const AlbedoTable& t = table(type);
-    auto [i, f] = grid(alpha * (kAlpha - 1), kAlpha);
+    auto [i, f] = grid(std::sqrt(std::max(alpha, 0.0f)) * (kAlpha - 1), kAlpha);
     return t.e_avg[i] + f * (t.e_avg[i + 1] - t.e_avg[i]);
 }
 

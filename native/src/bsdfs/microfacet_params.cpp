@@ -1,5 +1,4 @@
 #include "microfacet_params.h"
-#include <stdexcept>
 
 namespace fiiray {
 
@@ -31,17 +30,12 @@ MicrofacetRoughness read_roughness(const ParamMap& p, const RoughnessSpecs& s) {
     MicrofacetRoughness r;
     r.type = p.choice(s.distribution) == "ggx" ? MicrofacetType::GGX : MicrofacetType::Beckmann;
     r.sample_visible = p.flag(s.sample_visible);
+    // alphaU and alphaV default to alpha: either alone makes the surface anisotropic.
     bool u = p.has(s.alpha_u.name), v = p.has(s.alpha_v.name);
-    if (u != v) throw std::invalid_argument("microfacet material: give both 'alphaU' and 'alphaV', or 'alpha'");
-    if (u && p.has(s.alpha.name))
-        throw std::invalid_argument("microfacet material: give either 'alpha' or 'alphaU' and 'alphaV', not both");
-    if (u) {
-        r.alpha_u = p.number_input(s.alpha_u);
-        r.alpha_v = p.number_input(s.alpha_v);
-        r.isotropic = false;
-    } else {
-        r.alpha_u = r.alpha_v = p.number_input(s.alpha);
-    }
+    FloatInput alpha = p.number_input(s.alpha);
+    r.alpha_u = u ? p.number_input(s.alpha_u) : alpha;
+    r.alpha_v = v ? p.number_input(s.alpha_v) : alpha;
+    r.isotropic = !u && !v;
     return r;
 }
 

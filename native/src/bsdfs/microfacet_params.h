@@ -1,6 +1,6 @@
 // The roughness parameters the microfacet types share, named as Mitsuba 3 names them (in
-// camelCase): `alpha`, or `alphaU` and `alphaV` for anisotropic surfaces, `distribution` and
-// `sampleVisible`.
+// camelCase): `alpha`, and `alphaU` / `alphaV` for anisotropic surfaces (each defaults to
+// alpha), `distribution` and `sampleVisible`.
 #pragma once
 #include "fiiray/material_types.h"
 #include "fiiray/microfacet.h"
