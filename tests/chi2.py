@@ -33,21 +33,37 @@ def _directions(theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
     return np.stack([s * np.cos(phi), s * np.sin(phi), np.cos(theta)], axis=-1).astype(np.float32)
 
 
-def integrate_cells(
-    pdf: Callable[[np.ndarray], np.ndarray], subdivisions: int = SUBDIVISIONS
+def _integrate_band(
+    pdf: Callable[[np.ndarray], np.ndarray], first: int, cells: int, t_sub: int, phi_sub: int
 ) -> np.ndarray:
-    """Integral of pdf over every (theta, phi) cell, shape (THETA_CELLS, PHI_CELLS)."""
-    nt, nphi = THETA_CELLS * subdivisions, PHI_CELLS * subdivisions
-    theta = (np.arange(nt) + 0.5) * np.pi / nt
+    """Integral of pdf over theta cells [first, first + cells) and every phi cell, with t_sub
+    and phi_sub sub-cells per cell."""
+    nt, nphi = cells * t_sub, PHI_CELLS * phi_sub
+    t0 = first * np.pi / THETA_CELLS + np.arange(nt) * np.pi / (THETA_CELLS * t_sub)
+    t1 = t0 + np.pi / (THETA_CELLS * t_sub)
     phi = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
-    tt, pp = np.meshgrid(theta, phi, indexing="ij")
+    tt, pp = np.meshgrid(0.5 * (t0 + t1), phi, indexing="ij")
     values = pdf(_directions(tt.ravel(), pp.ravel())).reshape(nt, nphi).astype(np.float64)
     # Solid angle of a sub-cell: sin(theta) dtheta dphi, exact in theta.
-    t0 = np.arange(nt) * np.pi / nt
-    t1 = t0 + np.pi / nt
     area = ((np.cos(t0) - np.cos(t1)) * (2 * np.pi / nphi))[:, None]
     sub = values * area
-    return sub.reshape(THETA_CELLS, subdivisions, PHI_CELLS, subdivisions).sum(axis=(1, 3))
+    return sub.reshape(cells, t_sub, PHI_CELLS, phi_sub).sum(axis=(1, 3))
+
+
+def integrate_cells(
+    pdf: Callable[[np.ndarray], np.ndarray],
+    subdivisions: int = SUBDIVISIONS,
+    horizon_subdivisions: int | None = None,
+) -> np.ndarray:
+    """Integral of pdf over every (theta, phi) cell, shape (THETA_CELLS, PHI_CELLS).
+
+    horizon_subdivisions: theta sub-cells for the two cells beside the horizon, where the
+    densities of rough refraction at grazing angles have steep ridges the default misses."""
+    cells = _integrate_band(pdf, 0, THETA_CELLS, subdivisions, subdivisions)
+    if horizon_subdivisions is not None:
+        h = THETA_CELLS // 2 - 1
+        cells[h : h + 2] = _integrate_band(pdf, h, 2, horizon_subdivisions, subdivisions)
+    return cells
 
 
 def histogram(directions: np.ndarray) -> np.ndarray:
@@ -67,10 +83,11 @@ def chi2_test(
     total: int,
     pdf: Callable[[np.ndarray], np.ndarray],
     subdivisions: int = SUBDIVISIONS,
+    horizon_subdivisions: int | None = None,
 ) -> Chi2Result:
     """sampled: the non-delta directions returned out of `total` attempts. Densities with sharp
     edges (lights) need more subdivisions for the quadrature to see their corners."""
-    integral = integrate_cells(pdf, subdivisions)
+    integral = integrate_cells(pdf, subdivisions, horizon_subdivisions)
     missing_expected = total * max(0.0, 1.0 - integral.sum())
     missing_observed = total - len(sampled)
     expected, observed = integral.ravel() * total, histogram(sampled).ravel()

@@ -23,6 +23,14 @@ CONFIGS = [
     ("phong", {"exponent": 30.0, "color": (0.6, 0.3, 0.2), "specularColor": (1, 1, 1)}),
     ("phong", {"exponent": 5.0, "color": (0.9, 0.9, 0.9), "ior": 3.0}),
     ("specular", {"color": (0.7, 0.7, 0.7), "ior": 1.5}),
+    ("roughconductor", {"alpha": 0.05, "distribution": "ggx", "material": "Au"}),
+    ("roughconductor", {"alpha": 0.3}),
+    ("roughconductor", {"alpha": 1.0, "distribution": "ggx"}),
+    ("roughconductor", {"alphaU": 0.1, "alphaV": 0.5, "energyCompensation": False}),
+    ("roughdielectric", {"alpha": 0.3, "distribution": "ggx"}),
+    ("roughdielectric", {"alpha": 0.6, "ior": 1.33}),
+    ("roughplastic", {"alpha": 0.3, "diffuseReflectance": (0.8, 0.4, 0.2)}),
+    ("plastic", {"nonlinear": True, "diffuseReflectance": (0.9, 0.9, 0.9)}),
 ]
 # Outgoing directions by polar angle in degrees; > 90 means seen from the back side.
 WO_ANGLES = [5.0, 45.0, 80.0, 135.0]
@@ -62,12 +70,13 @@ def test_sampling_matches_pdf(config: tuple[str, dict], theta: float) -> None:
 
 @pytest.mark.parametrize("config", CONFIGS, ids=config_id)
 def test_albedo_at_most_one(config: tuple[str, dict]) -> None:
-    # The mean sampled weight estimates the directional albedo, delta lobes included.
+    # The mean sampled weight estimates the directional albedo, delta lobes included. Importance
+    # transport: radiance refracted out of a denser medium is scaled up by eta^2, not created.
     bsdf = _native.make_bsdf(*config)
     # Both sides: opaque BSDFs reflect on whichever side they are seen from.
     for theta in [*np.linspace(0.0, 89.5, 12), 95.0, 120.0, 150.0, 179.0]:
         wo = wo_from_angle(theta)
-        _, weight, _, _, valid = bsdf.sample(wo, uniform(200_000, seed=3))
+        _, weight, _, _, valid = bsdf.sample(wo, uniform(200_000, seed=3), mode="importance")
         w = np.where(valid[:, None], weight, 0.0).max(axis=1)
         mean, err = w.mean(), w.std() / np.sqrt(len(w))
         assert mean <= 1.0 + 4 * err + 1e-4, (theta, mean, err)

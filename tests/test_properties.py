@@ -82,11 +82,44 @@ exponents = st.one_of(
 sigmas = st.one_of(st.sampled_from([0.0, 1e-6, 0.3, 3.0, 10.0]), st.floats(0, 10))
 
 
+alphas = st.one_of(st.sampled_from([0.0, 1e-7, 1e-4, 0.01, 0.3, 1.0]), st.floats(0, 1))
+distributions = st.sampled_from(["beckmann", "ggx"])
+# Mitsuba's names, and ones with a zero component (AlSb's eta, MgO's k).
+metals = st.sampled_from(["none", "Au", "Cu", "AlSb", "MgO"])
+MICROFACET = ["conductor", "roughconductor", "roughdielectric", "thindielectric", "plastic",
+              "roughplastic"]  # fmt: skip
+
+
+def microfacet_params(draw: st.DrawFn, kind: str) -> dict[str, Any]:
+    params: dict[str, Any] = {"specularReflectance": draw(colors)}
+    if kind in ("conductor", "roughconductor"):
+        params["material"] = draw(metals)
+    else:
+        params["ior"] = draw(iors.filter(lambda x: x >= 1.001))
+    if kind in ("roughdielectric", "thindielectric"):
+        params["specularTransmittance"] = draw(colors)
+    if kind in ("plastic", "roughplastic"):
+        params.update(diffuseReflectance=draw(colors), nonlinear=draw(st.booleans()))
+    if kind.startswith("rough"):
+        params.update(distribution=draw(distributions), sampleVisible=draw(st.booleans()))
+        if kind != "roughplastic" and draw(st.booleans()):
+            params.update(alphaU=draw(alphas), alphaV=draw(alphas))
+        else:
+            params["alpha"] = draw(alphas)
+    if kind == "roughconductor":
+        params["energyCompensation"] = draw(st.booleans())
+    return params
+
+
 @st.composite
 def base_materials(draw: st.DrawFn) -> Material:
     kind = draw(
-        st.sampled_from(["diffuse", "orenNayar", "perfectSpecular", "glass", "specular", "phong"])
+        st.sampled_from(
+            ["diffuse", "orenNayar", "perfectSpecular", "glass", "specular", "phong", *MICROFACET]
+        )
     )
+    if kind in MICROFACET:
+        return kind, microfacet_params(draw, kind)
     params: dict[str, Any] = {"color": draw(colors)}
     if kind == "orenNayar":
         params["sigma"] = draw(sigmas)
@@ -345,13 +378,14 @@ SAMPLES = 4096
 def test_bsdf_queries_are_finite_consistent_and_energy_bounded(
     material: Material, wo: np.ndarray, others: list[np.ndarray]
 ) -> None:
-    """sample(), eval() and pdf() in both transport modes. Glass in radiance mode is exempt
-    from the albedo bound: refraction out of the denser side scales radiance by eta^2 (up to
-    100), which is physical; its importance-mode weights still average to at most 1."""
+    """sample(), eval() and pdf() in both transport modes. Glass (smooth or rough) in radiance
+    mode is exempt from the albedo bound: refraction out of the denser side scales radiance by
+    eta^2 (up to 100), which is physical; its importance-mode weights still average to at most 1."""
     bsdf = _native.make_bsdf(*material)
     u = np.random.default_rng(1).random((SAMPLES, 3), dtype=np.float32)
     for mode in ("radiance", "importance"):
-        check_sampling(bsdf, wo, u, mode, albedo_bound=material[0] != "glass" or mode != "radiance")
+        refracts = material[0] in ("glass", "roughdielectric")
+        check_sampling(bsdf, wo, u, mode, albedo_bound=not refracts or mode != "radiance")
 
     # eval and pdf at arbitrary directions (grazing and back side included) are finite and >= 0.
     query = np.stack(others).astype(np.float32)

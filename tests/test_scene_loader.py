@@ -179,6 +179,41 @@ def test_an_emitter_may_also_reflect(tmp_path: Path) -> None:
     assert d.materials["lamp"].params["color"] == (0.5, 0.5, 0.5)
 
 
+def test_microfacet_materials_load_and_build(tmp_path: Path) -> None:
+    # Enum parameters are read as names and checked against their choices.
+    materials = PARTS["materials"].replace(
+        "</materials>",
+        """<mat type="roughconductor" name="gold"><material>Au</material><alpha>0.2</alpha>
+      <distribution>ggx</distribution><energyCompensation>false</energyCompensation></mat>
+    <mat type="roughdielectric" name="frosted"><ior>1.33</ior>
+      <alphaU>0.1</alphaU><alphaV>0.3</alphaV><specularTransmittance r="0.9" g="0.95" b="1"/></mat>
+    <mat type="roughplastic" name="toy"><diffuseReflectance r="0.8" g="0.1" b="0.1"/>
+      <nonlinear>true</nonlinear></mat>
+  </materials>""",
+    )
+    path = write_scene(tmp_path, materials=materials)
+    d = parse_scene(path)
+    assert d.materials["gold"].params == {
+        "material": "Au",
+        "alpha": 0.2,
+        "distribution": "ggx",
+        "energyCompensation": False,
+    }
+    assert d.materials["frosted"].params["specularTransmittance"] == (0.9, 0.95, 1.0)
+    assert d.materials["toy"].params["nonlinear"] is True
+    scene = load_scene(path)
+    assert scene.info()["triangles"] == 3
+    bad = materials.replace("<distribution>ggx</distribution>", "<distribution>gxx</distribution>")
+    with pytest.raises(SceneError) as error:
+        parse_scene(write_scene(tmp_path / "bad", materials=bad))
+    check_error(
+        error.value,
+        tmp_path / "bad" / "scene.xml",
+        "<distribution>gxx",
+        "unknown <distribution> 'gxx'; did you mean 'ggx'? use one of: beckmann, ggx",
+    )
+
+
 def test_transforms_compose_in_matrix_product_order(tmp_path: Path) -> None:
     # translate then scale in the file = T @ S: the point is scaled first, then moved.
     m = _transform(tmp_path, '<translate x="1"/><scale value="2"/>')

@@ -7,6 +7,7 @@
 #include <map>
 #include <thread>
 #include "fiiray/bsdfs.h"
+#include "fiiray/microfacet.h"
 #include "fiiray/render.h"
 #include "fiiray/sampler.h"
 #include "fiiray/sampler_primary_space.h"
@@ -595,6 +596,46 @@ PYBIND11_MODULE(_native, m) {
              py::arg("wo"), py::arg("u"), py::arg("mode") = "radiance")
         .def_property_readonly("is_delta", &BSDF::is_delta)
         .def_property_readonly("has_delta", &BSDF::has_delta);
+    // A microfacet distribution, for tests of its normalisation and of its samplers.
+    py::class_<Microfacet>(m, "Microfacet")
+        .def(py::init([](const std::string& type, float alpha_x, float alpha_y) {
+                 if (type != "ggx" && type != "beckmann") throw std::invalid_argument("type must be 'ggx' or 'beckmann'");
+                 return Microfacet(type == "ggx" ? MicrofacetType::GGX : MicrofacetType::Beckmann, alpha_x, alpha_y);
+             }),
+             py::arg("type"), py::arg("alpha_x"), py::arg("alpha_y"))
+        .def("D",
+             [](const Microfacet& d, const FloatArray& m) {
+                 const Vec3* v = vec3_rows(m, "m", -1);
+                 py::array_t<float> out(m.shape(0));
+                 for (ssize_t i = 0; i < m.shape(0); ++i) out.mutable_at(i) = d.D(v[i]);
+                 return out;
+             })
+        .def("G1",
+             [](const Microfacet& d, const FloatArray& w) {
+                 const Vec3* v = vec3_rows(w, "w", -1);
+                 py::array_t<float> out(w.shape(0));
+                 for (ssize_t i = 0; i < w.shape(0); ++i) out.mutable_at(i) = d.G1(v[i]);
+                 return out;
+             })
+        .def("visible_pdf",
+             [](const Microfacet& d, const FloatArray& w, const FloatArray& m) {
+                 Vec3 o = vec3_of(w);
+                 const Vec3* v = vec3_rows(m, "m", -1);
+                 py::array_t<float> out(m.shape(0));
+                 for (ssize_t i = 0; i < m.shape(0); ++i) out.mutable_at(i) = d.visible_pdf(o, v[i]);
+                 return out;
+             })
+        .def("sample_visible", [](const Microfacet& d, const FloatArray& w, const FloatArray& u) {
+            Vec3 o = vec3_of(w);
+            const Vec3* uu = vec3_rows(u, "u", -1);
+            py::array_t<float> out({u.shape(0), ssize_t(3)});
+            auto op = out.mutable_unchecked<2>();
+            for (ssize_t i = 0; i < u.shape(0); ++i) {
+                Vec3 mm = d.sample_visible(o, {uu[i].y, uu[i].z});
+                for (int c = 0; c < 3; ++c) op(i, c) = mm[c];
+            }
+            return out;
+        });
     m.def(
         "sample_sequence",
         [](const std::string& name, uint64_t seed, uint32_t px, uint32_t py, uint64_t first, uint64_t count, int pairs) {
