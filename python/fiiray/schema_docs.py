@@ -78,6 +78,8 @@ def _default(param: ParamSpec) -> str:
         return f"`{param.default}`"
     if isinstance(param.default, bool):
         return f"`{str(param.default).lower()}`"
+    if isinstance(param.default, str):
+        return f"`{param.default}`"
     if isinstance(param.default, tuple):
         if len(set(param.default)) == 1:
             return _number(param.default[0])
