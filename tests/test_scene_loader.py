@@ -27,7 +27,7 @@ SCENES = REPO / "scenes"
 EXAMPLES = sorted(SCENES.glob("*/*.xml"))
 COMMITTED = ["cornell-box", "cornell-box-mirror-glass", "depth-of-field"]
 # Example scenes lit by lamps or an environment map rather than emissive meshes.
-LAMP_LIT = ["hdri-studio", "spot-lights", "many-lights", "sun-sky"]
+LAMP_LIT = ["hdri-studio", "spot-lights", "many-lights", "sun-sky", "textured"]
 
 TRI = MeshData([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], name="tri", material="white")
 QUAD = MeshData([[0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], [[0, 1, 2], [0, 2, 3]], name="quad")
@@ -1056,7 +1056,7 @@ def test_committed_example_scenes_parse_and_stay_small() -> None:
         emits = any(d.materials[i.material].type == "emitter" for i in d.instances)
         assert emits or d.lights or d.environment_image is not None or d.sky is not None
         extensions |= {Path(f).suffix for f in d.files}
-    assert extensions == {".msh", ".obj", ".ply", ".bmsh", ".exr"}  # every format is exercised
+    assert extensions == {".msh", ".obj", ".ply", ".bmsh", ".exr", ".png"}  # every format is used
 
 
 def test_example_meshes_face_the_right_way() -> None:
