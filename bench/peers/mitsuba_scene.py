@@ -12,6 +12,15 @@ fiiRay -> Mitsuba 3:
   as ``specular_reflectance``;
 - ``glass`` (color, ior) -> ``dielectric``, ``int_ior`` = ior, ``ext_ior`` = 1, the tint as
   ``specular_transmittance`` (fiiRay tints refraction only);
+- ``roughconductor``, ``roughdielectric``, ``roughplastic`` -> Mitsuba's plugins of those names
+  (fiiRay's are Mitsuba's models; a rough conductor must have ``energyCompensation`` false, as
+  Mitsuba has no such term), opaque ones in ``twosided``; ``normalmap`` -> ``normalmap`` around
+  the converted material;
+- image textures -> ``bitmap`` (``raw`` for linear ones, the same wrap mode and uv transform).
+  Mitsuba's bitmaps have no MIP maps: fiiRay's trilinear lookups become Mitsuba's bilinear ones,
+  which agree where a texel covers more than a pixel. Mitsuba reads a mesh's v downward from
+  the image's top row (its OBJ loader flips v to make up for it), so the meshes are given
+  1 - v;
 - one-sided ``emitter`` (radiance) -> ``area`` emitter on a black ``diffuse``;
 - constant environment -> ``constant`` emitter;
 - image environment -> ``envmap`` with the same file and scale; fiiRay's map frame (Blender's:
@@ -53,7 +62,7 @@ from typing import Any
 
 import numpy as np
 
-from fiiray.scene_loader import SceneDescription
+from fiiray.scene_loader import SceneDescription, TextureRef
 
 __all__ = ["UnsupportedFeature", "import_mitsuba", "to_mitsuba"]
 
@@ -86,10 +95,122 @@ def _rgb(value: Any) -> dict[str, Any]:
     return {"type": "rgb", "value": [float(c) for c in value]}
 
 
-def _bsdf(mi: ModuleType, spec: Any) -> dict[str, Any]:
+def _texture(mi: ModuleType, spec: Any) -> dict[str, Any]:
     params = spec.params
+    if (
+        spec.type != "image"
+        or params.get("mapping", "uv") != "uv"
+        or params.get("channel", "rgb") not in ("rgb",)
+    ):
+        raise UnsupportedFeature(
+            f"texture '{spec.name}': only uv-mapped image textures of all channels convert"
+        )
+    rotation = math.radians(float(params.get("rotation", 0.0)))
+    c, s = math.cos(rotation), math.sin(rotation)
+    su, sv = float(params.get("scaleU", 1.0)), float(params.get("scaleV", 1.0))
+    ou, ov = float(params.get("offsetU", 0.0)), float(params.get("offsetV", 0.0))
+    # fiiRay: st = R(rotation) S uv + offset with v up; Mitsuba looks up with v down, and its
+    # meshes are given 1 - v: conjugate the transform by that flip.
+    flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, 1.0]])
+    ours = np.array([[c * su, -s * sv, ou], [s * su, c * sv, ov], [0.0, 0.0, 1.0]])
+    return {
+        "type": "bitmap",
+        "filename": str(spec.path),
+        "raw": bool(spec.linear),
+        "filter_type": "nearest" if params.get("filter") == "nearest" else "bilinear",
+        "wrap_mode": params.get("wrap", "repeat"),
+        "to_uv": mi.ScalarTransform3f((flip @ ours @ flip).tolist()),
+    }
+
+
+def _value(mi: ModuleType, description: SceneDescription, value: Any) -> Any:
+    """A colour or a number, or the texture a TextureRef names, as Mitsuba takes it."""
+    if isinstance(value, TextureRef):
+        return _texture(mi, description.textures[value.name])
+    if isinstance(value, tuple | list):
+        return _rgb(value)
+    return float(value)
+
+
+def _rough(mi: ModuleType, params: dict[str, Any], description: SceneDescription) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "distribution": params.get("distribution", "beckmann"),
+        "sample_visible": bool(params.get("sampleVisible", True)),
+    }
+    if "alphaU" in params or "alphaV" in params:
+        alpha = params.get("alpha", 0.1)
+        out["alpha_u"] = _value(mi, description, params.get("alphaU", alpha))
+        out["alpha_v"] = _value(mi, description, params.get("alphaV", alpha))
+    else:
+        out["alpha"] = _value(mi, description, params.get("alpha", 0.1))
+    return out
+
+
+def _bsdf(mi: ModuleType, spec: Any, description: SceneDescription | None = None) -> dict[str, Any]:
+    params = spec.params
+    d = description
     if spec.type == "diffuse":
-        inner = {"type": "diffuse", "reflectance": _rgb(params.get("color", (0.8,) * 3))}
+        reflectance = params.get("color", (0.8,) * 3)
+        inner = {
+            "type": "diffuse",
+            "reflectance": _value(mi, d, reflectance) if d else _rgb(reflectance),
+        }
+        return {"type": "twosided", "bsdf": inner}
+    if spec.type == "normalmap" and d is not None:
+        nested = d.materials[params["material"]]
+        return {
+            "type": "normalmap",
+            "normalmap": _value(mi, d, params["normals"]),
+            "bsdf": _bsdf(mi, nested, d),
+        }
+    if spec.type == "roughconductor" and d is not None:
+        if params.get("energyCompensation", True):
+            raise UnsupportedFeature(
+                f"material '{spec.name}' compensates multiple scattering; Mitsuba has no such "
+                "term: set <energyCompensation>false</energyCompensation> to compare"
+            )
+        inner = {
+            "type": "roughconductor",
+            "material": params.get("material", "none"),
+            **_rough(mi, params, d),
+        }
+        for ours, theirs in (
+            ("eta", "eta"),
+            ("k", "k"),
+            ("specularReflectance", "specular_reflectance"),
+        ):
+            if ours in params:
+                inner[theirs] = _value(mi, d, params[ours])
+        return {"type": "twosided", "bsdf": inner}
+    if spec.type == "roughdielectric" and d is not None:
+        out = {
+            "type": "roughdielectric",
+            "int_ior": float(params.get("ior", 1.5042)),
+            "ext_ior": 1.0,
+            **_rough(mi, params, d),
+        }
+        for ours, theirs in (
+            ("specularReflectance", "specular_reflectance"),
+            ("specularTransmittance", "specular_transmittance"),
+        ):
+            if ours in params:
+                out[theirs] = _value(mi, d, params[ours])
+        return out
+    if spec.type == "roughplastic" and d is not None:
+        inner = {
+            "type": "roughplastic",
+            "int_ior": float(params.get("ior", 1.4896)),
+            "ext_ior": 1.0,
+            "nonlinear": bool(params.get("nonlinear", False)),
+            "distribution": params.get("distribution", "beckmann"),
+            "alpha": float(params.get("alpha", 0.1)),
+        }
+        for ours, theirs in (
+            ("diffuseReflectance", "diffuse_reflectance"),
+            ("specularReflectance", "specular_reflectance"),
+        ):
+            if ours in params:
+                inner[theirs] = _value(mi, d, params[ours])
         return {"type": "twosided", "bsdf": inner}
     if spec.type == "perfectSpecular":
         inner = {
@@ -110,7 +231,8 @@ def _bsdf(mi: ModuleType, spec: Any) -> dict[str, Any]:
         return {"type": "diffuse", "reflectance": _rgb((0.0, 0.0, 0.0))}
     raise UnsupportedFeature(
         f"material '{spec.name}' of type '{spec.type}' has no exact Mitsuba counterpart in this "
-        "converter (supported: diffuse, perfectSpecular, glass, one-sided emitter)"
+        "converter (supported: diffuse, perfectSpecular, glass, roughconductor, roughdielectric, "
+        "roughplastic, normalmap, one-sided emitter)"
     )
 
 
@@ -150,13 +272,17 @@ def _world_mesh(
         mesh.triangle_count,
         props=props,
         has_vertex_normals=normals is not None,
-        has_vertex_texcoords=False,
+        has_vertex_texcoords=mesh.uvs is not None,
     )
     params = mi.traverse(out)
     params["vertex_positions"] = positions.astype(np.float32).ravel()
     params["faces"] = mesh.indices.astype(np.uint32).ravel()
     if normals is not None:
         params["vertex_normals"] = normals.astype(np.float32).ravel()
+    if mesh.uvs is not None:
+        uvs = mesh.uvs.astype(np.float32).copy()
+        uvs[:, 1] = 1 - uvs[:, 1]  # Mitsuba's v runs down the image (see the module docstring)
+        params["vertex_texcoords"] = uvs.ravel()
     params.update()
     return out
 
@@ -226,7 +352,7 @@ def to_mitsuba(
             f"{instance.mesh}-{number}",
             mesh,
             instance.transform,
-            _bsdf(mi, material),
+            _bsdf(mi, material, description),
             _emitter(material),
         )
         scene[f"shape_{number:04d}_{instance.mesh}"] = shape
