@@ -20,10 +20,10 @@ import logging
 import math
 import os
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path, PurePosixPath, PureWindowsPath
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -34,6 +34,7 @@ from fiiray.image_input import ImageInputError, read_environment_map, read_textu
 from fiiray.meshio import MeshData, read_meshes
 from fiiray.meshio.msh import read_msh_located
 from fiiray.safe_xml import XmlElement, parse_xml_file
+from fiiray.scene_paths import PathProblem, confined_file
 from fiiray.schema import ParamSpec, TypeSchema, types_of
 from fiiray.settings import (
     INTEGRATORS,
@@ -51,6 +52,7 @@ __all__ = [
     "Scene",
     "SceneDescription",
     "build_scene",
+    "dependency_order",
     "load_scene",
     "parse_scene",
 ]
@@ -236,6 +238,7 @@ class SceneDescription:
     sky: SkySpec | None = None
     warnings: list[str] = field(default_factory=list)
     files: list[str] = field(default_factory=list)
+    format: str = "fiiray"  # or "mitsuba": a Mitsuba scene file imported (fiiray.mitsuba)
 
 
 # --------------------------------------------------------------------------- the scene
@@ -252,6 +255,7 @@ class Scene:
     version: int = 2
     files: list[str] = field(default_factory=list)
     load_seconds: float = 0.0
+    format: str = "fiiray"
 
     def info(self) -> dict[str, Any]:
         """The native scene's info() plus the file's: path, version, files, settings."""
@@ -259,6 +263,7 @@ class Scene:
         info.update(
             path=str(self.path),
             version=self.version,
+            format=self.format,
             files=list(self.files),
             warnings=list(self.warnings),
             settings=dataclasses.asdict(self.settings),
@@ -267,18 +272,59 @@ class Scene:
         return info
 
 
-def load_scene(path: str | os.PathLike[str]) -> Scene:
-    """Read, check and build the scene at ``path``; any problem raises SceneError."""
+def load_scene(
+    path: str | os.PathLike[str],
+    *,
+    root: str | os.PathLike[str] | None = None,
+    parameters: Mapping[str, str] | None = None,
+) -> Scene:
+    """Read, check and build the scene at ``path``; any problem raises SceneError.
+
+    ``path`` is a fiiRay scene file or a Mitsuba 2/3 scene file (recognised by its root
+    ``<scene version="3.0.0">``: fiiRay versions have no dots). Every file the scene names must
+    lie inside ``root`` (default: the scene file's folder). ``parameters`` are a Mitsuba scene's
+    ``$name`` values, as ``mitsuba -D name=value`` gives them (they win over ``<default>``).
+    """
     started = time.perf_counter()
-    scene = build_scene(parse_scene(path))
+    scene = build_scene(parse_scene(path, root=root, parameters=parameters))
     scene.load_seconds = time.perf_counter() - started
     return scene
 
 
-def parse_scene(path: str | os.PathLike[str]) -> SceneDescription:
+def parse_scene(
+    path: str | os.PathLike[str],
+    *,
+    root: str | os.PathLike[str] | None = None,
+    parameters: Mapping[str, str] | None = None,
+) -> SceneDescription:
     """Read and check a scene file and its mesh files; builds nothing, but checks parameters
-    against the native module's schema."""
-    return _SceneParser(Path(path)).parse()
+    against the native module's schema. ``root`` and ``parameters`` as for load_scene."""
+    path = Path(path)
+    root_folder = (Path(root) if root is not None else path.parent).resolve()
+    if root is not None and not path.resolve().is_relative_to(root_folder):
+        raise SceneError(
+            f"the scene file is not inside the root folder {root_folder}; give a root folder "
+            "that holds the scene file",
+            file=path,
+        )
+    document = parse_xml_file(path)
+    if document.tag == "scene" and is_mitsuba_version(document.attrib.get("version")):
+        from fiiray.mitsuba import import_mitsuba_scene
+
+        return import_mitsuba_scene(path, document, root_folder, parameters or {})
+    if parameters:
+        raise SceneError(
+            f"parameters ({', '.join(parameters)}) are given, but only Mitsuba scene files take "
+            "$name parameters; this is a fiiRay scene file",
+            file=path,
+        )
+    return _SceneParser(path, root_folder).parse(document)
+
+
+def is_mitsuba_version(version: str | None) -> bool:
+    """Whether a <scene version="..."> is a Mitsuba one ("2.0.0", "3.1"): fiiRay's own
+    versions are whole numbers ("1", "2"), Mitsuba's always have a dot."""
+    return version is not None and "." in version
 
 
 # --------------------------------------------------------------------------- parsing
@@ -319,11 +365,11 @@ def _references(spec: MaterialSpec) -> dict[str, str]:
 
 
 class _SceneParser:
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, root_folder: Path | None = None) -> None:
         self.path = path
         self.file = os.fspath(path)
         self.folder = path.parent
-        self.root_folder = path.parent.resolve()
+        self.root_folder = root_folder or path.parent.resolve()
         self.version = 2
         self.warnings: list[str] = []
         self.files: list[str] = []
@@ -487,8 +533,8 @@ class _SceneParser:
 
     # ---- document ----------------------------------------------------------------------
 
-    def parse(self) -> SceneDescription:
-        root = parse_xml_file(self.path)
+    def parse(self, document: XmlElement | None = None) -> SceneDescription:
+        root = document if document is not None else parse_xml_file(self.path)
         if root.tag != "scene":
             raise self.error(
                 root,
@@ -586,39 +632,14 @@ class _SceneParser:
 
     def scene_file_path(self, element: XmlElement, what: str) -> tuple[Path, Path]:
         """(path to open, resolved path) of a path attribute naming a `what` ("mesh file"),
-        which must stay in the scene's folder."""
+        which must stay in the scene's root folder (see fiiray.scene_paths)."""
         raw = element.attrib["path"]
         if not raw.strip():
             raise self.error(element, f'path="" is empty; give the {what}\'s name')
-        # Windows exporters write backslashes; the format's separator is '/'.
-        relative = PurePosixPath(raw.replace("\\", "/"))
-        if relative.is_absolute() or PureWindowsPath(raw).drive:
-            raise self.error(
-                element,
-                f"'{raw}' is an absolute path; {what} paths are relative to the scene file's "
-                f"folder ({self.folder}): move the file there and give its relative path",
-            )
-        candidate = self.folder.joinpath(*relative.parts)
         try:
-            resolved = candidate.resolve()
-            # Resolving follows symlinks and '..', so both ways out of the folder are caught.
-            if not resolved.is_relative_to(self.root_folder):
-                raise self.error(
-                    element,
-                    f"'{raw}' leads outside the scene's folder (to {resolved}); {what}s "
-                    f"must be inside {self.root_folder}: copy the file there",
-                )
-            if not resolved.exists():
-                raise self.error(
-                    element,
-                    f"{what} '{raw}' not found (looked for {candidate}); check the name: "
-                    "paths are relative to the scene file's folder",
-                )
-            if not resolved.is_file():
-                raise self.error(element, f"'{raw}' is not a file; point path at a {what}")
-        except (OSError, RuntimeError) as error:  # RuntimeError: a symlink loop (Python 3.11)
-            raise self.error(element, f"cannot open '{raw}': {error}") from error
-        return candidate, resolved
+            return confined_file(raw, self.folder, self.root_folder, what)
+        except PathProblem as problem:
+            raise self.error(element, str(problem)) from None
 
     def read_file(self, candidate: Path, resolved: Path) -> list[tuple[MeshData, str | None]]:
         """The meshes of a file with their locations in it, each file read once."""
@@ -1051,35 +1072,7 @@ class _SceneParser:
         return spec
 
     def dependency_order(self, materials: dict[str, MaterialSpec]) -> dict[str, MaterialSpec]:
-        """The materials with every mix after the materials it refers to; a loop is an error.
-
-        A depth-first walk with an explicit stack, so a long chain of mixes cannot overflow
-        Python's recursion limit.
-        """
-
-        def refs(name: str) -> Iterator[str]:
-            return iter(_references(materials[name]).values())
-
-        ordered: dict[str, MaterialSpec] = {}
-        for start in materials:
-            if start in ordered:
-                continue
-            path, pending = [start], [refs(start)]
-            while path:
-                following = next(pending[-1], None)
-                if following is None:
-                    ordered[path[-1]] = materials[path[-1]]
-                    path.pop()
-                    pending.pop()
-                elif following in path:
-                    loop = " -> ".join([*path[path.index(following) :], following])
-                    raise materials[following].origin.error(
-                        f"mix materials refer to each other in a loop ({loop}); break the loop"
-                    )
-                elif following not in ordered:
-                    path.append(following)
-                    pending.append(refs(following))
-        return ordered
+        return dependency_order(materials)
 
     # ---- objects -----------------------------------------------------------------------
 
@@ -1272,6 +1265,38 @@ class _SceneParser:
             )
 
 
+def dependency_order(materials: dict[str, MaterialSpec]) -> dict[str, MaterialSpec]:
+    """The materials with every mix after the materials it refers to; a loop is an error.
+
+    A depth-first walk with an explicit stack, so a long chain of mixes cannot overflow
+    Python's recursion limit.
+    """
+
+    def refs(name: str) -> Iterator[str]:
+        return iter(_references(materials[name]).values())
+
+    ordered: dict[str, MaterialSpec] = {}
+    for start in materials:
+        if start in ordered:
+            continue
+        path, pending = [start], [refs(start)]
+        while path:
+            following = next(pending[-1], None)
+            if following is None:
+                ordered[path[-1]] = materials[path[-1]]
+                path.pop()
+                pending.pop()
+            elif following in path:
+                loop = " -> ".join([*path[path.index(following) :], following])
+                raise materials[following].origin.error(
+                    f"mix materials refer to each other in a loop ({loop}); break the loop"
+                )
+            elif following not in ordered:
+                path.append(following)
+                pending.append(refs(following))
+    return ordered
+
+
 # --------------------------------------------------------------------------- building
 
 
@@ -1382,4 +1407,5 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
         warnings=warnings,
         version=description.version,
         files=list(description.files),
+        format=description.format,
     )
