@@ -5,7 +5,8 @@
   are data, read linearly; false: 8- and 16-bit files are sRGB-decoded, float files linear, as
   fiiRay's ``colorSpace="auto"``), ``to_uv``. Mitsuba drops an alpha channel; so does fiiRay's
   colour lookup, and a texture read as a number is its luminance (grey images: the grey).
-- ``checkerboard``: ``color0``, ``color1`` (constants), ``to_uv``.
+- ``checkerboard``: ``color0``, ``color1`` (constants), ``to_uv``; as a 2 x 2 image with
+  nearest filtering (Mitsuba's checkerboard is unfiltered, fiiRay's is footprint-filtered).
 - ``to_uv`` (Mitsuba's 2D affine map of uvs) becomes fiiRay's scaleU/scaleV/rotation/offset,
   after conjugating with the v flip between the two conventions (Mitsuba's v runs down the
   image, fiiRay's up); maps with shear are refused.
@@ -94,7 +95,7 @@ def _mapping(node: Node, transform: values.UvTransform, *, pattern: bool) -> dic
 
     fiiRay's mesh uvs are Mitsuba's flipped, uv_f = F uv_m + e (F = diag(1, -1), e = (0, 1)).
     An image is looked up by fiiRay at F uv' + e, so fiiRay's map is F A F with offset
-    F A e + F b + e; a pattern (checkerboard) is evaluated at uv' itself: A F, A e + b.
+    F A e + F b + e; a pattern evaluated at uv' itself would need A F, A e + b.
     """
     a, b = transform.linear, transform.offset
     if pattern:
@@ -149,17 +150,25 @@ def _bitmap(imp: MitsubaImporter, plugin: Plugin, spec: TextureSpec) -> None:
 
 
 def _checkerboard(imp: MitsubaImporter, plugin: Plugin, spec: TextureSpec) -> None:
+    """Mitsuba's checkerboard is unfiltered (color0 where u' and v' fall in the same half of
+    their unit square), fiiRay's is box-filtered over the ray footprint: so it becomes the 2 x 2
+    image [[color0, color1], [color1, color0]] looked up with nearest filtering, which is
+    Mitsuba's pattern exactly."""
+    colours = {}
     for name, default in (("color0", 0.4), ("color1", 0.2)):
         node = plugin.property_node(name)
         if node is not None and imp.resolve(node).tag == "texture":
             raise node.error("a checkerboard's colours must be constants in fiiRay")
-        spec.params[name] = constant_color(plugin, name, (default,) * 3)
+        colours[name] = constant_color(plugin, name, (default,) * 3)
+    c0, c1 = colours["color0"], colours["color1"]
+    spec.type = "image"
+    spec.pixels = np.array([[c0, c1], [c1, c0]], dtype=np.float32)
+    spec.linear = True
+    spec.params.update(filter="nearest", wrap="repeat")
     transform_node = plugin.take("to_uv", ("transform",))
     if transform_node is not None:
-        spec.params.update(_mapping(plugin.node, values.uv_transform(transform_node), pattern=True))
-    else:
         spec.params.update(
-            _mapping(plugin.node, values.UvTransform(np.eye(2), np.zeros(2)), pattern=True)
+            _mapping(plugin.node, values.uv_transform(transform_node), pattern=False)
         )
     plugin.finish(("color0", "color1", "to_uv"))
 
