@@ -27,7 +27,7 @@ SCENES = REPO / "scenes"
 EXAMPLES = sorted(SCENES.glob("*/*.xml"))
 COMMITTED = ["cornell-box", "cornell-box-mirror-glass", "depth-of-field"]
 # Example scenes lit by lamps or an environment map rather than emissive meshes.
-LAMP_LIT = ["hdri-studio", "spot-lights", "many-lights", "sun-sky"]
+LAMP_LIT = ["hdri-studio", "spot-lights", "many-lights", "sun-sky", "textured"]
 
 TRI = MeshData([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], name="tri", material="white")
 QUAD = MeshData([[0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], [[0, 1, 2], [0, 2, 3]], name="quad")
@@ -177,6 +177,41 @@ def test_an_emitter_may_also_reflect(tmp_path: Path) -> None:
     )
     d = parse_scene(write_scene(tmp_path, materials=materials))
     assert d.materials["lamp"].params["color"] == (0.5, 0.5, 0.5)
+
+
+def test_microfacet_materials_load_and_build(tmp_path: Path) -> None:
+    # Enum parameters are read as names and checked against their choices.
+    materials = PARTS["materials"].replace(
+        "</materials>",
+        """<mat type="roughconductor" name="gold"><material>Au</material><alpha>0.2</alpha>
+      <distribution>ggx</distribution><energyCompensation>false</energyCompensation></mat>
+    <mat type="roughdielectric" name="frosted"><ior>1.33</ior>
+      <alphaU>0.1</alphaU><alphaV>0.3</alphaV><specularTransmittance r="0.9" g="0.95" b="1"/></mat>
+    <mat type="roughplastic" name="toy"><diffuseReflectance r="0.8" g="0.1" b="0.1"/>
+      <nonlinear>true</nonlinear></mat>
+  </materials>""",
+    )
+    path = write_scene(tmp_path, materials=materials)
+    d = parse_scene(path)
+    assert d.materials["gold"].params == {
+        "material": "Au",
+        "alpha": 0.2,
+        "distribution": "ggx",
+        "energyCompensation": False,
+    }
+    assert d.materials["frosted"].params["specularTransmittance"] == (0.9, 0.95, 1.0)
+    assert d.materials["toy"].params["nonlinear"] is True
+    scene = load_scene(path)
+    assert scene.info()["triangles"] == 3
+    bad = materials.replace("<distribution>ggx</distribution>", "<distribution>gxx</distribution>")
+    with pytest.raises(SceneError) as error:
+        parse_scene(write_scene(tmp_path / "bad", materials=bad))
+    check_error(
+        error.value,
+        tmp_path / "bad" / "scene.xml",
+        "<distribution>gxx",
+        "unknown <distribution> 'gxx'; did you mean 'ggx'? use one of: beckmann, ggx",
+    )
 
 
 def test_transforms_compose_in_matrix_product_order(tmp_path: Path) -> None:
@@ -1021,7 +1056,7 @@ def test_committed_example_scenes_parse_and_stay_small() -> None:
         emits = any(d.materials[i.material].type == "emitter" for i in d.instances)
         assert emits or d.lights or d.environment_image is not None or d.sky is not None
         extensions |= {Path(f).suffix for f in d.files}
-    assert extensions == {".msh", ".obj", ".ply", ".bmsh", ".exr"}  # every format is exercised
+    assert extensions == {".msh", ".obj", ".ply", ".bmsh", ".exr", ".png"}  # every format is used
 
 
 def test_example_meshes_face_the_right_way() -> None:
@@ -1066,7 +1101,7 @@ def test_example_scene_loads_natively(name: str) -> None:
 
 # Parameters every type of a category needs before another can be tried at its bounds.
 _NEEDED: dict[str, dict[str, Any]] = {
-    "material": {"a": 0, "b": 0, "material": 0},
+    "material": {},  # each type's material references: the first material
     "camera": {"pos": (0.0, -5.0, 1.0), "lookAt": (0.0, 0.0, 0.0), "up": (0.0, 0.0, 1.0)},
 }
 _NEEDED_XML = {
@@ -1089,6 +1124,7 @@ def _native_accepts(schema: TypeSchema, name: str, value: Any) -> bool:
     builder = _native.SceneBuilder()
     names = {p.name for p in schema.params}
     params = {k: v for k, v in _NEEDED[schema.category].items() if k in names}
+    params.update({p.name: 0 for p in schema.params if p.kind == "material_reference"})
     params[name] = value
     try:
         if schema.category == "material":
