@@ -19,28 +19,28 @@ import fiiray
 SHARED = mitsuba_tests_folder()
 
 PASSING = (
+    "bsdf_spheres/test_arealight_path.xml",
+    "bsdf_spheres/test_constant_path.xml",
+    "bsdf_spheres/test_pointlight_path.xml",
     "instancing/test_instancing_path.xml",
     "orthographic_sensor/test_orthographic_path.xml",
 )
-# Import but do not pass yet: (scene, reason).
+_ENVMAP = (
+    "the envmap (museum.exr) seen directly or in a mirror differs from Mitsuba's at a few "
+    "sharp edges of the map (up to 10% on single pixels): how the map is interpolated; under "
+    "investigation"
+)
+# Import but do not pass yet: (scene, reason). All light the scene with museum.exr.
 DIFFERING = {
-    "bsdf_spheres/test_textured_diffuse_path.xml": (
-        "the directly seen envmap differs near sharp edges of museum.exr (up to 10% on a "
-        "few pixels: how the map is interpolated); under investigation"
-    ),
-    "bsdf_spheres/test_normalmap_path.xml": (
-        "the envmap edge difference above, and the normal map under it; under investigation"
-    ),
+    "bsdf_spheres/test_envmap_path.xml": _ENVMAP,
+    "bsdf_spheres/test_textured_diffuse_path.xml": _ENVMAP,
+    "bsdf_spheres/test_normalmap_path.xml": _ENVMAP,
+    "bsdf_spheres/test_roughdielectric_path.xml": _ENVMAP,
+    "bsdf_spheres/test_roughplastic_linear_path.xml": _ENVMAP,
+    "infinite_mirrors/scene_path.xml": _ENVMAP,
 }
 # Refused until fiiRay has the feature: (scene, text the SceneError must contain).
 REFUSED = {
-    "bsdf_spheres/test_arealight_path.xml": "needs fiiRay's 'plastic' material",
-    "bsdf_spheres/test_constant_path.xml": "needs fiiRay's 'plastic' material",
-    "bsdf_spheres/test_envmap_path.xml": "needs fiiRay's 'plastic' material",
-    "bsdf_spheres/test_pointlight_path.xml": "needs fiiRay's 'plastic' material",
-    "bsdf_spheres/test_roughdielectric_path.xml": "needs fiiRay's 'roughdielectric' material",
-    "bsdf_spheres/test_roughplastic_linear_path.xml": "needs fiiRay's 'roughplastic' material",
-    "infinite_mirrors/scene_path.xml": "needs fiiRay's 'conductor' material",
     "spot_light/test_spot_direct.xml": "a textured spot light",
     "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml": "'mesh_attribute' is not supported",
 }
