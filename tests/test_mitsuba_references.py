@@ -21,23 +21,23 @@ SHARED = mitsuba_tests_folder()
 PASSING = (
     "bsdf_spheres/test_arealight_path.xml",
     "bsdf_spheres/test_constant_path.xml",
+    "bsdf_spheres/test_envmap_path.xml",
     "bsdf_spheres/test_pointlight_path.xml",
+    "bsdf_spheres/test_roughdielectric_path.xml",
+    "bsdf_spheres/test_roughplastic_linear_path.xml",
+    "bsdf_spheres/test_textured_diffuse_path.xml",
+    "infinite_mirrors/scene_path.xml",
     "instancing/test_instancing_path.xml",
     "orthographic_sensor/test_orthographic_path.xml",
 )
-_ENVMAP = (
-    "the envmap (museum.exr) seen directly or in a mirror differs from Mitsuba's at a few "
-    "sharp edges of the map (up to 10% on single pixels): how the map is interpolated; under "
-    "investigation"
+_SILHOUETTE = (
+    "near the sphere's silhouette the camera sees points whose interpolated normal faces away "
+    "while the mapped normal faces it: Mitsuba shades them, fiiRay's integrators end such paths "
+    "(the guard that keeps smooth shading normals from leaking light); 97.99% of pixel channels"
 )
-# Import but do not pass yet: (scene, reason). All light the scene with museum.exr.
+# Import but do not pass yet: (scene, reason).
 DIFFERING = {
-    "bsdf_spheres/test_envmap_path.xml": _ENVMAP,
-    "bsdf_spheres/test_textured_diffuse_path.xml": _ENVMAP,
-    "bsdf_spheres/test_normalmap_path.xml": _ENVMAP,
-    "bsdf_spheres/test_roughdielectric_path.xml": _ENVMAP,
-    "bsdf_spheres/test_roughplastic_linear_path.xml": _ENVMAP,
-    "infinite_mirrors/scene_path.xml": _ENVMAP,
+    "bsdf_spheres/test_normalmap_path.xml": _SILHOUETTE,
 }
 # Refused until fiiRay has the feature: (scene, text the SceneError must contain).
 REFUSED = {

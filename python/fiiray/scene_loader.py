@@ -209,6 +209,7 @@ class EnvironmentImage:
     rotation: np.ndarray
     path: Path
     origin: Origin
+    rows_at_poles: bool = False  # Mitsuba's row placement (native/src/lights/light_image.cpp)
 
 
 @dataclass
@@ -1396,7 +1397,9 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
         elif image is None:
             builder.set_environment(description.environment)
         else:
-            builder.set_environment_image(image.texels, image.scale, image.rotation)
+            builder.set_environment_image(
+                image.texels, image.scale, image.rotation, rows_at_poles=image.rows_at_poles
+            )
     for light in description.lights:
         with _native_errors(light.origin, f"the {light.type} light was refused"):
             builder.add_light(light.type, dict(light.params))

@@ -18,8 +18,11 @@ struct BSDFContext {
     TransportMode mode = TransportMode::Radiance;
     TextureEvalContext tex;  // where textured parameters are looked up
     // The surface's position derivatives along u and v in the local shading frame, for BSDFs
-    // that need a tangent frame (needs_tangents()); zero otherwise.
+    // that need a tangent frame (needs_tangents()); zero otherwise. The frame is then (dp/du
+    // orthogonalised, n x that, n); bitangent_sign is -1 where dp/dv lies on the other side
+    // (mirrored uvs), as MikkTSpace signs its bitangent.
     Vec3 dpdu, dpdv;
+    float bitangent_sign = 1;
 };
 
 struct BSDFSample {

@@ -32,7 +32,8 @@ BSDFPtr make_thin_dielectric(float ior, const SpectrumInput& reflect_tint, const
 // Mitsuba's plastic: a diffuse base under a smooth dielectric coat, internal reflections accounted.
 BSDFPtr make_plastic(float ior, const SpectrumInput& diffuse, const SpectrumInput& specular, bool nonlinear);
 // Mitsuba's roughplastic: the same under an isotropic rough coat.
-BSDFPtr make_rough_plastic(MicrofacetType type, float alpha, bool sample_visible, float ior,
+// separable: Mitsuba's G1 G1 shadowing (microfacet.h).
+BSDFPtr make_rough_plastic(MicrofacetType type, float alpha, bool sample_visible, bool separable, float ior,
                            const SpectrumInput& diffuse, const SpectrumInput& specular, bool nonlinear);
 // Black surface, used under emitters.
 BSDFPtr make_black();

@@ -18,9 +18,9 @@ std::shared_ptr<Light> make_constant_environment(Spectrum radiance);
 
 // A lat-long (equirectangular) environment image: `rgb` holds height rows of width linear RGB
 // texels, row 0 at the top (+z), shared by every scene made from it. `to_world` orients the map
-// (its rotation part is used).
+// (its rotation part is used). rows_at_poles: Mitsuba's row placement (light_image.cpp).
 std::shared_ptr<Light> make_image_environment(std::shared_ptr<const std::vector<float>> rgb, int width, int height,
-                                              float scale, const Transform& to_world);
+                                              float scale, const Transform& to_world, bool rows_at_poles = false);
 // Throws unless the texels and scale make a valid environment (positive somewhere, finite, >= 0).
 void check_environment_image(const std::vector<float>& rgb, int width, int height, float scale);
 

@@ -30,8 +30,10 @@ class Microfacet {
 public:
     static constexpr float kMinAlpha = 1e-4f;
 
-    Microfacet(MicrofacetType type, float alpha_x, float alpha_y)
-        : type_(type), ax_(std::max(alpha_x, kMinAlpha)), ay_(std::max(alpha_y, kMinAlpha)) {}
+    // separable: masking-shadowing G1(wo) G1(wi), as Mitsuba computes it, instead of the
+    // height-correlated form (which the microfacet model derives and which is a little brighter).
+    Microfacet(MicrofacetType type, float alpha_x, float alpha_y, bool separable = false)
+        : type_(type), ax_(std::max(alpha_x, kMinAlpha)), ay_(std::max(alpha_y, kMinAlpha)), separable_(separable) {}
 
     MicrofacetType type() const { return type_; }
     float alpha_x() const { return ax_; }
@@ -42,7 +44,9 @@ public:
     // Smith's Lambda for a direction on either side (it depends on |tan theta| only); +inf at 90 degrees.
     float lambda(const Vec3& w) const;
     float G1(const Vec3& w) const { return 1 / (1 + lambda(w)); }
-    float G2(const Vec3& wo, const Vec3& wi) const { return 1 / (1 + lambda(wo) + lambda(wi)); }
+    float G2(const Vec3& wo, const Vec3& wi) const {
+        return separable_ ? G1(wo) * G1(wi) : 1 / (1 + lambda(wo) + lambda(wi));
+    }
 
     // Density over m of the normals seen from w: G1(w) |w.m| D(m) / |cos w|. The caller keeps m
     // on the side w sees (w.m of the sign of w.z); w below the surface sees the normals -w sees.
@@ -63,6 +67,7 @@ private:
     float alpha_tan2(const Vec3& w) const;
     MicrofacetType type_;
     float ax_, ay_;
+    bool separable_;
 };
 
 // A material's roughness: inputs that may vary over the surface, and the sampling choice.
@@ -71,10 +76,11 @@ struct MicrofacetRoughness {
     MicrofacetType type = MicrofacetType::Beckmann;
     bool sample_visible = true;
     bool isotropic = true;  // alpha_v is alpha_u: read once
+    bool separable = false;  // Mitsuba's G1 G1 shadowing
     // The distribution at a shading point.
     Microfacet at(const TextureEvalContext& tex) const {
         float au = alpha_u.eval(tex);
-        return {type, au, isotropic ? au : alpha_v.eval(tex)};
+        return {type, au, isotropic ? au : alpha_v.eval(tex), separable};
     }
 };
 

@@ -38,6 +38,7 @@ struct SurfaceInteraction {
     Vec2 uv;
     Vec3 p_object;          // p in the mesh's own space, for projected texture mappings
     Vec3 dpdu, dpdv;        // world-space; only for materials that need tangents (else zero)
+    float bitangent_sign = 1;  // see BSDFContext
     float uv_density = 0;   // uv units per unit of world length on this triangle
     const Material* material = nullptr;
     int light = -1;
@@ -46,7 +47,7 @@ struct SurfaceInteraction {
     TextureEvalContext texture_context(float width = 0) const { return {uv, width, width * uv_density, p_object}; }
     // The BSDF's context here for a texture footprint `width` wide (world units).
     BSDFContext bsdf_context(TransportMode mode, float width = 0) const {
-        return {mode, texture_context(width), shading.to_local(dpdu), shading.to_local(dpdv)};
+        return {mode, texture_context(width), shading.to_local(dpdu), shading.to_local(dpdv), bitangent_sign};
     }
 };
 

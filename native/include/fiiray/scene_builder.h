@@ -27,7 +27,9 @@ public:
     // The environment: a constant radiance (black: none), or a lat-long image of linear RGB
     // texels (row 0 at the top) scaled by `scale` and turned by the 3x3 row-major `rotation`.
     void set_environment(const Spectrum& radiance);
-    void set_environment_image(std::vector<float> rgb, int width, int height, float scale, const double rotation[9]);
+    // rows_at_poles: the map's rows placed as Mitsuba's envmap places them (light_image.cpp).
+    void set_environment_image(std::vector<float> rgb, int width, int height, float scale, const double rotation[9],
+                               bool rows_at_poles = false);
     // A physical sky and its sun (sky.h), from the "sky" type's parameters.
     void set_environment_sky(const ParamMap& params);
     std::shared_ptr<const Scene> build(int threads);

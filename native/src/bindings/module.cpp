@@ -541,14 +541,16 @@ PYBIND11_MODULE(_native, m) {
         })
         .def(
             "set_environment_image",
-            [](SceneBuilder& b, const FloatArray& rgb, float scale, const DoubleArray& rotation) {
+            [](SceneBuilder& b, const FloatArray& rgb, float scale, const DoubleArray& rotation, bool rows_at_poles) {
                 if (rgb.ndim() != 3 || rgb.shape(2) != 3)
                     throw std::invalid_argument("the environment image must have shape (height, width, 3)");
                 if (rotation.size() != 9) throw std::invalid_argument("rotation must be a 3x3 matrix");
                 std::vector<float> texels(rgb.data(), rgb.data() + rgb.size());
-                b.set_environment_image(std::move(texels), int(rgb.shape(1)), int(rgb.shape(0)), scale, rotation.data());
+                b.set_environment_image(std::move(texels), int(rgb.shape(1)), int(rgb.shape(0)), scale, rotation.data(),
+                                        rows_at_poles);
             },
-            py::arg("rgb"), py::arg("scale") = 1.0f, py::arg("rotation") = py::array_t<double>(std::vector<ssize_t>{3, 3}, std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, 1}.data()))
+            py::arg("rgb"), py::arg("scale") = 1.0f, py::arg("rotation") = py::array_t<double>(std::vector<ssize_t>{3, 3}, std::vector<double>{1, 0, 0, 0, 1, 0, 0, 0, 1}.data()),
+            py::arg("rows_at_poles") = false)
         .def(
             "set_environment_sky",
             [](SceneBuilder& b, const py::dict& params) { b.set_environment_sky(to_params("sky", params)); },

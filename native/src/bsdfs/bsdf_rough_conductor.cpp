@@ -129,7 +129,7 @@ const MaterialType& rough_conductor_material() {
         "add the light that scatters between microfacets (Kulla-Conty); Mitsuba has no such term: false to match it");
     static const MaterialType type{
         {"material", "roughconductor", "rough metal: microfacet reflection with the conductor Fresnel term (Mitsuba's roughconductor)",
-         {c.material, c.eta, c.k, c.tint, r.alpha, r.alpha_u, r.alpha_v, r.distribution, r.sample_visible, compensate}},
+         {c.material, c.eta, c.k, c.tint, r.alpha, r.alpha_u, r.alpha_v, r.distribution, r.sample_visible, r.shadowing, compensate}},
         [](const ParamMap& p, const std::vector<Material>&) {
             ConductorIor ior = read_conductor_ior(p);
             return reflector(make_rough_conductor(read_roughness(p, r), ior.eta, ior.k, p.colour_input(c.tint),

@@ -120,7 +120,7 @@ const MaterialType& rough_dielectric_material() {
     static const ParamSpec tt = reflectance_param("specularTransmittance", 1.0f, "tint of the refraction").textured();
     static const MaterialType type{
         {"material", "roughdielectric", "rough glass: microfacet reflection and refraction (Mitsuba's roughdielectric)",
-         {ior, rt, tt, r.alpha, r.alpha_u, r.alpha_v, r.distribution, r.sample_visible}},
+         {ior, rt, tt, r.alpha, r.alpha_u, r.alpha_v, r.distribution, r.sample_visible, r.shadowing}},
         [](const ParamMap& p, const std::vector<Material>&) {
             return reflector(make_rough_dielectric(read_roughness(p, r), static_cast<float>(p.number(ior)),
                                                    p.colour_input(rt), p.colour_input(tt)));

@@ -46,9 +46,9 @@ float interface_albedo(const Microfacet& mf, const Vec3& wi, float eta, bool tra
 
 class RoughPlastic final : public BSDF {
 public:
-    RoughPlastic(MicrofacetType type, float alpha, bool visible, float ior, SpectrumInput diffuse,
+    RoughPlastic(MicrofacetType type, float alpha, bool visible, bool separable, float ior, SpectrumInput diffuse,
                  SpectrumInput specular, bool nonlinear)
-        : mf_(type, alpha, alpha), visible_(visible), eta_(ior), diffuse_(std::move(diffuse)),
+        : mf_(type, alpha, alpha, separable), visible_(visible), eta_(ior), diffuse_(std::move(diffuse)),
           specular_(std::move(specular)), weight_(specular_sampling_weight(diffuse_, specular_)), nonlinear_(nonlinear) {
         // Mitsuba's tables: t at kRes cosines from outside; R_int = 2 mean(R(mu) mu) from inside.
         double r_int = 0;
@@ -121,9 +121,9 @@ private:
 
 }  // namespace
 
-BSDFPtr make_rough_plastic(MicrofacetType type, float alpha, bool sample_visible, float ior,
+BSDFPtr make_rough_plastic(MicrofacetType type, float alpha, bool sample_visible, bool separable, float ior,
                            const SpectrumInput& diffuse, const SpectrumInput& specular, bool nonlinear) {
-    return std::make_shared<RoughPlastic>(type, alpha, sample_visible, ior, diffuse, specular, nonlinear);
+    return std::make_shared<RoughPlastic>(type, alpha, sample_visible, separable, ior, diffuse, specular, nonlinear);
 }
 
 const MaterialType& rough_plastic_material() {
@@ -136,10 +136,11 @@ const MaterialType& rough_plastic_material() {
         "nonlinear", false, "the base's reflectance darkens and saturates through internal scattering, as when wet");
     static const MaterialType type{
         {"material", "roughplastic", "diffuse base under a rough dielectric coat (Mitsuba's roughplastic)",
-         {ior, diffuse, specular, nonlinear, r.alpha, r.distribution, r.sample_visible}},
+         {ior, diffuse, specular, nonlinear, r.alpha, r.distribution, r.sample_visible, r.shadowing}},
         [](const ParamMap& p, const std::vector<Material>&) {
             MicrofacetType t = p.choice(r.distribution) == "ggx" ? MicrofacetType::GGX : MicrofacetType::Beckmann;
             return reflector(make_rough_plastic(t, static_cast<float>(p.number(r.alpha)), p.flag(r.sample_visible),
+                                                p.choice(r.shadowing) == "separable",
                                                 static_cast<float>(p.number(ior)), p.colour_input(diffuse),
                                                 p.colour_input(specular), p.flag(nonlinear)));
         }};

@@ -20,7 +20,10 @@ const RoughnessSpecs& roughness_specs(bool textured) {
             alpha, u, v,
             enum_param("distribution", "beckmann", {"beckmann", "ggx"}, "microfacet normal distribution"),
             bool_param("sampleVisible", true,
-                       "sample the visible normals (less noise) rather than the whole distribution")};
+                       "sample the visible normals (less noise) rather than the whole distribution"),
+            enum_param("shadowing", "correlated", {"correlated", "separable"},
+                       "masking-shadowing: height-correlated (the microfacet model's) or separable G1 G1 "
+                       "(Mitsuba's; a little darker at grazing angles)")};
     };
     static const RoughnessSpecs with_textures = make(true), constant = make(false);
     return textured ? with_textures : constant;
@@ -30,6 +33,7 @@ MicrofacetRoughness read_roughness(const ParamMap& p, const RoughnessSpecs& s) {
     MicrofacetRoughness r;
     r.type = p.choice(s.distribution) == "ggx" ? MicrofacetType::GGX : MicrofacetType::Beckmann;
     r.sample_visible = p.flag(s.sample_visible);
+    r.separable = p.choice(s.shadowing) == "separable";
     // alphaU and alphaV default to alpha: either alone makes the surface anisotropic.
     bool u = p.has(s.alpha_u.name), v = p.has(s.alpha_v.name);
     FloatInput alpha = p.number_input(s.alpha);

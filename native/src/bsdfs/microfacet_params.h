@@ -8,7 +8,7 @@
 namespace fiiray {
 
 struct RoughnessSpecs {
-    ParamSpec alpha, alpha_u, alpha_v, distribution, sample_visible;
+    ParamSpec alpha, alpha_u, alpha_v, distribution, sample_visible, shadowing;
 };
 // textured: alpha may vary over the surface (not for roughplastic, which tabulates per alpha).
 const RoughnessSpecs& roughness_specs(bool textured);

@@ -1,6 +1,8 @@
 // A BSDF seen through a shading frame tilted at each point (normal and bump maps), as Mitsuba's
 // normalmap and bumpmap do: directions are carried into the tilted frame for the nested BSDF,
-// and a light direction on different sides of the two frames gets nothing.
+// and a light or view direction on different sides of the two frames gets nothing (Mitsuba's
+// one-sided BSDFs are black when the view falls below the tilted surface; fiiRay's two-sided
+// ones would otherwise light it from behind).
 #pragma once
 #include "fiiray/bsdf.h"
 
@@ -12,19 +14,21 @@ public:
 
     Spectrum eval(const BSDFContext& ctx, const Vec3& wo, const Vec3& wi) const override {
         Frame f = frame(ctx);
-        Vec3 pwi = f.to_local(wi);
-        if (!(wi.z * pwi.z > 0)) return {};
-        return nested_->eval(nested_context(ctx, f), f.to_local(wo), pwi);
+        Vec3 pwi = f.to_local(wi), pwo = f.to_local(wo);
+        if (!(wi.z * pwi.z > 0) || !(wo.z * pwo.z > 0)) return {};
+        return nested_->eval(nested_context(ctx, f), pwo, pwi);
     }
     float pdf(const BSDFContext& ctx, const Vec3& wo, const Vec3& wi) const override {
         Frame f = frame(ctx);
-        Vec3 pwi = f.to_local(wi);
-        if (!(wi.z * pwi.z > 0)) return 0;
-        return nested_->pdf(nested_context(ctx, f), f.to_local(wo), pwi);
+        Vec3 pwi = f.to_local(wi), pwo = f.to_local(wo);
+        if (!(wi.z * pwi.z > 0) || !(wo.z * pwo.z > 0)) return 0;
+        return nested_->pdf(nested_context(ctx, f), pwo, pwi);
     }
     std::optional<BSDFSample> sample(const BSDFContext& ctx, const Vec3& wo, float uc, Vec2 u) const override {
         Frame f = frame(ctx);
-        std::optional<BSDFSample> s = nested_->sample(nested_context(ctx, f), f.to_local(wo), uc, u);
+        Vec3 pwo = f.to_local(wo);
+        if (!(wo.z * pwo.z > 0)) return std::nullopt;
+        std::optional<BSDFSample> s = nested_->sample(nested_context(ctx, f), pwo, uc, u);
         if (!s) return std::nullopt;
         Vec3 wi = f.to_world(s->wi);
         if (!(wi.z * s->wi.z > 0)) return std::nullopt;
@@ -39,16 +43,14 @@ protected:
     // The tilted frame at this point, in the local shading frame.
     virtual Frame frame(const BSDFContext& ctx) const = 0;
 
-    // The frame around unit normal n with s along dp/du, t on dp/dv's side (local vectors).
+    // The frame around unit normal n with s along dp/du and t = n x s (local vectors), as the
+    // shading frame itself is built.
     static Frame frame_around(const Vec3& n, const BSDFContext& ctx) {
         Vec3 dpdu = is_black(ctx.dpdu) ? Vec3(1, 0, 0) : ctx.dpdu;
-        Vec3 dpdv = is_black(ctx.dpdv) ? Vec3(0, 1, 0) : ctx.dpdv;
         Vec3 s = dpdu - n * dot(n, dpdu);
         float len = length(s);
         s = len > 0 && std::isfinite(len) ? s / len : Frame(n).s;
-        Vec3 t = cross(n, s);
-        if (dot(t, dpdv) < 0) t = -t;
-        return Frame(s, t, n);
+        return Frame(s, cross(n, s), n);
     }
 
 private:

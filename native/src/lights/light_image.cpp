@@ -6,6 +6,10 @@
 // p = pi (1 - 2u), v measured from the top. Radiance is bilinearly interpolated between texel
 // centres (wrapping around in u); the sampling weight of a texel is the largest luminance of it
 // and its eight neighbours, so every direction the interpolation lights has a positive density.
+// Rows sit at their centres (row y at v = (y + 0.5) / height, as pbrt and Blender read maps) or,
+// for maps imported from Mitsuba 3, at v = y / (height - 1), the first and last rows on the
+// poles, as Mitsuba's envmap interpolates them; either way the interpolation reads only rows
+// within one of a texel's own, which the neighbourhood weights cover.
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -20,8 +24,9 @@ namespace {
 class ImageEnvironment final : public LightAtInfinity {
 public:
     ImageEnvironment(std::shared_ptr<const std::vector<float>> rgb, int width, int height, float scale,
-                     const Transform& to_world)
-        : LightAtInfinity(LightType::Infinite), rgb_(std::move(rgb)), width_(width), height_(height), scale_(scale) {
+                     const Transform& to_world, bool rows_at_poles)
+        : LightAtInfinity(LightType::Infinite), rgb_(std::move(rgb)), width_(width), height_(height), scale_(scale),
+          rows_at_poles_(rows_at_poles && height > 1) {
         for (int r = 0; r < 3; ++r)
             for (int c = 0; c < 3; ++c) rotation_[r][c] = to_world.m[r][c];
         std::vector<double> weights(size_t(width) * size_t(height));
@@ -101,7 +106,8 @@ private:
     }
 
     Spectrum lookup(Vec2 uv) const {
-        float fx = uv.x * width_ - 0.5f, fy = uv.y * height_ - 0.5f;
+        float fx = uv.x * width_ - 0.5f;
+        float fy = rows_at_poles_ ? uv.y * float(height_ - 1) : uv.y * height_ - 0.5f;
         float x0f = std::floor(fx), y0f = std::floor(fy);
         float tx = fx - x0f, ty = fy - y0f;
         int x0 = int(x0f), y0 = int(y0f);
@@ -144,6 +150,7 @@ private:
     std::shared_ptr<const std::vector<float>> rgb_;
     int width_, height_;
     float scale_;
+    bool rows_at_poles_;
     float rotation_[3][3];
     Distribution2D distribution_;
     float radiance_integral_ = 0;  // of luminance over the sphere
@@ -165,9 +172,9 @@ void check_environment_image(const std::vector<float>& rgb, int width, int heigh
 }
 
 std::shared_ptr<Light> make_image_environment(std::shared_ptr<const std::vector<float>> rgb, int width, int height,
-                                              float scale, const Transform& to_world) {
+                                              float scale, const Transform& to_world, bool rows_at_poles) {
     check_environment_image(*rgb, width, height, scale);
-    return std::make_shared<ImageEnvironment>(std::move(rgb), width, height, scale, to_world);
+    return std::make_shared<ImageEnvironment>(std::move(rgb), width, height, scale, to_world, rows_at_poles);
 }
 
 }  // namespace fiiray

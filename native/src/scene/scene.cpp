@@ -167,9 +167,9 @@ bool Scene::occluded(const Ray& ray) const {
 namespace {
 
 // dp/du and dp/dv from the triangle's edges e1, e2 and their uv differences; the shading frame's
-// s axis along dp/du (orthogonalised), t on dp/dv's side of n x s, as MikkTSpace signs its
-// bitangent, so tangent-space normal maps read as Blender bakes them (and as Mitsuba reads them
-// where uvs are not mirrored). Degenerate uvs keep the arbitrary frame.
+// s axis along dp/du (orthogonalised), t = n x s (Mitsuba's frame), and the sign MikkTSpace
+// gives the bitangent (-1 where dp/dv lies on the other side of n x s), with which normal maps
+// read as Blender bakes them. Degenerate uvs keep the arbitrary frame.
 void tangent_frame(SurfaceInteraction& si, const Vec3& e1, const Vec3& e2, Vec2 d1, Vec2 d2) {
     float det = d1.x * d2.y - d2.x * d1.y;
     if (!(std::fabs(det) > 1e-20f)) {
@@ -186,7 +186,7 @@ void tangent_frame(SurfaceInteraction& si, const Vec3& e1, const Vec3& e2, Vec2 
     if (!(len > 0) || !std::isfinite(len)) return;
     s = s / len;
     Vec3 t = cross(n, s);
-    if (dot(t, si.dpdv) < 0) t = -t;
+    si.bitangent_sign = dot(t, si.dpdv) < 0 ? -1.0f : 1.0f;
     si.shading = Frame(s, t, n);
 }
 

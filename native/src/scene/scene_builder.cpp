@@ -88,7 +88,7 @@ void SceneBuilder::set_environment(const Spectrum& radiance) {
 }
 
 void SceneBuilder::set_environment_image(std::vector<float> rgb, int width, int height, float scale,
-                                         const double rotation[9]) {
+                                         const double rotation[9], bool rows_at_poles) {
     Transform to_world;
     for (int r = 0; r < 3; ++r)
         for (int col = 0; col < 3; ++col) to_world.m[r][col] = float(rotation[r * 3 + col]);
@@ -102,8 +102,9 @@ void SceneBuilder::set_environment_image(std::vector<float> rgb, int width, int 
         }
     check_environment_image(rgb, width, height, scale);
     auto texels = std::make_shared<const std::vector<float>>(std::move(rgb));
-    environment_ = [texels, width, height, scale, to_world] {
-        return std::vector<std::shared_ptr<Light>>{make_image_environment(texels, width, height, scale, to_world)};
+    environment_ = [texels, width, height, scale, to_world, rows_at_poles] {
+        return std::vector<std::shared_ptr<Light>>{
+            make_image_environment(texels, width, height, scale, to_world, rows_at_poles)};
     };
 }
 

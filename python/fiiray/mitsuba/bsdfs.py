@@ -154,6 +154,8 @@ def _roughness(
     else:
         params["alpha"] = textures.number_param(imp, plugin, "alpha", 0.1)
     params["sampleVisible"] = plugin.boolean("sample_visible", True)
+    # Mitsuba's masking-shadowing is the separable G1 G1, and it has no energy compensation.
+    params["shadowing"] = "separable"
     if schema.by_xml_name("energyCompensation") is not None:
         params["energyCompensation"] = False
 
@@ -280,6 +282,7 @@ def _map(imp: MitsubaImporter, plugin: Plugin) -> tuple[str, dict[str, Any], tup
             raise plugin.node.error('a normalmap needs <texture name="normalmap" .../>; add it')
         params["normals"] = textures.texture_ref(imp, node, as_number=False)
         params["material"] = import_bsdf(imp, _inner(imp, plugin))
+        params["tangentSpace"] = "mitsuba"
         return "normalmap", params, ("normalmap",)
     if kind == "null":
         params["opacity"] = 0.0

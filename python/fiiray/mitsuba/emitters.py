@@ -134,7 +134,12 @@ def _environment_image(imp: MitsubaImporter, plugin: Plugin) -> EnvironmentImage
         )
     plugin.finish(("filename", "scale", "to_world"))
     return EnvironmentImage(
-        texels, scale, rotation @ MITSUBA_ENVMAP_FRAME.T, candidate, imp.origin(node)
+        texels,
+        scale,
+        rotation @ MITSUBA_ENVMAP_FRAME.T,
+        candidate,
+        imp.origin(node),
+        rows_at_poles=True,
     )
 
 
