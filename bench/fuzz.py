@@ -5,7 +5,8 @@
 
 Targets: ``xml`` fuzzes the scene file itself (in a folder holding the mesh and image files the
 example scenes refer to); ``msh``, ``bmsh``, ``ply`` and ``obj`` fuzz a mesh file that a fixed
-small scene places; ``envmap`` fuzzes the image of an image environment (EXR, HDR and PNG seeds,
+small scene places; ``texture`` fuzzes an image texture (PNG and EXR seeds) that a uv-mapped
+mesh's colour reads; ``envmap`` fuzzes the image of an image environment (EXR, HDR and PNG seeds,
 all named map.exr: OpenImageIO goes by the content). Each input goes through
 :func:`fiiray.load_scene` (parse, mesh and image readers, native builder). An input that raises
 anything but SceneError is a finding: its bytes and traceback are written to
@@ -43,7 +44,7 @@ from typing import Any
 
 __all__ = ["TARGETS", "Harness", "mutate", "run_mutations", "seed_files"]
 
-TARGETS = ("xml", "msh", "bmsh", "ply", "obj", "envmap")
+TARGETS = ("xml", "msh", "bmsh", "ply", "obj", "envmap", "texture")
 REPO = Path(__file__).resolve().parent.parent
 SCENES = REPO / "scenes"
 DEFAULT_FINDINGS = REPO / "bench" / "results" / "fuzz-findings"
@@ -62,9 +63,10 @@ _EXTENSION = {
     "ply": ".ply",
     "obj": ".obj",
     "envmap": ".exr",
+    "texture": ".png",
 }
 # Files the example scenes read besides meshes, copied beside mutated scene files.
-_SUPPORT_EXTENSIONS = (".msh", ".bmsh", ".ply", ".obj", ".exr")
+_SUPPORT_EXTENSIONS = (".msh", ".bmsh", ".ply", ".obj", ".exr", ".png")
 # The fixed scene for the mesh targets: the fuzzed file is mesh "m", placed once, under a light
 # so the scene is complete (camera, material, emitter) and loading reaches the native builder.
 _FIXED_SCENE = """<?xml version="1.0" encoding="utf-8"?>
@@ -86,6 +88,20 @@ _ENVMAP_SCENE = """<scene version="2">
   </renderSettings>
   <environment type="image" path="map.exr"/>
   <camera><pos x="0" y="0" z="5"/><lookAt x="0" y="0" z="0"/><up x="0" y="1" z="0"/></camera>
+</scene>
+"""
+# The fixed scene for the texture target: the fuzzed file is the image texture of a uv-mapped
+# mesh's diffuse colour.
+_TEXTURE_SCENE = """<scene version="2">
+  <mesh name="m" path="mesh.bmsh"/>
+  <renderSettings>
+    <imageWidth>4</imageWidth><imageHeight>4</imageHeight><threads>1</threads>
+  </renderSettings>
+  <environment type="constant"><color r="1" g="1" b="1"/></environment>
+  <camera><pos x="0" y="0" z="5"/><lookAt x="0" y="0" z="0"/><up x="0" y="1" z="0"/></camera>
+  <textures><texture type="image" name="t" path="texture.png"/></textures>
+  <materials><mat type="diffuse" name="textured"><color texture="t"/></mat></materials>
+  <objects><obj name="o"><prim name="m" material="textured"/></obj></objects>
 </scene>
 """
 _DECLARATION = {
@@ -140,6 +156,8 @@ def generated_seeds(target: str, folder: Path) -> list[Path]:
 
     if target == "envmap":
         return _generated_maps(folder)
+    if target == "texture":
+        return _generated_textures(folder)
     mesh = _octahedron()
     out = folder / f"generated{_EXTENSION[target]}"
     if target == "msh":
@@ -178,6 +196,29 @@ def _generated_maps(folder: Path) -> list[Path]:
     for name, pixels, fmt in maps:
         out = oiio.ImageOutput.create(str(folder / name))
         out.open(str(folder / name), oiio.ImageSpec(16, 8, pixels.shape[2], fmt))
+        out.write_image(np.ascontiguousarray(pixels))
+        out.close()
+        paths.append(folder / name)
+    return paths
+
+
+def _generated_textures(folder: Path) -> list[Path]:
+    """Small textures: 8-bit grey, RGB and RGBA PNGs and a float EXR (any image format loads
+    whatever the extension says: the reader goes by the content)."""
+    import numpy as np
+    import OpenImageIO as oiio
+
+    ramp = np.linspace(0, 255, 16, dtype=np.float32)[None, :, None]
+    textures = [
+        ("grey.png", np.broadcast_to(ramp, (4, 16, 1)).astype(np.uint8), "uint8"),
+        ("rgb.png", np.broadcast_to(ramp, (4, 16, 3)).astype(np.uint8), "uint8"),
+        ("rgba.png", np.broadcast_to(ramp, (4, 16, 4)).astype(np.uint8), "uint8"),
+        ("float.exr", np.broadcast_to(ramp / 255, (4, 16, 3)).astype(np.float32), "float"),
+    ]
+    paths = []
+    for name, pixels, fmt in textures:
+        out = oiio.ImageOutput.create(str(folder / name))
+        out.open(str(folder / name), oiio.ImageSpec(16, 4, pixels.shape[2], fmt))
         out.write_image(np.ascontiguousarray(pixels))
         out.close()
         paths.append(folder / name)
@@ -228,6 +269,12 @@ class Harness:
         elif self.target == "envmap":
             self.input_path = self.folder / "map.exr"
             (self.folder / "scene.xml").write_text(_ENVMAP_SCENE, encoding="utf-8")
+        elif self.target == "texture":
+            from fiiray import meshio
+
+            self.input_path = self.folder / "texture.png"
+            meshio.write_bmsh(self.folder / "mesh.bmsh", _octahedron())
+            (self.folder / "scene.xml").write_text(_TEXTURE_SCENE, encoding="utf-8")
         else:
             self.input_path = self.folder / f"mesh{_EXTENSION[self.target]}"
             scene = _FIXED_SCENE.format(declaration=_DECLARATION[self.target])
@@ -239,7 +286,7 @@ class Harness:
 
     def _install_support_meshes(self) -> None:
         """The mesh and image files the example scenes name, so mutated scenes get past their
-        lookup; large meshes are replaced by a small mesh of the same format and name."""
+        lookup; large meshes and textures are replaced by small ones of the same format and name."""
         from fiiray import meshio
 
         small = _octahedron()
@@ -255,6 +302,8 @@ class Harness:
                 meshio.write_bmsh(out, small)
             elif path.suffix == ".obj":
                 meshio.write_obj(out, small)
+            elif path.suffix == ".png":
+                shutil.copyfile(_generated_textures(self.folder)[1], out)
 
     def run(self, data: bytes) -> bool:
         """Loads one input; False (and a recorded finding) unless it loads or raises

@@ -18,7 +18,7 @@ import pytest
 from fiiray import SceneError, load_scene
 
 REPO = Path(__file__).resolve().parent.parent
-TARGETS = ["xml", "msh", "bmsh", "ply", "obj", "envmap"]
+TARGETS = ["xml", "msh", "bmsh", "ply", "obj", "envmap", "texture"]
 
 
 def fuzz(*args: str, findings: Path, timeout: float) -> list[dict]:

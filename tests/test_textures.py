@@ -428,3 +428,35 @@ def test_a_half_opaque_surface_blocks_half_of_every_kind_of_ray(tmp_path: Path) 
     # the card covers its view: only its red channel reflects.
     assert seen[1] == pytest.approx(0.3, abs=0.03)
     assert 0.3 + 0.7 * 0.5 < seen[0] < 1.0
+
+
+def png_header(width: int, height: int) -> bytes:
+    """A PNG claiming width x height RGB texels, with one row's worth of pixel data."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        crc = zlib.crc32(kind + body) & 0xFFFFFFFF
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", crc)
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    row = zlib.compress(b"\0" * (1 + 3 * min(width, 64)))
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", row) + chunk(b"IEND", b"")
+
+
+@pytest.mark.parametrize(("width", "height"), [(65536, 65536), (0, 0), (4, 4)])
+def test_texture_headers_that_lie_are_refused_before_reading(
+    tmp_path: Path, width: int, height: int
+) -> None:
+    path = card_scene(
+        tmp_path,
+        '<texture type="image" name="t" path="claims.png"/>',
+        '<mat type="diffuse" name="card"><color texture="t"/></mat>',
+    )
+    (tmp_path / "claims.png").write_bytes(png_header(width, height))
+    with pytest.raises(SceneError) as error:
+        load_scene(path)
+    check_error(error.value, path, "<texture", "claims.png")
+    if width > 32768:
+        # Refused by its header alone (OpenImageIO's own check, or fiiRay's size limit).
+        assert "header" in str(error.value) or "texels" in str(error.value), error.value
