@@ -460,3 +460,61 @@ def test_texture_headers_that_lie_are_refused_before_reading(
     if width > 32768:
         # Refused by its header alone (OpenImageIO's own check, or fiiRay's size limit).
         assert "header" in str(error.value) or "texels" in str(error.value), error.value
+
+
+def test_a_masked_emitter_emits_only_where_it_is_there(tmp_path: Path) -> None:
+    """A lamp whose left half is cut away, above a floor: the floor under the cut half gets
+    only the light of the opaque half, for light found by sampling the lamp (path, NEE) and by
+    hitting it (the floor's bounces; bidir's and the light tracer's light paths)."""
+    left_cut = np.zeros((1, 2, 4), np.float32)
+    left_cut[0, 1] = 1
+    lamp = MeshData(  # facing down (-z) at z = 1, uvs across x
+        [[-1, -1, 1], [-1, 1, 1], [1, 1, 1], [1, -1, 1]],
+        [[0, 1, 2], [0, 2, 3]],
+        uvs=[[0, 0], [0, 1], [1, 1], [1, 0]],
+        name="lamp",
+    )
+    floor = MeshData([[-3, -3, 0], [3, -3, 0], [3, 3, 0], [-3, 3, 0]], [[0, 1, 2], [0, 2, 3]])
+    images = {}
+    for masked in (True, False):
+        folder = tmp_path / str(masked)
+        folder.mkdir()
+        write_image(folder / "alpha.exr", left_cut)
+        write_bmsh(folder / "lamp.bmsh", lamp)
+        write_bmsh(folder / "floor.bmsh", floor)
+        lamp_material = "cut" if masked else "glow"
+        path = write_scene(
+            folder,
+            geometry='  <mesh name="lamp" path="lamp.bmsh"/><mesh name="floor" path="floor.bmsh"/>',
+            settings="""  <renderSettings><imageWidth>16</imageWidth><imageHeight>16</imageHeight>
+    <spp>256</spp><integrator>path</integrator><maxDepth>2</maxDepth><threads>2</threads>
+    </renderSettings>""",
+            environment=None,
+            camera="""  <camera><type>orthographic</type><pos x="0" y="0" z="0.5"/>
+    <lookAt x="0" y="0" z="0"/><up x="0" y="1" z="0"/><scale>2</scale></camera>""",
+            textures='  <textures><texture type="image" name="alpha" path="alpha.exr">'
+            "<channel>a</channel><filter>nearest</filter></texture></textures>",
+            materials="""  <materials><mat type="diffuse" name="white"><color r="1" g="1" b="1"/></mat>
+    <mat type="emitter" name="glow"><radiance r="1" g="1" b="1"/></mat>
+    <mat type="mask" name="cut"><material>glow</material><opacity texture="alpha"/></mat>
+    </materials>""",
+            objects=f"""  <objects><obj name="l"><prim name="lamp" material="{lamp_material}"/></obj>
+    <obj name="f"><prim name="floor" material="white"/></obj></objects>""",
+        )
+        scene = load_scene(path)
+        assert scene.info()["lights"] == 1
+        images[masked] = {
+            integrator: render(scene, integrator=integrator, seed=3)[..., 0]
+            for integrator in ("path", "simple", "bidir")
+        }
+    for integrator, image in images[True].items():
+        # Every integrator finds the same light (the camera sits under the lamp, seeing the floor).
+        np.testing.assert_allclose(image.mean(), images[True]["path"].mean(), rtol=0.03)
+        left, right = image[:, :8].mean(), image[:, 8:].mean()
+        assert right > 1.5 * left, (
+            integrator,
+            left,
+            right,
+        )  # the lit side is under the opaque half
+        full = images[False][integrator]
+        assert image.mean() < 0.75 * full.mean()

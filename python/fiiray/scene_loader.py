@@ -909,8 +909,9 @@ class _SceneParser:
                         f"<{key}> refers to material '{name}', which is not defined; "
                         f"{_suggest(name, materials)}define it in <materials>"
                     )
-                if materials[name].type == "emitter":
-                    # The renderer finds lights by material; a light inside a mix has none.
+                if materials[name].type == "emitter" and spec.type != "mask":
+                    # The renderer finds lights by material; a light inside a mix has none
+                    # (a mask is the one wrapper that keeps its material's emission).
                     raise spec.origin.error(
                         f"<{key}> refers to the emitter '{name}'; a {spec.type} cannot hold an "
                         "emitter: give the light its own mesh with the emitter material"
@@ -1248,6 +1249,8 @@ class _SceneParser:
         lit = other_lights or any(value > 0 for value in environment)
         for instance in instances:
             material = materials[instance.material]
+            if material.type == "mask":  # the one wrapper that may hold an emitter
+                material = materials[material.params["material"]]
             if material.type != "emitter":  # mixes cannot hold emitters
                 continue
             lit = True

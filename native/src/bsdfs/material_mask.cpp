@@ -1,6 +1,7 @@
 // Alpha masks (cut-outs): a material that is there only where its opacity says. Rays of every
 // kind (camera, shadow, indirect) pass the surface with probability 1 - opacity, decided in
 // traversal (Scene::opaque_at), so a leaf's cut-away parts neither show, shade nor cast shadows.
+// A masked emitter emits only where it is there (light_area.cpp).
 #include <stdexcept>
 #include "fiiray/material_types.h"
 
@@ -15,7 +16,9 @@ const MaterialType& mask_material() {
         {"material", "mask", "a material with cut-away parts: rays pass where opacity is below 1",
          {material, opacity}},
         [](const ParamMap& p, const std::vector<Material>& earlier) {
-            Material m = reflector(nested_bsdf(p, material, earlier));
+            Material m = earlier[p.material_index(material, earlier.size())];
+            if (m.masked)
+                throw std::invalid_argument("parameter 'material' is already a mask; mask the material inside it");
             m.opacity = p.number_input(opacity);
             m.masked = true;
             return m;
