@@ -494,11 +494,13 @@ def test_a_masked_emitter_emits_only_where_it_is_there(tmp_path: Path) -> None:
     <lookAt x="0" y="0" z="0"/><up x="0" y="1" z="0"/><scale>2</scale></camera>""",
             textures='  <textures><texture type="image" name="alpha" path="alpha.exr">'
             "<channel>a</channel><filter>nearest</filter></texture></textures>",
-            materials="""  <materials><mat type="diffuse" name="white"><color r="1" g="1" b="1"/></mat>
+            materials="""  <materials>
+    <mat type="diffuse" name="white"><color r="1" g="1" b="1"/></mat>
     <mat type="emitter" name="glow"><radiance r="1" g="1" b="1"/></mat>
     <mat type="mask" name="cut"><material>glow</material><opacity texture="alpha"/></mat>
     </materials>""",
-            objects=f"""  <objects><obj name="l"><prim name="lamp" material="{lamp_material}"/></obj>
+            objects=f"""  <objects>
+    <obj name="l"><prim name="lamp" material="{lamp_material}"/></obj>
     <obj name="f"><prim name="floor" material="white"/></obj></objects>""",
         )
         scene = load_scene(path)
