@@ -133,6 +133,11 @@ def _value(mi: ModuleType, description: SceneDescription, value: Any) -> Any:
 
 
 def _rough(mi: ModuleType, params: dict[str, Any], description: SceneDescription) -> dict[str, Any]:
+    if params.get("shadowing", "correlated") != "separable":
+        raise UnsupportedFeature(
+            "a rough material uses height-correlated shadowing; Mitsuba's is separable: set "
+            "<shadowing>separable</shadowing> to compare"
+        )
     out: dict[str, Any] = {
         "distribution": params.get("distribution", "beckmann"),
         "sample_visible": bool(params.get("sampleVisible", True)),
@@ -197,6 +202,7 @@ def _bsdf(mi: ModuleType, spec: Any, description: SceneDescription | None = None
                 out[theirs] = _value(mi, d, params[ours])
         return out
     if spec.type == "roughplastic" and d is not None:
+        _rough(mi, params, d)  # the same checks; its alpha is a plain number
         inner = {
             "type": "roughplastic",
             "int_ior": float(params.get("ior", 1.4896)),

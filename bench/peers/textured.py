@@ -2,7 +2,8 @@
 
 scenes/textured as it is (four image textures, a normal map, rough plastic, a rough gold whose
 roughness is a texture, rough glass, under the studio map), except that the gold's energy
-compensation is off, as Mitsuba has none: the same models in both renderers. fiiRay `path`
+compensation is off and every rough material's shadowing is separable, as Mitsuba's: the same
+models in both renderers. fiiRay `path`
 (Sobol and independent) against Mitsuba 3 `path` with every sampler, on 2 threads each, one
 after the other; each configuration measured against its own second render
 (bench/peers/self_referenced.py). Mitsuba runs `llvm_ad_rgb` (needs libllvm19 and
@@ -29,10 +30,13 @@ def _scene_folder(folder: Path) -> Path:
     path = folder / "textured.xml"
     text = path.read_text(encoding="utf-8")
     gold = '<alpha texture="tiles-roughness"/>'
-    path.write_text(
-        text.replace(gold, gold + "<energyCompensation>false</energyCompensation>"),
-        encoding="utf-8",
+    text = text.replace(gold, gold + "<energyCompensation>false</energyCompensation>")
+    # Mitsuba's masking-shadowing: the separable form, on every rough material.
+    text = text.replace(
+        "<distribution>ggx</distribution>",
+        "<distribution>ggx</distribution><shadowing>separable</shadowing>",
     )
+    path.write_text(text, encoding="utf-8")
     return path
 
 
