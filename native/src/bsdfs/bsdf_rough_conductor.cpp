@@ -82,16 +82,9 @@ private:
             f = fr * (s.mf.D(m) * s.mf.G2(wo, wi) / (4 * wo.z));
         }
         if (compensate_) {
-            MicrofacetType type = s.mf.type();
-            float e_avg = microfacet_average_albedo(type, s.alpha);
-            if (e_avg < 1 - 1e-6f) {
-                Spectrum fa = ior_.eta.is_constant() && ior_.k.is_constant() ? f_avg_
-                                                                             : average_fresnel_conductor(s.eta, s.k);
-                Spectrum f_ms = fa * fa * e_avg / (Spectrum(1.0f) - fa * (1 - e_avg));
-                float lobe = (1 - microfacet_albedo(type, s.alpha, wo.z)) *
-                             (1 - microfacet_albedo(type, s.alpha, wi.z)) / (kPi * (1 - e_avg));
-                f += f_ms * (lobe * wi.z);
-            }
+            bool constant = ior_.eta.is_constant() && ior_.k.is_constant();
+            f += kulla_conty_lobe(s.mf.type(), s.alpha, wo.z, wi.z,
+                                  constant ? f_avg_ : average_fresnel_conductor(s.eta, s.k));
         }
         return f * s.tint;
     }

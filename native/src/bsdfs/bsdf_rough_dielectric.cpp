@@ -6,10 +6,12 @@
 // scaled by 1 / eta'^2 when transporting radiance, as the smooth glass is, and tinted by
 // specularReflectance and specularTransmittance. Beyond the critical angle F = 1 (total internal
 // reflection). Sampling draws m from the visible normals (or D cos), then reflects with
-// probability F(wo.m), else refracts.
+// probability F(wo.m), else refracts. The geometry (half vector, Jacobians, refraction) is
+// microfacet_interface.h's, which the principled material's transmission shares.
 #include "fiiray/bsdfs.h"
 #include "fiiray/material_types.h"
 #include "fiiray/sampling.h"
+#include "microfacet_interface.h"
 #include "microfacet_params.h"
 
 namespace fiiray {
@@ -32,23 +34,15 @@ public:
         Vec3 m = mf.sample(rough_.sample_visible, wo, u);
         float cos_om = dot(wo, m);
         if (!(cos_om * wo.z > 0)) return std::nullopt;  // a normal wo cannot see (full-distribution sampling)
-        float f = fresnel_dielectric(cos_om, eta_);
         Vec3 wi;
-        bool reflected = uc < f;
         float etap = 1;
-        if (reflected) {
+        if (uc < fresnel_dielectric(cos_om, eta_)) {
             wi = reflect(wo, m);
             if (!same_hemisphere(wo, wi)) return std::nullopt;
         } else {
-            // Refraction about m: etap is the ior ratio of the side entered to the side left.
-            etap = cos_om > 0 ? eta_ : 1 / eta_;
-            Vec3 n = cos_om > 0 ? m : -m;
-            float c = std::fabs(cos_om);
-            float sin2_t = (1 - c * c) / (etap * etap);
-            if (sin2_t >= 1) return std::nullopt;
-            float cos_t = std::sqrt(1 - sin2_t);
-            wi = -wo / etap + n * (c / etap - cos_t);
-            if (!(wi.z * wo.z < 0)) return std::nullopt;
+            std::optional<Vec3> t = refract_about(wo, m, eta_, etap);
+            if (!t || !(t->z * wo.z < 0)) return std::nullopt;
+            wi = *t;
         }
         float p = pdf_at(mf, wo, wi);
         if (!(p > 0)) return std::nullopt;
@@ -59,43 +53,19 @@ public:
     bool needs_tangents() const override { return !rough_.isotropic; }
 
 private:
-    // The generalised half vector (upper hemisphere) of a pair, false where none is physical.
-    bool half_vector(const Vec3& wo, const Vec3& wi, Vec3& m, float& etap) const {
-        if (wo.z == 0 || wi.z == 0) return false;
-        etap = wo.z * wi.z > 0 ? 1 : (wo.z > 0 ? eta_ : 1 / eta_);
-        m = wi * etap + wo;
-        float len2 = length_squared(m);
-        if (!(len2 > 0)) return false;
-        m = m / std::sqrt(len2);
-        if (m.z < 0) m = -m;
-        // Both directions on the sides of the microfacet their macro sides imply.
-        return dot(m, wi) * wi.z > 0 && dot(m, wo) * wo.z > 0;
-    }
-
     Spectrum eval_at(const BSDFContext& ctx, const Microfacet& mf, const Vec3& wo, const Vec3& wi) const {
-        Vec3 m;
-        float etap;
-        if (!half_vector(wo, wi, m, etap)) return {};
-        float cos_om = dot(wo, m), cos_im = dot(wi, m);
-        float f = fresnel_dielectric(cos_om, eta_);
-        float dg = mf.D(m) * mf.G2(wo, wi);
-        if (etap == 1 && wo.z * wi.z > 0) return r_tint_.eval(ctx.tex) * (f * dg / (4 * std::fabs(wo.z)));
-        float denom = cos_im + cos_om / etap;
-        float ft = (1 - f) * dg * std::fabs(cos_im * cos_om) / (std::fabs(wo.z) * denom * denom);
-        if (ctx.mode == TransportMode::Radiance) ft /= etap * etap;
-        return t_tint_.eval(ctx.tex) * ft;
+        std::optional<InterfacePair> p = interface_pair(wo, wi, eta_);
+        if (!p) return {};
+        float f = fresnel_dielectric(p->cos_om, eta_);
+        float v = interface_value(mf, *p, wo, wi, ctx.mode);
+        return p->reflection() ? r_tint_.eval(ctx.tex) * (f * v) : t_tint_.eval(ctx.tex) * ((1 - f) * v);
     }
 
     float pdf_at(const Microfacet& mf, const Vec3& wo, const Vec3& wi) const {
-        Vec3 m;
-        float etap;
-        if (!half_vector(wo, wi, m, etap)) return 0;
-        float cos_om = dot(wo, m), cos_im = dot(wi, m);
-        float f = fresnel_dielectric(cos_om, eta_);
-        float pm = mf.pdf(rough_.sample_visible, wo, m);
-        if (wo.z * wi.z > 0) return f * pm / (4 * std::fabs(cos_om));
-        float denom = cos_im + cos_om / etap;
-        return (1 - f) * pm * std::fabs(cos_im) / (denom * denom);
+        std::optional<InterfacePair> p = interface_pair(wo, wi, eta_);
+        if (!p) return 0;
+        float f = fresnel_dielectric(p->cos_om, eta_);
+        return (p->reflection() ? f : 1 - f) * mf.pdf(rough_.sample_visible, wo, p->m) * p->jacobian;
     }
 
     MicrofacetRoughness rough_;
