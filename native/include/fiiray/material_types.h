@@ -23,6 +23,7 @@ const MaterialType& rough_dielectric_material(); // bsdf_rough_dielectric.cpp
 const MaterialType& thin_dielectric_material();  // bsdf_thin_dielectric.cpp
 const MaterialType& plastic_material();          // bsdf_plastic.cpp
 const MaterialType& rough_plastic_material();    // bsdf_rough_plastic.cpp
+const MaterialType& principled_material();       // bsdf_principled.cpp
 const MaterialType& emitter_material();          // material.cpp
 const MaterialType& mix_material();              // bsdf_mix.cpp
 const MaterialType& fresnel_mix_material();      // bsdf_mix.cpp

@@ -43,8 +43,13 @@ public:
         }
     }
 
+    // The roughness nodes around `roughness` and the weight of the upper one.
+    static std::pair<int, float> roughness_cell(float roughness) {
+        return cell(std::sqrt(std::max(roughness, 0.0f)) * (kRough - 1), kRough);
+    }
+
     float operator()(float roughness, float mu) const {
-        auto [i, fr] = cell(std::sqrt(std::max(roughness, 0.0f)) * (kRough - 1), kRough);
+        auto [i, fr] = roughness_cell(roughness);
         auto [j, fm] = cell(std::sqrt(std::max(mu, 0.0f)) * (kMu - 1), kMu);
         auto at = [&](int a, int m) { return e_[a * kMu + m]; };
         float lo = at(i, j) + fm * (at(i, j + 1) - at(i, j));
@@ -52,10 +57,10 @@ public:
         return lo + fr * (hi - lo);
     }
     float average(float roughness) const {
-        auto [i, f] = cell(std::sqrt(std::max(roughness, 0.0f)) * (kRough - 1), kRough);
+        auto [i, f] = roughness_cell(roughness);
         return e_avg_[i] + f * (e_avg_[i + 1] - e_avg_[i]);
     }
-    // The largest tabulated albedo at a roughness node's neighbourhood (for bounding a lobe).
+    // The largest albedo tabulated at roughness node i, over every mu.
     float max_at_node(int i) const { return *std::max_element(e_.begin() + i * kMu, e_.begin() + (i + 1) * kMu); }
 
 private:

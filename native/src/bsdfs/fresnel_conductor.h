@@ -24,13 +24,18 @@ inline Spectrum fresnel_conductor(float cos_i, const Spectrum& eta, const Spectr
             fresnel_conductor(cos_i, eta.z, k.z)};
 }
 
-// Cosine-weighted hemispherical average 2 int F(mu) mu dmu = int F(sqrt(s)) ds, by the midpoint
-// rule in s (F is smooth in s; 16 points keep the error below 1e-3).
-inline Spectrum average_fresnel_conductor(const Spectrum& eta, const Spectrum& k) {
+// Cosine-weighted hemispherical average 2 int F(mu) mu dmu = int F(sqrt(s)) ds of a Fresnel
+// reflectance, by the midpoint rule in s (F is smooth in s; 16 points keep the error below 1e-3).
+template <typename Fresnel>
+Spectrum average_fresnel(const Fresnel& fresnel) {
     constexpr int n = 16;
     Spectrum sum;
-    for (int i = 0; i < n; ++i) sum += fresnel_conductor(std::sqrt((i + 0.5f) / n), eta, k);
+    for (int i = 0; i < n; ++i) sum += fresnel(std::sqrt((i + 0.5f) / n));
     return sum * (1.0f / n);
+}
+
+inline Spectrum average_fresnel_conductor(const Spectrum& eta, const Spectrum& k) {
+    return average_fresnel([&](float mu) { return fresnel_conductor(mu, eta, k); });
 }
 
 }  // namespace fiiray

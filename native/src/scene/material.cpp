@@ -46,7 +46,7 @@ const std::vector<const MaterialType*>& material_types() {
         &diffuse_material(), &oren_nayar_material(), &perfect_specular_material(),
         &glass_material(),   &specular_material(),   &phong_material(),
         &conductor_material(), &rough_conductor_material(), &rough_dielectric_material(),
-        &thin_dielectric_material(), &plastic_material(), &rough_plastic_material(),
+        &thin_dielectric_material(), &plastic_material(), &rough_plastic_material(), &principled_material(),
         &emitter_material(), &mix_material(),        &fresnel_mix_material(),
         &normal_map_material(), &bump_map_material(), &mask_material()};
     return types;
