@@ -113,3 +113,27 @@ def chi2_test(
 def sidak_alpha(alpha: float, tests: int) -> float:
     """Per-test significance keeping the family-wise error at alpha."""
     return 1.0 - (1.0 - alpha) ** (1.0 / tests)
+
+
+def check_bsdf_sampler(
+    bsdf,
+    wo: np.ndarray,
+    u: np.ndarray,
+    significance: float,
+    subdivisions: int = SUBDIVISIONS,
+    horizon_subdivisions: int | None = None,
+) -> None:
+    """A BSDF's sample() at wo with random numbers u: the non-delta directions follow pdf()
+    (chi-square at the given per-test significance, pdf integrating to at most one), and the
+    returned pdf and weight agree with pdf() and eval() / pdf()."""
+    wi, weight, pdf, delta, valid = bsdf.sample(wo, u)
+    ok = valid & ~delta
+    result = chi2_test(
+        wi[ok], len(u), lambda d: bsdf.pdf(wo, d), subdivisions, horizon_subdivisions
+    )
+    assert result.pdf_integral <= 1.0 + 2e-3
+    assert result.p_value > significance, result
+    sel = np.flatnonzero(ok)[:20000]
+    np.testing.assert_allclose(pdf[sel], bsdf.pdf(wo, wi[sel]), rtol=2e-3)
+    expected = bsdf.eval(wo, wi[sel]) / pdf[sel][:, None]
+    np.testing.assert_allclose(weight[sel], expected, rtol=2e-3, atol=1e-6)

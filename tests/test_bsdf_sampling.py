@@ -31,6 +31,12 @@ CONFIGS = [
     ("roughdielectric", {"alpha": 0.6, "ior": 1.33}),
     ("roughplastic", {"alpha": 0.3, "diffuseReflectance": (0.8, 0.4, 0.2)}),
     ("plastic", {"nonlinear": True, "diffuseReflectance": (0.9, 0.9, 0.9)}),
+    (
+        "principled",
+        {"baseColor": (0.8, 0.4, 0.2), "metallic": 0.3, "coatWeight": 0.5, "coatRoughness": 0.5},
+    ),
+    ("principled", {"transmissionWeight": 0.7, "roughness": 0.6, "sheenWeight": 0.5}),
+    ("principled", {"metallic": 1.0, "anisotropic": 0.6, "roughness": 0.7}),
 ]
 # Outgoing directions by polar angle in degrees; > 90 means seen from the back side.
 WO_ANGLES = [5.0, 45.0, 80.0, 135.0]

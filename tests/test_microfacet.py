@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from chi2 import chi2_test, sidak_alpha
+from chi2 import check_bsdf_sampler, chi2_test, sidak_alpha
 
 from fiiray import _native
 
@@ -107,20 +107,15 @@ def test_visible_normals_follow_their_density(kind, ax, ay) -> None:
 @pytest.mark.parametrize("config", CHI2_CONFIGS, ids=config_id)
 @pytest.mark.parametrize("theta", ANGLES)
 def test_sampling_matches_pdf(config: tuple[str, dict], theta: float) -> None:
-    bsdf = _native.make_bsdf(*config)
-    wo = direction(theta)
-    wi, weight, pdf, delta, valid = bsdf.sample(wo, uniform(SAMPLES, seed=int(theta * 3) + 2))
-    ok = valid & ~delta
     # Narrow lobes at grazing angles have ridges along the horizon: a finer quadrature there.
-    result = chi2_test(
-        wi[ok], SAMPLES, lambda d: bsdf.pdf(wo, d), subdivisions=48, horizon_subdivisions=512
+    check_bsdf_sampler(
+        _native.make_bsdf(*config),
+        direction(theta),
+        uniform(SAMPLES, seed=int(theta * 3) + 2),
+        sidak_alpha(ALPHA, TESTS),
+        subdivisions=48,
+        horizon_subdivisions=512,
     )
-    assert result.pdf_integral <= 1.0 + 2e-3
-    assert result.p_value > sidak_alpha(ALPHA, TESTS), result
-    sel = np.flatnonzero(ok)[:20000]
-    np.testing.assert_allclose(pdf[sel], bsdf.pdf(wo, wi[sel]), rtol=2e-3)
-    expected = bsdf.eval(wo, wi[sel]) / pdf[sel][:, None]
-    np.testing.assert_allclose(weight[sel], expected, rtol=2e-3, atol=1e-6)
 
 
 def _albedo(bsdf, theta: float, n: int = 200_000, mode: str = "importance") -> tuple[float, float]:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from chi2 import chi2_test, sidak_alpha
+from chi2 import check_bsdf_sampler, sidak_alpha
 from test_scene_lights import write_image
 from test_scene_loader import write_scene
 
@@ -98,21 +98,15 @@ def albedo(bsdf, theta: float, n: int = 200_000) -> tuple[np.ndarray, np.ndarray
     "config, theta", CHI2_CASES, ids=[f"{t}-{config_id(c)}" for c, t in CHI2_CASES]
 )
 def test_sampling_matches_pdf(config: dict, theta: float) -> None:
-    bsdf = principled(**config)
-    wo = direction(theta)
-    wi, weight, pdf, delta, valid = bsdf.sample(wo, uniform(SAMPLES, seed=int(theta * 5) + 1))
-    assert not delta.any()
-    ok = valid & ~delta
     # Narrow lobes at grazing angles have ridges along the horizon: a finer quadrature there.
-    result = chi2_test(
-        wi[ok], SAMPLES, lambda d: bsdf.pdf(wo, d), subdivisions=40, horizon_subdivisions=384
+    check_bsdf_sampler(
+        principled(**config),
+        direction(theta),
+        uniform(SAMPLES, seed=int(theta * 5) + 1),
+        sidak_alpha(ALPHA, TESTS),
+        subdivisions=40,
+        horizon_subdivisions=384,
     )
-    assert result.pdf_integral <= 1.0 + 2e-3
-    assert result.p_value > sidak_alpha(ALPHA, TESTS), result
-    sel = np.flatnonzero(ok)[:20000]
-    np.testing.assert_allclose(pdf[sel], bsdf.pdf(wo, wi[sel]), rtol=2e-3)
-    expected = bsdf.eval(wo, wi[sel]) / pdf[sel][:, None]
-    np.testing.assert_allclose(weight[sel], expected, rtol=2e-3, atol=1e-6)
 
 
 @pytest.mark.parametrize("config", REFLECTIVE + TRANSMISSIVE[1:], ids=config_id)

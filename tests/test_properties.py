@@ -131,15 +131,57 @@ def maybe_textured(draw: st.DrawFn, value: Any) -> Any:
     return draw(textures()) if draw(st.integers(0, 3)) == 0 else value
 
 
+PRINCIPLED_FACTORS = [
+    "metallic",
+    "roughness",
+    "anisotropic",
+    "anisotropicRotation",
+    "transmissionWeight",
+    "coatWeight",
+    "coatRoughness",
+    "sheenWeight",
+    "sheenRoughness",
+]
+PRINCIPLED_COLOURS = ["baseColor", "specularTint", "coatTint", "sheenTint"]
+
+
+def principled_params(draw: st.DrawFn) -> dict[str, Any]:
+    """Any subset of the principled inputs, textured or not, at their limits or anywhere between
+    (no alpha or emission: a mask or an emitter cannot be mixed or wrapped)."""
+    params: dict[str, Any] = {}
+    for name in PRINCIPLED_FACTORS:
+        if draw(st.booleans()):
+            params[name] = maybe_textured(draw, draw(alphas))
+    for name in PRINCIPLED_COLOURS:
+        if draw(st.booleans()):
+            params[name] = maybe_textured(draw, draw(colors))
+    if draw(st.booleans()):
+        params.update(ior=draw(iors), specularIorLevel=draw(unit))
+    if draw(st.booleans()):
+        params["coatIor"] = draw(st.sampled_from([1.0, 1.5, 4.0]))
+    return params
+
+
 @st.composite
 def base_materials(draw: st.DrawFn) -> Material:
     kind = draw(
         st.sampled_from(
-            ["diffuse", "orenNayar", "perfectSpecular", "glass", "specular", "phong", *MICROFACET]
-        )
+            [
+                "diffuse",
+                "orenNayar",
+                "perfectSpecular",
+                "glass",
+                "specular",
+                "phong",
+                *MICROFACET,
+                "principled",
+            ]
+        )  # fmt: skip
     )
     if kind in MICROFACET:
         return kind, microfacet_params(draw, kind)
+    if kind == "principled":
+        return kind, principled_params(draw)
     params: dict[str, Any] = {"color": maybe_textured(draw, draw(colors))}
     if kind == "orenNayar":
         params["sigma"] = draw(sigmas)
@@ -417,7 +459,9 @@ def test_bsdf_queries_are_finite_consistent_and_energy_bounded(
     bsdf = _native.make_bsdf(*material)
     u = np.random.default_rng(1).random((SAMPLES, 3), dtype=np.float32)
     for mode in ("radiance", "importance"):
-        refracts = material[0] in ("glass", "roughdielectric")
+        refracts = material[0] in ("glass", "roughdielectric") or (
+            material[0] == "principled" and material[1].get("transmissionWeight", 0) != 0
+        )
         check_sampling(bsdf, wo, u, mode, albedo_bound=not refracts or mode != "radiance")
 
     # eval and pdf at arbitrary directions (grazing and back side included) are finite and >= 0.

@@ -120,17 +120,17 @@ public:
     }
 
     Spectrum eval(const BSDFContext& ctx, const Vec3& wo, const Vec3& wi) const override {
-        if (wo.z == 0) return {};
+        if (grazing(wo) || grazing(wi)) return {};
         Point s = at(ctx, wo);
         return eval_work(s, s.to_work(wo), s.to_work(wi), ctx.mode);
     }
     float pdf(const BSDFContext& ctx, const Vec3& wo, const Vec3& wi) const override {
-        if (wo.z == 0) return 0;
+        if (grazing(wo) || grazing(wi)) return 0;
         Point s = at(ctx, wo);
         return pdf_work(s, s.to_work(wo), s.to_work(wi));
     }
     std::optional<BSDFSample> sample(const BSDFContext& ctx, const Vec3& wo_in, float uc, Vec2 u) const override {
-        if (wo_in.z == 0) return std::nullopt;
+        if (grazing(wo_in)) return std::nullopt;
         Point s = at(ctx, wo_in);
         Vec3 wo = s.to_work(wo_in);
         int lobe = 0;
@@ -163,7 +163,7 @@ public:
         }
         // Reflections stay above the surface and refractions go below it, or the pair has another
         // half vector than the one sampled.
-        if (!(refracted ? wi.z < 0 : wi.z > 0)) return std::nullopt;
+        if (!(refracted ? wi.z < 0 : wi.z > 0) || grazing(wi)) return std::nullopt;
         float p = pdf_work(s, wo, wi);
         if (!(p > 0)) return std::nullopt;
         Spectrum f = eval_work(s, wo, wi, ctx.mode);
@@ -174,15 +174,21 @@ public:
     bool needs_tangents() const override { return tangents_; }
 
 private:
+    // Directions within 1e-4 of the horizon (0.006 degrees) scatter nothing: the albedo tables
+    // start there, and below it the coupling would add light the specular layer also reflects.
+    static bool grazing(const Vec3& w) { return !(std::fabs(w.z) >= 1e-4f); }
+
     // The inputs at one shading point and what follows from them at wo.
     struct Point {
         Spectrum base, specular_tint, coat_tint, sheen_tint;
         float metallic = 0, transmission = 0, coat_weight = 0, sheen_weight = 0, sheen_roughness = 0;
         Microfacet mf{kGGX, 1, 1}, coat{kGGX, 1, 1};
         // The roughness the albedo tables are read at: alpha, or for anisotropic surfaces the
-        // smaller of the two (an anisotropic lobe reflects less than the isotropic one of its
-        // smoother axis, so compensation and coupling never add more light than is lost).
+        // smaller of the two. An anisotropic lobe can reflect more at grazing angles than any
+        // isotropic one of its roughnesses, so Kulla-Conty's compensation, which would then add
+        // light, is left out there (the dielectric's coupling errs by well under 1%).
         float alpha = 0, coat_alpha = 0;
+        bool isotropic = true;
         float cos_rot = 1, sin_rot = 0;
         bool flip = false;  // wo below the surface: work mirrored, the glass seen from inside
         float glass_eta = 1;
@@ -263,6 +269,7 @@ Principled::Point Principled::at(const BSDFContext& ctx, const Vec3& wo_in) cons
     float aspect = tangents_ ? std::sqrt(1 - 0.9f * std::clamp(p_.anisotropic.eval(tex), 0.0f, 1.0f)) : 1;
     s.mf = Microfacet(kGGX, s.alpha / aspect, s.alpha * aspect);
     s.alpha *= aspect;
+    s.isotropic = aspect == 1;
     float rc = std::clamp(p_.coat_roughness.eval(tex), 0.0f, 1.0f);
     s.coat_alpha = rc * rc;
     s.coat = Microfacet(kGGX, s.coat_alpha, s.coat_alpha);
@@ -309,7 +316,7 @@ void Principled::choose_lobes(Point& s, float mu) const {
         FresnelF82 fr(s.base, s.specular_tint);
         float f_avg = mean(fr.average());
         metal_single = metal * (0.5f * (mean(fr(mu)) + f_avg) * e1 + 1e-3f);
-        metal_multiple = metal * (f_avg * (1 - e1) + 1e-3f);
+        metal_multiple = s.isotropic ? metal * (f_avg * (1 - e1) + 1e-3f) : 0;
     }
     float spec = 0, diffuse = 0;
     if (opaque > 0) {
@@ -347,7 +354,8 @@ Spectrum Principled::eval_base(const Point& s, const Vec3& wo, const Vec3& wi, T
     float dg = s.mf.D(m) * s.mf.G2(wo, wi) / (4 * wo.z);  // the GGX reflection without Fresnel
     if (s.metallic > 0) {
         FresnelF82 fr(s.base, s.specular_tint);
-        f += (fr(cos_om) * dg + kulla_conty_lobe(kGGX, s.alpha, wo.z, wi.z, fr.average())) * s.metallic;
+        Spectrum f_ms = s.isotropic ? kulla_conty_lobe(kGGX, s.alpha, wo.z, wi.z, fr.average()) : Spectrum();
+        f += (fr(cos_om) * dg + f_ms) * s.metallic;
     }
     float opaque = (1 - s.metallic) * (1 - s.transmission);
     if (opaque > 0) {
