@@ -29,8 +29,10 @@
 //   lies below by S(mu) = 1 - sheenWeight max(sheenTint) E_sheen(mu) each way (as Blender's
 //   layering takes the largest channel).
 // Every attenuation is a product of one factor per direction, so f stays reciprocal; each layer
-// passes at most 1 - (its albedo) of the light, so the total never exceeds 1. Single-scattering
-// light lost inside the coat, sheen and glass is not returned.
+// passes at most 1 - (its albedo) of the light, so the total never exceeds 1. Light lost inside
+// the coat, sheen and glass (single scattering, and what the coat reflects back down) is not
+// returned: a white base under a full coat keeps ~92%. Anisotropic lobes get no Kulla-Conty term
+// (at grazing angles they reflect more than the isotropic tables say, so it would add light).
 //
 // Sides: the opaque layers reflect on whichever side they are seen from (both directions are
 // mirrored above the surface, as the other opaque materials do); the glass component then knows
