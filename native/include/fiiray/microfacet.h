@@ -29,6 +29,10 @@ enum class MicrofacetType { Beckmann, GGX };
 class Microfacet {
 public:
     static constexpr float kMinAlpha = 1e-4f;
+    // Directions closer to the horizon than this cosine scatter nothing: there products of
+    // cosines and near-specular densities leave float's range (inf, or albedos in the
+    // thousands at cos = 1e-38), and the light they carry is negligible.
+    static constexpr float kMinCos = 1e-6f;
 
     // separable: masking-shadowing G1(wo) G1(wi), as Mitsuba computes it, instead of the
     // height-correlated form (which the microfacet model derives and which is a little brighter).

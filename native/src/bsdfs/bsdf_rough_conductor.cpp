@@ -39,7 +39,7 @@ public:
         return pdf_at(at(ctx), wo, wi);
     }
     std::optional<BSDFSample> sample(const BSDFContext& ctx, const Vec3& wo_in, float uc, Vec2 u) const override {
-        if (wo_in.z == 0) return std::nullopt;
+        if (!(std::fabs(wo_in.z) >= Microfacet::kMinCos)) return std::nullopt;
         Point s = at(ctx);
         Vec3 wo = {wo_in.x, wo_in.y, std::fabs(wo_in.z)};
         Vec3 wi = uc < ms_probability(s, wo.z) ? sample_cosine_hemisphere(u)
@@ -73,7 +73,7 @@ private:
     Spectrum eval_at(const Point& s, const Vec3& wo_in, const Vec3& wi_in) const {
         Vec3 wo = wo_in, wi = wi_in;
         flip_to_upper(wo, wi);
-        if (!(wo.z > 0 && wi.z > 0)) return {};
+        if (!(wo.z >= Microfacet::kMinCos && wi.z >= Microfacet::kMinCos)) return {};
         Vec3 m = normalize(wo + wi);
         float wm = dot(wo, m);
         Spectrum f;
@@ -92,7 +92,7 @@ private:
     float pdf_at(const Point& s, const Vec3& wo_in, const Vec3& wi_in) const {
         Vec3 wo = wo_in, wi = wi_in;
         flip_to_upper(wo, wi);
-        if (!(wo.z > 0 && wi.z > 0)) return 0;
+        if (!(wo.z >= Microfacet::kMinCos && wi.z >= Microfacet::kMinCos)) return 0;
         Vec3 m = normalize(wo + wi);
         float wm = dot(wo, m);
         float p = wm > 0 ? s.mf.pdf(rough_.sample_visible, wo, m) / (4 * wm) : 0;
