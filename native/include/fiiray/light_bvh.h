@@ -3,7 +3,8 @@
 // in proportion to its estimated contribution at the shading point, so nearby, bright lights
 // facing the point are chosen most. A leaf holds a few lights that splitting would not tell
 // apart (the two triangles of a quad lamp), chosen among by power. Built once per scene,
-// deterministically.
+// deterministically: the top levels build their two subtrees on two threads, into separate
+// arrays spliced in order, so the tree is the same however many threads there are.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -40,9 +41,18 @@ private:
         std::vector<int> lights;  // the light of each bounds
         std::vector<int> order;   // into bounds, partitioned as the tree is built
     };
-    // `known`: the bounds of the lights in [begin, end), when the caller has them.
-    int build(Build& b, int begin, int end, uint64_t bits, int depth, const LightBounds* known);
-    int make_leaf(Build& b, int begin, int end, const LightBounds& bounds, uint64_t bits, int depth);
+    // Nodes and leaf lights of a (sub)tree as it is built; indices are its own.
+    struct Tree {
+        std::vector<Node> nodes;
+        std::vector<int> leaf_lights;
+        std::vector<double> leaf_cdf;
+    };
+    // `known`: the bounds of the lights in [begin, end), when the caller has them. Returns the
+    // subtree's root, an index into `out`.
+    int build(Build& b, Tree& out, int begin, int end, uint64_t bits, int depth, const LightBounds* known);
+    int make_leaf(Build& b, Tree& out, int begin, int end, const LightBounds& bounds, uint64_t bits, int depth);
+    // Appends `sub` to `out`, renumbering its indices; returns where its root `root` landed.
+    static int splice(Tree& out, Tree&& sub, int root);
     // Probability of reaching node `child` from its parent, whose other child is `sibling`.
     static double branch_probability(const Node& child, const Node& sibling, const Vec3& p, const Vec3& n);
 

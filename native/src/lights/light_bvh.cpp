@@ -1,5 +1,6 @@
 #include "fiiray/light_bvh.h"
 #include <algorithm>
+#include <thread>
 
 namespace fiiray {
 namespace {
@@ -12,6 +13,9 @@ constexpr int kCostSplitDepth = 40;
 constexpr int kMaxLeafLights = 8;
 // Nodes of more lights than this try splits along one axis only.
 constexpr int kAllAxesLights = 256;
+// Nodes this shallow and this large build their second subtree on a thread of its own.
+constexpr int kParallelDepth = 2;
+constexpr int kParallelLights = 8192;
 
 // The split cost of a group (pbrt-v4's surface area orientation heuristic, without the constant).
 float group_cost(const LightBounds& b, float regularise) {
@@ -77,14 +81,31 @@ LightBvh::LightBvh(const std::vector<LightBounds>& bounds, const std::vector<int
     }
     trails_.assign(size_t(max_light + 1), Trail{});
     if (b.bounds.empty()) return;
-    nodes_.reserve(2 * b.bounds.size());
-    build(b, 0, int(b.order.size()), 0, 0, nullptr);
+    Tree tree;
+    tree.nodes.reserve(2 * b.bounds.size());
+    build(b, tree, 0, int(b.order.size()), 0, 0, nullptr);
+    nodes_ = std::move(tree.nodes);
+    leaf_lights_ = std::move(tree.leaf_lights);
+    leaf_cdf_ = std::move(tree.leaf_cdf);
 }
 
-int LightBvh::make_leaf(Build& b, int begin, int end, const LightBounds& bounds, uint64_t bits, int depth) {
+int LightBvh::splice(Tree& out, Tree&& sub, int root) {
+    const int node_offset = int(out.nodes.size()), light_offset = int(out.leaf_lights.size());
+    for (Node& n : sub.nodes) {
+        if (n.count == 0) n.second_child += node_offset;
+        else n.first += light_offset;
+        out.nodes.push_back(n);
+    }
+    out.leaf_lights.insert(out.leaf_lights.end(), sub.leaf_lights.begin(), sub.leaf_lights.end());
+    out.leaf_cdf.insert(out.leaf_cdf.end(), sub.leaf_cdf.begin(), sub.leaf_cdf.end());
+    return root + node_offset;
+}
+
+int LightBvh::make_leaf(Build& b, Tree& out, int begin, int end, const LightBounds& bounds, uint64_t bits,
+                        int depth) {
     Node leaf;
     leaf.bounds = bounds;
-    leaf.first = int(leaf_lights_.size());
+    leaf.first = int(out.leaf_lights.size());
     leaf.count = end - begin;
     double total = 0;
     for (int i = begin; i < end; ++i) total += b.bounds[size_t(b.order[size_t(i)])].phi;
@@ -93,15 +114,16 @@ int LightBvh::make_leaf(Build& b, int begin, int end, const LightBounds& bounds,
         int k = b.order[size_t(i)];
         double phi = b.bounds[size_t(k)].phi;
         running += phi;
-        leaf_lights_.push_back(b.lights[size_t(k)]);
-        leaf_cdf_.push_back(i + 1 == end ? 1.0 : running / total);
+        out.leaf_lights.push_back(b.lights[size_t(k)]);
+        out.leaf_cdf.push_back(i + 1 == end ? 1.0 : running / total);
+        // Each light is in one leaf: threads building other subtrees write other entries.
         trails_[size_t(b.lights[size_t(k)])] = {bits, depth, float(phi / total)};
     }
-    nodes_.push_back(leaf);
-    return int(nodes_.size() - 1);
+    out.nodes.push_back(leaf);
+    return int(out.nodes.size() - 1);
 }
 
-int LightBvh::build(Build& b, int begin, int end, uint64_t bits, int depth, const LightBounds* known) {
+int LightBvh::build(Build& b, Tree& out, int begin, int end, uint64_t bits, int depth, const LightBounds* known) {
     // The bounds of the node's lights: known from the parent's split when it split by buckets.
     LightBounds node_bounds;
     Bounds3 centroids;
@@ -111,7 +133,7 @@ int LightBvh::build(Build& b, int begin, int end, uint64_t bits, int depth, cons
         centroids.extend(lb.box.center());
     }
     if (known) node_bounds = *known;
-    if (end - begin == 1) return make_leaf(b, begin, end, node_bounds, bits, depth);
+    if (end - begin == 1) return make_leaf(b, out, begin, end, node_bounds, bits, depth);
     Vec3 diagonal = node_bounds.box.diagonal();
     float longest = max_component(diagonal);
 
@@ -149,7 +171,7 @@ int LightBvh::build(Build& b, int begin, int end, uint64_t bits, int depth, cons
     }
     // A few lights that no split separates better than keeping them together form a leaf.
     if (end - begin <= kMaxLeafLights && (best_axis < 0 || best_cost >= group_cost(node_bounds, 1.0f)))
-        return make_leaf(b, begin, end, node_bounds, bits, depth);
+        return make_leaf(b, out, begin, end, node_bounds, bits, depth);
 
     int mid;
     bool by_buckets = false;
@@ -166,12 +188,26 @@ int LightBvh::build(Build& b, int begin, int end, uint64_t bits, int depth, cons
         by_buckets = mid != begin && mid != end;
         if (!by_buckets) mid = (begin + end) / 2;
     }
-    int index = int(nodes_.size());
-    nodes_.push_back({});
-    build(b, begin, mid, bits, depth + 1, by_buckets ? &best_below : nullptr);
-    int second = build(b, mid, end, bits | (uint64_t(1) << depth), depth + 1, by_buckets ? &best_above : nullptr);
-    nodes_[size_t(index)].bounds = node_bounds;
-    nodes_[size_t(index)].second_child = second;
+    int index = int(out.nodes.size());
+    out.nodes.push_back({});
+    const LightBounds* below = by_buckets ? &best_below : nullptr;
+    const LightBounds* above = by_buckets ? &best_above : nullptr;
+    const uint64_t second_bits = bits | (uint64_t(1) << depth);
+    int second;
+    if (depth < kParallelDepth && end - begin >= kParallelLights && std::thread::hardware_concurrency() > 1) {
+        // The two halves of `order` are disjoint, so the subtrees build side by side.
+        Tree second_tree;
+        int second_root = 0;
+        std::thread worker([&] { second_root = build(b, second_tree, mid, end, second_bits, depth + 1, above); });
+        build(b, out, begin, mid, bits, depth + 1, below);
+        worker.join();
+        second = splice(out, std::move(second_tree), second_root);
+    } else {
+        build(b, out, begin, mid, bits, depth + 1, below);
+        second = build(b, out, mid, end, second_bits, depth + 1, above);
+    }
+    out.nodes[size_t(index)].bounds = node_bounds;
+    out.nodes[size_t(index)].second_child = second;
     return index;
 }
 
