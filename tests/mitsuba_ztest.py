@@ -39,8 +39,15 @@ SRGB_TO_XYZ = np.array(
 
 
 def mitsuba_tests_folder() -> Path:
-    """``shared/mitsuba-tests`` in the folder that holds the repository."""
-    return Path(__file__).resolve().parents[2] / "shared" / "mitsuba-tests"
+    """``shared/mitsuba-tests`` beside the repository, or beside one of the folders holding it
+    (a checkout kept one level deeper still finds it); the place beside the repository when
+    there is none, so the tests' message names where it is expected."""
+    repository = Path(__file__).resolve().parents[1]
+    for folder in repository.parents:
+        candidate = folder / "shared" / "mitsuba-tests"
+        if candidate.is_dir():
+            return candidate
+    return repository.parent / "shared" / "mitsuba-tests"
 
 
 def reference_paths(scene_file: Path) -> tuple[Path, Path]:
