@@ -176,10 +176,25 @@ def generated_seeds(target: str, folder: Path) -> list[Path]:
     return [out]
 
 
+def _write_images(folder: Path, images: list[tuple[str, Any, str]]) -> list[Path]:
+    """Writes each (file name, pixels (h, w, c), OpenImageIO format) into `folder`."""
+    import numpy as np
+    import OpenImageIO as oiio
+
+    paths = []
+    for name, pixels, fmt in images:
+        h, w, c = pixels.shape
+        out = oiio.ImageOutput.create(str(folder / name))
+        out.open(str(folder / name), oiio.ImageSpec(w, h, c, fmt))
+        out.write_image(np.ascontiguousarray(pixels))
+        out.close()
+        paths.append(folder / name)
+    return paths
+
+
 def _generated_maps(folder: Path) -> list[Path]:
     """Small lat-long maps: half-float EXR with alpha, grey float EXR, Radiance HDR, 8-bit PNG."""
     import numpy as np
-    import OpenImageIO as oiio
 
     v = np.linspace(0.1, 2.0, 8, dtype=np.float32)[:, None, None]
     maps = [
@@ -192,21 +207,13 @@ def _generated_maps(folder: Path) -> list[Path]:
         ("sky.hdr", np.broadcast_to(v, (8, 16, 3)), "float"),
         ("sky.png", np.broadcast_to(np.clip(v, 0, 1) * 255, (8, 16, 3)).astype(np.uint8), "uint8"),
     ]
-    paths = []
-    for name, pixels, fmt in maps:
-        out = oiio.ImageOutput.create(str(folder / name))
-        out.open(str(folder / name), oiio.ImageSpec(16, 8, pixels.shape[2], fmt))
-        out.write_image(np.ascontiguousarray(pixels))
-        out.close()
-        paths.append(folder / name)
-    return paths
+    return _write_images(folder, maps)
 
 
 def _generated_textures(folder: Path) -> list[Path]:
     """Small textures: 8-bit grey, RGB and RGBA PNGs and a float EXR (any image format loads
     whatever the extension says: the reader goes by the content)."""
     import numpy as np
-    import OpenImageIO as oiio
 
     ramp = np.linspace(0, 255, 16, dtype=np.float32)[None, :, None]
     textures = [
@@ -215,14 +222,7 @@ def _generated_textures(folder: Path) -> list[Path]:
         ("rgba.png", np.broadcast_to(ramp, (4, 16, 4)).astype(np.uint8), "uint8"),
         ("float.exr", np.broadcast_to(ramp / 255, (4, 16, 3)).astype(np.float32), "float"),
     ]
-    paths = []
-    for name, pixels, fmt in textures:
-        out = oiio.ImageOutput.create(str(folder / name))
-        out.open(str(folder / name), oiio.ImageSpec(16, 4, pixels.shape[2], fmt))
-        out.write_image(np.ascontiguousarray(pixels))
-        out.close()
-        paths.append(folder / name)
-    return paths
+    return _write_images(folder, textures)
 
 
 def seed_inputs(target: str, scratch: Path) -> list[bytes]:

@@ -137,3 +137,19 @@ def check_bsdf_sampler(
     np.testing.assert_allclose(pdf[sel], bsdf.pdf(wo, wi[sel]), rtol=2e-3)
     expected = bsdf.eval(wo, wi[sel]) / pdf[sel][:, None]
     np.testing.assert_allclose(weight[sel], expected, rtol=2e-3, atol=1e-6)
+
+
+def direction(theta_deg: float, phi: float = 0.3) -> np.ndarray:
+    """The unit direction at polar angle theta_deg (> 90: below the surface) and azimuth phi."""
+    t = np.radians(theta_deg)
+    return np.array([np.sin(t) * np.cos(phi), np.sin(t) * np.sin(phi), np.cos(t)], np.float32)
+
+
+def uniform(n: int, seed: int) -> np.ndarray:
+    """n triples of uniform numbers (a lobe choice and a 2D sample each), fixed by seed."""
+    return np.random.default_rng(seed).random((n, 3), dtype=np.float32)
+
+
+def config_id(c: tuple[str, dict]) -> str:
+    """A test id for a (BSDF type, parameters) configuration."""
+    return c[0] + "-" + "-".join(f"{k}={v}" for k, v in c[1].items())

@@ -3,7 +3,7 @@ one, albedo never exceeds one, and f is reciprocal."""
 
 import numpy as np
 import pytest
-from chi2 import chi2_test, sidak_alpha
+from chi2 import chi2_test, config_id, direction, sidak_alpha, uniform
 
 from fiiray import _native
 
@@ -43,24 +43,11 @@ WO_ANGLES = [5.0, 45.0, 80.0, 135.0]
 TESTS = len(CONFIGS) * len(WO_ANGLES)
 
 
-def wo_from_angle(theta_deg: float, phi: float = 0.3) -> np.ndarray:
-    t = np.radians(theta_deg)
-    return np.array([np.sin(t) * np.cos(phi), np.sin(t) * np.sin(phi), np.cos(t)], np.float32)
-
-
-def uniform(n: int, seed: int) -> np.ndarray:
-    return np.random.default_rng(seed).random((n, 3), dtype=np.float32)
-
-
-def config_id(c: tuple[str, dict]) -> str:
-    return c[0] + "-" + "-".join(f"{k}={v}" for k, v in c[1].items())
-
-
 @pytest.mark.parametrize("config", CONFIGS, ids=config_id)
 @pytest.mark.parametrize("theta", WO_ANGLES)
 def test_sampling_matches_pdf(config: tuple[str, dict], theta: float) -> None:
     bsdf = _native.make_bsdf(*config)
-    wo = wo_from_angle(theta)
+    wo = direction(theta)
     wi, weight, pdf, delta, valid = bsdf.sample(wo, uniform(SAMPLES, seed=int(theta * 7) + 1))
     ok = valid & ~delta
     result = chi2_test(wi[ok], SAMPLES, lambda d: bsdf.pdf(wo, d))
@@ -81,7 +68,7 @@ def test_albedo_at_most_one(config: tuple[str, dict]) -> None:
     bsdf = _native.make_bsdf(*config)
     # Both sides: opaque BSDFs reflect on whichever side they are seen from.
     for theta in [*np.linspace(0.0, 89.5, 12), 95.0, 120.0, 150.0, 179.0]:
-        wo = wo_from_angle(theta)
+        wo = direction(theta)
         _, weight, _, _, valid = bsdf.sample(wo, uniform(200_000, seed=3), mode="importance")
         w = np.where(valid[:, None], weight, 0.0).max(axis=1)
         mean, err = w.mean(), w.std() / np.sqrt(len(w))
@@ -105,7 +92,7 @@ def test_reciprocity(config: tuple[str, dict]) -> None:
 def test_delta_bsdfs_conserve_energy() -> None:
     # Mirror returns its tint; glass splits reflectance and transmittance by Fresnel (importance).
     mirror = _native.make_bsdf("perfectSpecular", {"color": (0.9, 0.8, 0.7)})
-    wo = wo_from_angle(30)
+    wo = direction(30)
     wi, weight, pdf, delta, valid = mirror.sample(wo, uniform(10, seed=1))
     assert valid.all() and delta.all()
     np.testing.assert_allclose(wi, np.tile([-wo[0], -wo[1], wo[2]], (10, 1)), atol=1e-6)
@@ -114,7 +101,7 @@ def test_delta_bsdfs_conserve_energy() -> None:
     glass = _native.make_bsdf("glass", {"ior": 1.5})
     for theta in (0.0, 30.0, 60.0, 89.0, 150.0, 170.0):
         _, weight, _, delta, valid = glass.sample(
-            wo_from_angle(theta), uniform(100_000, 5), mode="importance"
+            direction(theta), uniform(100_000, 5), mode="importance"
         )
         assert valid.all() and delta.all()
         np.testing.assert_allclose(weight.mean(), 1.0, rtol=1e-6)
@@ -123,7 +110,7 @@ def test_delta_bsdfs_conserve_energy() -> None:
 def test_glass_total_internal_reflection() -> None:
     glass = _native.make_bsdf("glass", {"ior": 1.5})
     # From inside at 60 degrees (beyond the critical angle of 41.8) everything reflects.
-    wo = wo_from_angle(180 - 60)
+    wo = direction(180 - 60)
     wi, _, _, _, valid = glass.sample(wo, uniform(1000, 2))
     assert valid.all()
     assert (wi[:, 2] < 0).all()
@@ -131,7 +118,7 @@ def test_glass_total_internal_reflection() -> None:
 
 def test_glass_refraction_follows_snell() -> None:
     glass = _native.make_bsdf("glass", {"ior": 1.5})
-    wo = wo_from_angle(40)
+    wo = direction(40)
     u = uniform(1000, 4)
     u[:, 0] = 0.999  # past the Fresnel reflectance: refraction
     wi, weight, _, _, valid = glass.sample(wo, u)

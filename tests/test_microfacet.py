@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from chi2 import check_bsdf_sampler, chi2_test, sidak_alpha
+from chi2 import check_bsdf_sampler, chi2_test, config_id, direction, sidak_alpha, uniform
 
 from fiiray import _native
 
@@ -38,19 +38,6 @@ CHI2_CONFIGS = [
 # Polar angles of wo in degrees: > 90 is seen from the back (inside, for the dielectric).
 ANGLES = [30.0, 87.0, 150.0]
 TESTS = len(CHI2_CONFIGS) * len(ANGLES)
-
-
-def direction(theta_deg: float, phi: float = 0.3) -> np.ndarray:
-    t = np.radians(theta_deg)
-    return np.array([np.sin(t) * np.cos(phi), np.sin(t) * np.sin(phi), np.cos(t)], np.float32)
-
-
-def uniform(n: int, seed: int) -> np.ndarray:
-    return np.random.default_rng(seed).random((n, 3), dtype=np.float32)
-
-
-def config_id(c: tuple[str, dict]) -> str:
-    return c[0] + "-" + "-".join(f"{k}={v}" for k, v in c[1].items())
 
 
 # ------------------------------------------------------------------------ the distributions

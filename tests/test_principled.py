@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from chi2 import check_bsdf_sampler, sidak_alpha
+from chi2 import check_bsdf_sampler, direction, sidak_alpha, uniform
 from test_scene_lights import write_image
 from test_scene_loader import write_scene
 
@@ -68,15 +68,6 @@ CHI2_CASES = (
     + [(c, 150.0) for c in TRANSMISSIVE]
 )
 TESTS = len(CHI2_CASES)
-
-
-def direction(theta_deg: float, phi: float = 0.3) -> np.ndarray:
-    t = np.radians(theta_deg)
-    return np.array([np.sin(t) * np.cos(phi), np.sin(t) * np.sin(phi), np.cos(t)], np.float32)
-
-
-def uniform(n: int, seed: int) -> np.ndarray:
-    return np.random.default_rng(seed).random((n, 3), dtype=np.float32)
 
 
 def config_id(c: dict) -> str:

@@ -6,9 +6,18 @@ catch, whose text says where the problem is (file, line or element) and how to f
 
 from __future__ import annotations
 
+import difflib
 import os
+from collections.abc import Iterable
 
-__all__ = ["SceneError"]
+__all__ = ["SceneError", "did_you_mean"]
+
+
+def did_you_mean(value: str, choices: Iterable[str], *, form: str = "'{}'") -> str:
+    """``"did you mean 'diffuse'? "`` for the choice closest to a misspelt ``value``, written
+    as ``form`` says (``"<{}>"`` for elements), or nothing when none is close."""
+    match = difflib.get_close_matches(value, list(choices), n=1, cutoff=0.6)
+    return f"did you mean {form.format(match[0])}? " if match else ""
 
 
 class SceneError(ValueError):

@@ -14,7 +14,6 @@ parameter tables are generated from the same schema.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import importlib
 import logging
 import math
@@ -29,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from fiiray.errors import SceneError
+from fiiray.errors import SceneError, did_you_mean
 from fiiray.image_input import ImageInputError, read_environment_map, read_texture_image
 from fiiray.meshio import MeshData, read_meshes
 from fiiray.meshio.msh import read_msh_located
@@ -331,14 +330,6 @@ def is_mitsuba_version(version: str | None) -> bool:
 # --------------------------------------------------------------------------- parsing
 
 
-def _suggest(value: str, choices: Iterable[str], *, element: bool = False) -> str:
-    """``"did you mean 'diffuse'? "`` (``<imageWidth>`` for elements) or nothing."""
-    match = difflib.get_close_matches(value, list(choices), n=1, cutoff=0.6)
-    if not match:
-        return ""
-    return f"did you mean <{match[0]}>? " if element else f"did you mean '{match[0]}'? "
-
-
 def _one_of(choices: Iterable[str]) -> str:
     return ", ".join(choices)
 
@@ -409,7 +400,7 @@ class _SceneParser:
                 raise self.error(
                     element,
                     f"unknown attribute '{name}' on <{element.tag}>; "
-                    f"{_suggest(name, attributes)}allowed attributes: {allowed}",
+                    f"{did_you_mean(name, attributes)}allowed attributes: {allowed}",
                 )
         for name in required:
             if name not in element.attrib:
@@ -448,7 +439,7 @@ class _SceneParser:
                 '<mesh name="..." path="file.bmsh"/>'
             )
         listed = ", ".join(f"<{name}>" for name in allowed) if allowed else "no child elements"
-        hint = _suggest(child.tag, allowed, element=True)
+        hint = did_you_mean(child.tag, allowed, form="<{}>")
         return f"unknown element <{child.tag}> in <{parent.tag}>; {hint}allowed here: {listed}"
 
     def text_of(self, element: XmlElement) -> str:
@@ -518,7 +509,7 @@ class _SceneParser:
         if value not in choices:
             raise self.error(
                 element,
-                f"unknown {what} '{value}'; {_suggest(value, choices)}use one of: "
+                f"unknown {what} '{value}'; {did_you_mean(value, choices)}use one of: "
                 f"{_one_of(choices)}",
             )
         return value
@@ -907,7 +898,7 @@ class _SceneParser:
                 if name not in materials:
                     raise spec.origin.error(
                         f"<{key}> refers to material '{name}', which is not defined; "
-                        f"{_suggest(name, materials)}define it in <materials>"
+                        f"{did_you_mean(name, materials)}define it in <materials>"
                     )
                 if materials[name].type == "emitter" and spec.type != "mask":
                     # The renderer finds lights by material; a light inside a mix has none
@@ -965,7 +956,7 @@ class _SceneParser:
             else:
                 message = (
                     f"unknown parameter <{child.tag}> for {subject}; "
-                    f"{_suggest(child.tag, allowed, element=True)}{takes}"
+                    f"{did_you_mean(child.tag, allowed, form='<{}>')}{takes}"
                 )
             raise self.error(child, message)
 
@@ -1013,7 +1004,7 @@ class _SceneParser:
         if name not in self.textures:
             raise self.error(
                 element,
-                f"texture '{name}' is not defined; {_suggest(name, self.textures)}define it in "
+                f"texture '{name}' is not defined; {did_you_mean(name, self.textures)}define it in "
                 "<textures> (a texture may use only textures listed before it)",
             )
         return TextureRef(name)
@@ -1214,7 +1205,7 @@ class _SceneParser:
             if spec is None:
                 raise self.error(
                     prim,
-                    f"mesh '{mesh_name}' is not defined; {_suggest(mesh_name, self.meshes)}"
+                    f"mesh '{mesh_name}' is not defined; {did_you_mean(mesh_name, self.meshes)}"
                     "define it in a <geometryFile> .msh or with <mesh name=... path=.../>",
                 )
             material = prim.attrib.get("material") or spec.material
@@ -1229,7 +1220,7 @@ class _SceneParser:
                 raise self.error(
                     prim,
                     f"material '{material}'{source} is not defined; "
-                    f"{_suggest(material, materials)}define it in <materials>",
+                    f"{did_you_mean(material, materials)}define it in <materials>",
                 )
             instances.append(InstanceSpec(mesh_name, material, transform, self.origin(prim)))
         return instances

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <variant>
+#include <vector>
 #include "fiiray/param_schema.h"
 #include "fiiray/texture.h"
 #include "fiiray/vec.h"
@@ -34,6 +35,8 @@ public:
     FloatInput number_input(const ParamSpec& spec) const;
     // The index of one of the `count` materials built before this one.
     size_t material_index(const ParamSpec& spec, size_t count) const;
+    // The textures among the values (a scene keeps those its materials use).
+    std::vector<TexturePtr> textures() const;
     // Throws naming the first parameter the schema does not declare, and the ones it does.
     void reject_unknown(const TypeSchema& schema) const;
 

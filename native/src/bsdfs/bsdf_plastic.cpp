@@ -80,25 +80,27 @@ BSDFPtr make_plastic(float ior, const SpectrumInput& diffuse, const SpectrumInpu
     return std::make_shared<Plastic>(ior, diffuse, specular, nonlinear);
 }
 
-ParamSpec plastic_ior_param() {
-    return number_param("ior", 1.4896, 1.0, 10.0,
-                        "index of refraction of the coat relative to the outside (Mitsuba's int_ior / ext_ior; its "
-                        "default: polypropylene, 1.49, in air)");
+const PlasticSpecs& plastic_specs() {
+    static const PlasticSpecs specs{
+        number_param("ior", 1.4896, 1.0, 10.0,
+                     "index of refraction of the coat relative to the outside (Mitsuba's int_ior / ext_ior; its "
+                     "default: polypropylene, 1.49, in air)"),
+        reflectance_param("diffuseReflectance", 0.5f, "reflectance of the base").textured(),
+        reflectance_param("specularReflectance", 1.0f, "tint of the coat's reflection (1 for physical realism)")
+            .textured(),
+        bool_param("nonlinear", false,
+                   "the base's reflectance darkens and saturates through internal scattering, as when wet")};
+    return specs;
 }
 
 const MaterialType& plastic_material() {
-    static const ParamSpec ior = plastic_ior_param();
-    static const ParamSpec diffuse = reflectance_param("diffuseReflectance", 0.5f, "reflectance of the base").textured();
-    static const ParamSpec specular =
-        reflectance_param("specularReflectance", 1.0f, "tint of the coat's reflection (1 for physical realism)").textured();
-    static const ParamSpec nonlinear = bool_param(
-        "nonlinear", false, "the base's reflectance darkens and saturates through internal scattering, as when wet");
+    static const PlasticSpecs& c = plastic_specs();
     static const MaterialType type{
         {"material", "plastic", "diffuse base under a smooth dielectric coat (Mitsuba's plastic)",
-         {ior, diffuse, specular, nonlinear}},
+         {c.ior, c.diffuse, c.specular, c.nonlinear}},
         [](const ParamMap& p, const std::vector<Material>&) {
-            return reflector(make_plastic(static_cast<float>(p.number(ior)), p.colour_input(diffuse),
-                                          p.colour_input(specular), p.flag(nonlinear)));
+            return reflector(make_plastic(static_cast<float>(p.number(c.ior)), p.colour_input(c.diffuse),
+                                          p.colour_input(c.specular), p.flag(c.nonlinear)));
         }};
     return type;
 }

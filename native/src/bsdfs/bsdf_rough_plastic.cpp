@@ -128,21 +128,16 @@ BSDFPtr make_rough_plastic(MicrofacetType type, float alpha, bool sample_visible
 
 const MaterialType& rough_plastic_material() {
     static const RoughnessSpecs& r = roughness_specs(false);
-    static const ParamSpec ior = plastic_ior_param();
-    static const ParamSpec diffuse = reflectance_param("diffuseReflectance", 0.5f, "reflectance of the base").textured();
-    static const ParamSpec specular =
-        reflectance_param("specularReflectance", 1.0f, "tint of the coat's reflection (1 for physical realism)").textured();
-    static const ParamSpec nonlinear = bool_param(
-        "nonlinear", false, "the base's reflectance darkens and saturates through internal scattering, as when wet");
+    static const PlasticSpecs& c = plastic_specs();
     static const MaterialType type{
         {"material", "roughplastic", "diffuse base under a rough dielectric coat (Mitsuba's roughplastic)",
-         {ior, diffuse, specular, nonlinear, r.alpha, r.distribution, r.sample_visible, r.shadowing}},
+         {c.ior, c.diffuse, c.specular, c.nonlinear, r.alpha, r.distribution, r.sample_visible, r.shadowing}},
         [](const ParamMap& p, const std::vector<Material>&) {
             MicrofacetType t = p.choice(r.distribution) == "ggx" ? MicrofacetType::GGX : MicrofacetType::Beckmann;
             return reflector(make_rough_plastic(t, static_cast<float>(p.number(r.alpha)), p.flag(r.sample_visible),
                                                 p.choice(r.shadowing) == "separable",
-                                                static_cast<float>(p.number(ior)), p.colour_input(diffuse),
-                                                p.colour_input(specular), p.flag(nonlinear)));
+                                                static_cast<float>(p.number(c.ior)), p.colour_input(c.diffuse),
+                                                p.colour_input(c.specular), p.flag(c.nonlinear)));
         }};
     return type;
 }

@@ -1,5 +1,5 @@
 // What the plastics (a diffuse base under a dielectric coat: Mitsuba 3's plastic and
-// roughplastic) share: the coat's ior parameter, and how samples are split between the coat's
+// roughplastic) share: their parameters, and how samples are split between the coat's
 // reflection and the base, by the mean reflectances of the two (a texture counts with its largest
 // values).
 #pragma once
@@ -8,7 +8,10 @@
 
 namespace fiiray {
 
-ParamSpec plastic_ior_param();  // bsdf_plastic.cpp
+struct PlasticSpecs {
+    ParamSpec ior, diffuse, specular, nonlinear;
+};
+const PlasticSpecs& plastic_specs();  // bsdf_plastic.cpp
 
 inline float specular_sampling_weight(const SpectrumInput& diffuse, const SpectrumInput& specular) {
     auto mean = [](const SpectrumInput& s) {

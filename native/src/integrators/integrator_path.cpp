@@ -64,9 +64,10 @@ public:
 
             const BSDF& bsdf = *mat.bsdf;
             // The footprint's long axis: the cone's width stretched by the surface's slant.
-            float cos_hit = std::max(std::fabs(dot(si.ng, wo_world)), 1e-3f);
-            BSDFContext bctx =
-                si.bsdf_context(TransportMode::Radiance, (cone.width + cone.spread * path_length) / cos_hit);
+            float footprint = 0;
+            if (scene.features().textures)
+                footprint = (cone.width + cone.spread * path_length) / std::max(std::fabs(dot(si.ng, wo_world)), 1e-3f);
+            BSDFContext bctx = si.bsdf_context(TransportMode::Radiance, footprint);
             Vec3 wo = si.shading.to_local(wo_world);
             // Seen from a side the shading normal disagrees with: no consistent reflection exists.
             if (!consistent_side(si, wo_world, wo)) break;

@@ -82,6 +82,13 @@ bool ParamMap::flag(const ParamSpec& spec) const {
     return *b;
 }
 
+std::vector<TexturePtr> ParamMap::textures() const {
+    std::vector<TexturePtr> out;
+    for (const auto& [name, value] : values_)
+        if (const TexturePtr* t = std::get_if<TexturePtr>(&value)) out.push_back(*t);
+    return out;
+}
+
 std::string ParamMap::choice(const ParamSpec& spec) const {
     const ParamValue* v = given(spec);
     if (!v) return std::get<std::string>(spec.fallback);

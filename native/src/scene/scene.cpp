@@ -206,7 +206,9 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     Vec3 a, b, c;
     mesh.triangle(hit.prim, a, b, c);
     SurfaceInteraction si;
-    si.p_object = a * (1 - hit.b1 - hit.b2) + b * hit.b1 + c * hit.b2;
+    // Only textures read the object-space point and the uv density: untextured scenes skip them.
+    const bool textured = features_.textures;
+    if (textured) si.p_object = a * (1 - hit.b1 - hit.b2) + b * hit.b1 + c * hit.b2;
     Vec3 ea, eb, ec;
     if (!inst.identity) {
         ea = inst.transform.point_error(a);
@@ -243,10 +245,12 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     si.material = &materials_[inst.material];
     if (si.material->tangents) tangent_frame(si, b - a, c - a, tb - ta, tc - ta);
     si.uv = ta * (1 - hit.b1 - hit.b2) + tb * hit.b1 + tc * hit.b2;
-    // Both areas are doubled; their ratio is the uv area per world area.
-    float uv_area = std::fabs((tb.x - ta.x) * (tc.y - ta.y) - (tc.x - ta.x) * (tb.y - ta.y));
-    float world_area = length(n);
-    si.uv_density = world_area > 0 ? std::sqrt(uv_area / world_area) : 0;
+    if (textured) {
+        // Both areas are doubled; their ratio is the uv area per world area.
+        float uv_area = std::fabs((tb.x - ta.x) * (tc.y - ta.y) - (tc.x - ta.x) * (tb.y - ta.y));
+        float world_area = length(n);
+        si.uv_density = world_area > 0 ? std::sqrt(uv_area / world_area) : 0;
+    }
     si.light = inst.light < 0 ? -1 : inst.light + int(hit.prim);
     return si;
 }

@@ -1,4 +1,5 @@
 #include "fiiray/scene_builder.h"
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include "fiiray/light_types.h"
@@ -35,6 +36,9 @@ TexturePtr SceneBuilder::add_texture(const std::string& type, const ParamMap& pa
 
 uint32_t SceneBuilder::add_material(const std::string& type, const ParamMap& params) {
     materials_.push_back(make_material(type, params, materials_));
+    // Textures made outside this builder count too: for the memory figures and the features.
+    for (const TexturePtr& t : params.textures())
+        if (std::find(textures_.begin(), textures_.end(), t) == textures_.end()) textures_.push_back(t);
     return static_cast<uint32_t>(materials_.size() - 1);
 }
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from fiiray.errors import did_you_mean
 from fiiray.mitsuba import textures
 from fiiray.mitsuba.plugin import Plugin
 from fiiray.mitsuba.xml_reader import Node
@@ -111,10 +112,7 @@ def _ior(plugin: Plugin, name: str, default: str) -> float:
     if node.tag == "string":
         key = value.strip().lower()
         if key not in IOR_NAMES:
-            import difflib
-
-            close = difflib.get_close_matches(key, IOR_NAMES, n=1, cutoff=0.6)
-            hint = f"did you mean '{close[0]}'? " if close else ""
+            hint = did_you_mean(key, IOR_NAMES)
             raise node.error(
                 f"'{value}' is not an index of refraction Mitsuba names; {hint}use a number or "
                 f"one of: {', '.join(IOR_NAMES)}"
@@ -168,10 +166,7 @@ def _conductor_ior(plugin: Plugin, params: dict[str, Any]) -> None:
         native = types_of("material")[params["_type"]].by_xml_name("material")
         choices = native.choices if native is not None else ()
         if material not in choices:
-            import difflib
-
-            close = difflib.get_close_matches(material, choices, n=1, cutoff=0.6)
-            hint = f"did you mean '{close[0]}'? " if close else ""
+            hint = did_you_mean(material, choices)
             node = plugin.property_node("material") or plugin.node
             raise node.error(
                 f"'{material}' is not a conductor fiiRay knows; {hint}use one of: "
@@ -319,10 +314,7 @@ def import_bsdf(imp: MitsubaImporter, node: Node) -> str:
         imp.material_of[id(node)] = name
         return name
     if kind not in BSDF_TYPES:
-        import difflib
-
-        close = difflib.get_close_matches(kind, [*BSDF_TYPES, *_UNSUPPORTED], n=1, cutoff=0.6)
-        hint = f"did you mean '{close[0]}'? " if close else ""
+        hint = did_you_mean(kind, [*BSDF_TYPES, *_UNSUPPORTED])
         raise node.error(
             f"unknown bsdf type '{kind}'; {hint}fiiRay imports: {', '.join(BSDF_TYPES)}"
         )

@@ -21,11 +21,11 @@ axes in fiiRay's map frame, so fiiRay's rotation is ``to_world @ MITSUBA_ENVMAP_
 
 from __future__ import annotations
 
-import os
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fiiray.errors import did_you_mean
 from fiiray.image_input import ImageInputError, read_environment_map
 from fiiray.mitsuba import textures
 from fiiray.mitsuba.plugin import Plugin
@@ -112,17 +112,11 @@ def _position_direction(
 
 def _environment_image(imp: MitsubaImporter, plugin: Plugin) -> EnvironmentImage:
     node = plugin.node
-    raw = plugin.string("filename")
-    if raw is None:
-        raise node.error('an envmap needs <string name="filename" value="..."/>')
-    where = plugin.property_node("filename") or node
-    candidate, resolved = imp.find_file(raw, where, "environment map")
+    candidate, resolved, where = imp.plugin_file(plugin, "environment map")
     try:
         texels = read_environment_map(resolved)
     except ImageInputError as error:
         raise where.error(str(error)) from None
-    if os.fspath(candidate) not in imp.files:
-        imp.files.append(os.fspath(candidate))
     scale = plugin.float("scale", 1.0)
     if not scale > 0:
         raise node.error("an envmap's scale must be > 0")
@@ -149,10 +143,7 @@ def import_emitter(imp: MitsubaImporter, node: Node) -> None:
     if kind in _UNSUPPORTED:
         raise node.error(f"the Mitsuba emitter '{kind}' is not supported: {_UNSUPPORTED[kind]}")
     if kind not in EMITTER_TYPES:
-        import difflib
-
-        close = difflib.get_close_matches(kind, EMITTER_TYPES, n=1, cutoff=0.6)
-        hint = f"did you mean '{close[0]}'? " if close else ""
+        hint = did_you_mean(kind, EMITTER_TYPES)
         raise node.error(
             f"unknown emitter type '{kind}'; {hint}fiiRay imports: {', '.join(EMITTER_TYPES)}"
         )

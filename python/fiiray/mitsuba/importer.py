@@ -14,8 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fiiray.errors import SceneError
-from fiiray.mitsuba.xml_reader import Node, read_mitsuba_file
+from fiiray.errors import SceneError, did_you_mean
+from fiiray.mitsuba.plugin import Plugin
+from fiiray.mitsuba.xml_reader import Node, find_on_search_path, read_mitsuba_file
 from fiiray.safe_xml import XmlElement
 from fiiray.scene_loader import (
     CameraSpec,
@@ -103,40 +104,29 @@ class MitsubaImporter:
             raise ref.error('<ref> needs id="..." naming an object declared with that id')
         target = self.ids.get(ref.attrib["id"])
         if target is None:
-            import difflib
-
-            close = difflib.get_close_matches(ref.attrib["id"], list(self.ids), n=1, cutoff=0.6)
-            hint = f"did you mean '{close[0]}'? " if close else ""
+            hint = did_you_mean(ref.attrib["id"], self.ids)
             raise ref.error(
                 f"no object has the id '{ref.attrib['id']}'; {hint}declare it with "
                 f'id="{ref.attrib["id"]}"'
             )
         return target
 
-    def find_file(self, raw: str, node: Node, what: str) -> tuple[Path, Path]:
-        """A file named by a plugin's filename, looked up along the scene's search folders."""
-        from fiiray.scene_paths import PathProblem, inside_root, relative_parts
-
-        try:
-            parts = relative_parts(raw, what, self.path.parent)
-            tried = []
-            for folder in self.search:
-                candidate = folder.joinpath(*parts)
-                tried.append(candidate)
-                if candidate.exists():
-                    resolved = inside_root(candidate, self.root_folder, raw, what)
-                    if not resolved.is_file():
-                        raise PathProblem(f"'{raw}' is not a file; name a {what}")
-                    return candidate, resolved
-        except PathProblem as problem:
-            raise node.error(str(problem)) from None
-        except OSError as error:
-            raise node.error(f"cannot open '{raw}': {error}") from None
-        looked = ", ".join(os.fspath(p) for p in tried)
-        raise node.error(
-            f"{what} '{raw}' not found (looked for {looked}); check the name: file names are "
-            "looked up in the folders of <path> elements, then in the scene file's folder"
+    def plugin_file(self, plugin: Plugin, what: str) -> tuple[Path, Path, Node]:
+        """(path to open, resolved path, the element naming it) of the file a plugin's required
+        `filename` names, looked up along the scene's search folders and listed among the
+        scene's files."""
+        raw = plugin.string("filename")
+        if raw is None:
+            raise plugin.node.error(
+                f'{plugin.describe()} needs <string name="filename" value="..."/>'
+            )
+        where = plugin.property_node("filename") or plugin.node
+        candidate, resolved = find_on_search_path(
+            raw, where, what, self.search, self.root_folder, self.path.parent
         )
+        if os.fspath(candidate) not in self.files:
+            self.files.append(os.fspath(candidate))
+        return candidate, resolved, where
 
     # ---- the document ------------------------------------------------------------------
 

@@ -7,13 +7,13 @@ never silently dropped.
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable, Iterable
 
 import numpy as np
 
+from fiiray.errors import did_you_mean
 from fiiray.mitsuba import values
-from fiiray.mitsuba.xml_reader import Node
+from fiiray.mitsuba.xml_reader import PLUGIN_TAGS, Node
 
 __all__ = ["PROPERTY_TAGS", "Plugin"]
 
@@ -29,20 +29,8 @@ PROPERTY_TAGS = (
     "vector",
     "transform",
 )
-CHILD_PLUGIN_TAGS = (
-    "shape",
-    "bsdf",
-    "texture",
-    "emitter",
-    "sensor",
-    "film",
-    "rfilter",
-    "sampler",
-    "integrator",
-    "medium",
-    "phase",
-    "volume",
-)
+# The plugins a plugin may nest: all but the scene itself and spectrum plugins.
+CHILD_PLUGIN_TAGS = tuple(tag for tag in PLUGIN_TAGS if tag not in ("scene", "spectrum_plugin"))
 
 
 class Plugin:
@@ -78,8 +66,7 @@ class Plugin:
                 self.children.append(child)
             else:
                 known = (*PROPERTY_TAGS, *CHILD_PLUGIN_TAGS, "ref")
-                close = difflib.get_close_matches(child.tag, known, n=1, cutoff=0.6)
-                hint = f"did you mean <{close[0]}>? " if close else ""
+                hint = did_you_mean(child.tag, known, form="<{}>")
                 raise child.error(
                     f"unknown element <{child.tag}> in {node.describe()}; {hint}Mitsuba scene "
                     f"elements are: {', '.join(known)}"
@@ -138,8 +125,7 @@ class Plugin:
         value = self.string(name, default)
         assert value is not None
         if value not in choices:
-            close = difflib.get_close_matches(value, choices, n=1, cutoff=0.6)
-            hint = f"did you mean '{close[0]}'? " if close else ""
+            hint = did_you_mean(value, choices)
             raise (node or self.node).error(
                 f"'{value}' is not a {name} fiiRay imports for {self.describe()}; {hint}"
                 f"use one of: {', '.join(choices)}"
@@ -186,8 +172,7 @@ class Plugin:
             if name in self.used:
                 continue
             reads = tuple(reads)
-            close = difflib.get_close_matches(name, reads, n=1, cutoff=0.6)
-            hint = f"did you mean '{close[0]}'? " if close else ""
+            hint = did_you_mean(name, reads)
             listed = ", ".join(reads) if reads else "none"
             raise node.error(
                 f"'{name}' is not a parameter of {self.describe()} that fiiRay imports; {hint}"

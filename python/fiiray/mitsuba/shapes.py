@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fiiray.errors import did_you_mean
 from fiiray.meshio import MeshData, read_obj, read_ply
 from fiiray.meshio.serialized import read_serialized
 from fiiray.mitsuba import tessellation
@@ -101,11 +102,7 @@ def _flip_v(mesh: MeshData) -> MeshData:
 
 
 def _file_mesh(imp: MitsubaImporter, plugin: Plugin) -> tuple[MeshData, tuple[object, ...]]:
-    node = plugin.node
-    raw = plugin.string("filename")
-    if raw is None:
-        raise node.error(f'{plugin.describe()} needs <string name="filename" value="..."/>')
-    candidate, resolved = imp.find_file(raw, plugin.property_node("filename") or node, "mesh file")
+    candidate, resolved, _ = imp.plugin_file(plugin, "mesh file")
     face_normals = plugin.boolean("face_normals", False)
     flip_normals = plugin.boolean("flip_normals", False)
     flip_uv = plugin.boolean("flip_tex_coords", True) if plugin.type == "obj" else True
@@ -124,8 +121,6 @@ def _file_mesh(imp: MitsubaImporter, plugin: Plugin) -> tuple[MeshData, tuple[ob
         serialized = read_serialized(candidate, index)
         mesh = _flip_v(serialized.mesh)
         face_normals = face_normals or serialized.face_normals
-    if os.fspath(candidate) not in imp.files:
-        imp.files.append(os.fspath(candidate))
     if face_normals:
         mesh = dataclasses.replace(mesh, normals=None)
     elif mesh.normals is None and mesh.triangle_count:
@@ -204,10 +199,7 @@ def _shape_meshes(imp: MitsubaImporter, node: Node) -> list[tuple[str, str, np.n
     if kind in _UNSUPPORTED:
         raise node.error(f"the Mitsuba shape '{kind}': {_UNSUPPORTED[kind]}")
     if kind not in SHAPE_TYPES:
-        import difflib
-
-        close = difflib.get_close_matches(kind, SHAPE_TYPES, n=1, cutoff=0.6)
-        hint = f"did you mean '{close[0]}'? " if close else ""
+        hint = did_you_mean(kind, SHAPE_TYPES)
         raise node.error(
             f"unknown shape type '{kind}'; {hint}fiiRay imports: {', '.join(SHAPE_TYPES)}"
         )

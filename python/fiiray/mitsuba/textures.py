@@ -16,7 +16,6 @@
 from __future__ import annotations
 
 import math
-import os
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -127,11 +126,7 @@ def _mapping(node: Node, transform: values.UvTransform, *, pattern: bool) -> dic
 
 def _bitmap(imp: MitsubaImporter, plugin: Plugin, spec: TextureSpec) -> None:
     node = plugin.node
-    raw_name = plugin.string("filename")
-    if raw_name is None:
-        raise node.error('a bitmap needs <string name="filename" value="..."/>')
-    where = plugin.property_node("filename") or node
-    candidate, resolved = imp.find_file(raw_name, where, "texture image")
+    candidate, resolved, where = imp.plugin_file(plugin, "texture image")
     filter_type = plugin.choice("filter_type", "bilinear", ("bilinear", "nearest"))
     wrap = plugin.choice("wrap_mode", "repeat", ("repeat", "mirror", "clamp"))
     raw = plugin.boolean("raw", False)
@@ -144,8 +139,6 @@ def _bitmap(imp: MitsubaImporter, plugin: Plugin, spec: TextureSpec) -> None:
     except ImageInputError as error:
         raise where.error(str(error)) from None
     spec.path = candidate
-    if os.fspath(candidate) not in imp.files:
-        imp.files.append(os.fspath(candidate))
     plugin.finish(("filename", "filter_type", "wrap_mode", "raw", "to_uv"))
 
 

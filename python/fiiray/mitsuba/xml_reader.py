@@ -20,14 +20,13 @@ Confinement: every ``<path>`` folder and every file found must lie inside the ro
 
 from __future__ import annotations
 
-import difflib
 import os
 import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fiiray.errors import SceneError
+from fiiray.errors import SceneError, did_you_mean
 from fiiray.safe_xml import XmlElement, parse_xml_file
 from fiiray.scene_paths import PathProblem, inside_root, relative_parts
 
@@ -92,6 +91,34 @@ class Node:
             stack.extend(reversed(node.children))
 
 
+def find_on_search_path(
+    raw: str, element: Node, what: str, search: list[Path], root_folder: Path, base: Path
+) -> tuple[Path, Path]:
+    """(path to open, resolved path) of the file name `raw` that `element` gives, looked up in
+    each folder of `search` in turn and confined to `root_folder`; `base` is the folder a
+    relative name is first understood in."""
+    try:
+        parts = relative_parts(raw, what, base)
+        tried = []
+        for folder in search:
+            candidate = folder.joinpath(*parts)
+            tried.append(candidate)
+            if candidate.exists():
+                resolved = inside_root(candidate, root_folder, raw, what)
+                if not resolved.is_file():
+                    raise PathProblem(f"'{raw}' is not a file; name a {what}")
+                return candidate, resolved
+    except PathProblem as problem:
+        raise element.error(str(problem)) from None
+    except OSError as error:
+        raise element.error(f"cannot open '{raw}': {error}") from None
+    looked = ", ".join(os.fspath(path) for path in tried)
+    raise element.error(
+        f"{what} '{raw}' not found (looked for {looked}); check the name: file names are "
+        "looked up in the folders of <path> elements, then in the scene file's folder"
+    )
+
+
 class _Reader:
     def __init__(self, scene_path: Path, root_folder: Path, parameters: Mapping[str, str]) -> None:
         self.root_folder = root_folder
@@ -104,26 +131,8 @@ class _Reader:
 
     def find(self, raw: str, element: Node, what: str) -> tuple[Path, Path]:
         """(path to open, resolved path) of a file name, looked up along the search list."""
-        try:
-            parts = relative_parts(raw, what, element.folder or self.search[-1])
-            tried = []
-            for folder in self.search:
-                candidate = folder.joinpath(*parts)
-                tried.append(candidate)
-                if candidate.exists():
-                    resolved = inside_root(candidate, self.root_folder, raw, what)
-                    if not resolved.is_file():
-                        raise PathProblem(f"'{raw}' is not a file; name a {what}")
-                    return candidate, resolved
-        except PathProblem as problem:
-            raise element.error(str(problem)) from None
-        except OSError as error:
-            raise element.error(f"cannot open '{raw}': {error}") from None
-        looked = ", ".join(os.fspath(path) for path in tried)
-        raise element.error(
-            f"{what} '{raw}' not found (looked for {looked}); check the name: file names are "
-            "looked up in the folders of <path> elements, then in the scene file's folder"
-        )
+        base = element.folder or self.search[-1]
+        return find_on_search_path(raw, element, what, self.search, self.root_folder, base)
 
     def add_search_folder(self, node: Node) -> None:
         raw = self.required(node, "value")
@@ -152,8 +161,7 @@ class _Reader:
                 name = match.group(1)
                 if name in self.parameters:
                     return self.parameters[name]
-                close = difflib.get_close_matches(name, list(self.parameters), n=1, cutoff=0.6)
-                hint = f"did you mean '${close[0]}'? " if close else ""
+                hint = did_you_mean(name, self.parameters, form="'${}'")
                 raise SceneError(
                     f'{key}="{value}" uses the parameter ${name}, which is not defined; '
                     f'{hint}define it with <default name="{name}" value="..."/> before this '
