@@ -97,3 +97,10 @@ def test_a_token_is_generated_once_and_kept_private(tmp_path):
     mode = stat.S_IMODE(settings.token_file().stat().st_mode)
     assert mode == 0o600
     assert resolve_token(ServiceSettings(data_dir=tmp_path, api_token="given")) == ("given", False)
+
+
+def test_events_of_an_unknown_job_answer_404_without_an_exception(tmp_path, redis_url, caplog):
+    with client_for(tmp_path, redis_url) as client:
+        r = client.get("/api/v1/jobs/nope/events")
+    assert r.status_code == 404 and r.json()["detail"] == "no job nope"
+    assert not [rec for rec in caplog.records if rec.exc_info], caplog.text

@@ -9,7 +9,7 @@ from collections.abc import AsyncIterator
 from typing import Annotated, Any
 
 import numpy as np
-from fastapi import APIRouter, HTTPException, Query, Request, Response, status
+from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response, status
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
 from fiiray.imageio import encode_image
@@ -228,7 +228,18 @@ def image_exr(request: Request, job_id: str) -> Response:
     )
 
 
-@router.get("/{job_id}/events", response_class=EventSourceResponse, dependencies=[Reader])
+def _known_job(request: Request, job_id: str) -> None:
+    # A generator endpoint's body runs after the response has started (200, then an empty
+    # stream and a logged exception), so an unknown job is answered 404 by this dependency,
+    # which runs first.
+    _job_status(_farm(request), job_id)
+
+
+@router.get(
+    "/{job_id}/events",
+    response_class=EventSourceResponse,
+    dependencies=[Reader, Depends(_known_job)],
+)
 async def job_events(request: Request, job_id: str) -> AsyncIterator[ServerSentEvent]:
     """Server-sent events: progress, image (the preview changed), finished, failed, cancelled.
     The stream starts with the current status and ends after the job's final event."""
