@@ -8,6 +8,7 @@ from pathlib import Path
 
 import redis
 from fastapi import FastAPI
+from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 
@@ -18,6 +19,7 @@ from fiiray.service.farm import Farm
 from fiiray.service.routers import jobs, scenes, workers
 from fiiray.service.scene_store import SceneStore
 from fiiray.service.settings import ServiceSettings
+from fiiray.service.validation_errors import request_validation_error
 
 # The viewer's files sit beside this package, in the source tree and in the installed wheel.
 WEB_DIR = Path(__file__).resolve().parent.parent / "web"
@@ -47,6 +49,7 @@ def create_app(
         description="Upload scenes, submit render jobs, follow them and fetch their images.",
         lifespan=lifespan,
     )
+    app.add_exception_handler(RequestValidationError, request_validation_error)
     app.state.settings = settings
     app.state.api_token, _ = resolve_token(settings)
     app.state.worker_redis_url = worker_redis_url or redis_url

@@ -23,10 +23,15 @@ class SceneInfo(BaseModel):
     info: dict[str, Any] = Field(description="Statistics, as `fiiray info --json` prints them")
 
 
-class StopRule(BaseModel):
-    """When a job ends. Several may be given: the first one reached ends it, `spp` is a cap."""
+class RequestBody(BaseModel):
+    """A request body: unknown fields are refused, and so are NaN and Infinity, which Python's
+    JSON parser accepts although JSON has no such numbers."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class StopRule(RequestBody):
+    """When a job ends. Several may be given: the first one reached ends it, `spp` is a cap."""
 
     spp: int | None = Field(None, ge=1, description="Samples per pixel")
     time_limit: float | None = Field(None, gt=0, description="Seconds of rendering")
@@ -38,10 +43,8 @@ class StopRule(BaseModel):
     )
 
 
-class PssmltOptions(BaseModel):
+class PssmltOptions(RequestBody):
     """Metropolis light transport (integrator `pssmlt`)."""
-
-    model_config = ConfigDict(extra="forbid")
 
     integrator: PssmltIntegrator = Field("path", description="What the chains drive")
     large_step: float = Field(
@@ -50,9 +53,7 @@ class PssmltOptions(BaseModel):
     chains: int = Field(16, ge=1, le=4096, description="Independent chains per chunk")
 
 
-class JobCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
+class JobCreate(RequestBody):
     scene_id: str
     name: str | None = Field(None, max_length=200)
     width: int | None = Field(None, ge=1, description="Default: the scene's")

@@ -6,12 +6,15 @@ from __future__ import annotations
 import stat
 from pathlib import Path
 
+import pytest
+import redis
 from farm_harness import SCENES, zip_folder
 from fastapi.testclient import TestClient
 
 from fiiray.service.app import create_app
 from fiiray.service.auth import resolve_token
 from fiiray.service.settings import ServiceSettings
+from fiiray.service.store import JOBS_SET
 
 TOKEN = "in-process-token"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
@@ -104,3 +107,29 @@ def test_events_of_an_unknown_job_answer_404_without_an_exception(tmp_path, redi
         r = client.get("/api/v1/jobs/nope/events")
     assert r.status_code == 404 and r.json()["detail"] == "no job nope"
     assert not [rec for rec in caplog.records if rec.exc_info], caplog.text
+
+
+@pytest.mark.parametrize(
+    ("fields", "loc"),
+    [
+        ('"width": NaN', ["width"]),
+        ('"tile_size": Infinity', ["tile_size"]),
+        ('"stop": {"time_limit": Infinity}', ["stop", "time_limit"]),
+        ('"stop": {"target_error": NaN}', ["stop", "target_error"]),
+        ('"priority": -Infinity', ["priority"]),
+        ('"integrator": "pssmlt", "pssmlt": {"large_step": NaN}', ["pssmlt", "large_step"]),
+    ],
+)
+def test_non_finite_numbers_are_refused_naming_the_field(tmp_path, redis_url, fields, loc):
+    # Python's JSON parser reads NaN and Infinity; JSON has neither.
+    with client_for(tmp_path, redis_url) as client:
+        scene_id = upload(client)
+        body = f'{{"scene_id": "{scene_id}", {fields}}}'
+        headers = {**AUTH, "Content-Type": "application/json"}
+        r = client.post("/api/v1/jobs", content=body, headers=headers)
+        assert r.status_code == 422, r.text
+        errors = r.json()["detail"]
+        assert [e["loc"] for e in errors] == [["body", *loc]], errors
+        assert "finite" in errors[0]["msg"], errors
+        assert client.get("/api/v1/jobs").json() == []
+    assert redis.Redis.from_url(redis_url).scard(JOBS_SET) == 0
