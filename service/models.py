@@ -5,8 +5,9 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from fiiray.service.names import control_character_problem
 from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
 
 Integrator = Literal[INTEGRATORS]  # type: ignore[valid-type]
@@ -74,6 +75,14 @@ class JobCreate(RequestBody):
         default_factory=StopRule, description="Default: the scene's sample count"
     )
     priority: int = Field(0, ge=-100, le=100, description="Higher goes first")
+
+    @field_validator("name")
+    @classmethod
+    def _printable_name(cls, name: str | None) -> str | None:
+        problem = None if name is None else control_character_problem("name", name)
+        if problem:
+            raise ValueError(problem)
+        return name
 
     @model_validator(mode="after")
     def _depth_not_zero(self) -> JobCreate:

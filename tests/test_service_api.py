@@ -133,3 +133,26 @@ def test_non_finite_numbers_are_refused_naming_the_field(tmp_path, redis_url, fi
         assert "finite" in errors[0]["msg"], errors
         assert client.get("/api/v1/jobs").json() == []
     assert redis.Redis.from_url(redis_url).scard(JOBS_SET) == 0
+
+
+def test_names_with_control_characters_are_refused_naming_the_field(tmp_path, redis_url):
+    # An ANSI escape in a name would rewrite the terminal of whoever lists the jobs.
+    with client_for(tmp_path, redis_url) as client:
+        bundle = zip_folder(SCENES / "cornell-box")
+        for filename in ("cornell\x1b[2J.zip", "cornell\x9b31m.zip", "cornell\x7f.zip"):
+            r = client.post("/api/v1/scenes", files={"file": (filename, bundle)}, headers=AUTH)
+            assert r.status_code == 422, (filename, r.text)
+            assert r.json()["detail"].startswith("file: the filename"), r.text
+            assert "control characters" in r.json()["detail"]
+        assert client.get("/api/v1/scenes").json() == []
+        scene_id = upload(client)
+        for name in ("red \x1b[31malert", "two\nlines", "bell\x07", "csi\x9b2J"):
+            r = client.post("/api/v1/jobs", json={"scene_id": scene_id, "name": name}, headers=AUTH)
+            assert r.status_code == 422, (name, r.text)
+            [error] = r.json()["detail"]
+            assert error["loc"] == ["body", "name"] and "control characters" in error["msg"]
+        assert client.get("/api/v1/jobs").json() == []
+        # Names in any script, with spaces and punctuation, are fine.
+        body = {"scene_id": scene_id, "name": "Cornell — test ✓ (ü, 漢字)", "stop": {"spp": 1}}
+        r = client.post("/api/v1/jobs", json=body, headers=AUTH)
+        assert r.status_code == 201 and r.json()["name"] == body["name"]

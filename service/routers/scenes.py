@@ -13,6 +13,7 @@ from fastapi.responses import FileResponse
 from fiiray.bundles import BundleError
 from fiiray.service.auth import Reader, Writer
 from fiiray.service.models import SceneInfo
+from fiiray.service.names import control_character_problem
 from fiiray.service.scene_store import SceneStore
 
 router = APIRouter(prefix="/api/v1/scenes", tags=["scenes"])
@@ -38,6 +39,9 @@ def upload_scene(
 ) -> SceneInfo:
     """Store a scene bundle; it must unpack safely and load, or the answer says why not."""
     settings = request.app.state.settings
+    problem = control_character_problem("file: the filename", file.filename or "")
+    if problem:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, problem)
     with tempfile.TemporaryDirectory(prefix="upload-", dir=settings.data_dir) as folder:
         saved = Path(folder) / "bundle"
         size = 0
