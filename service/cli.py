@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import os
 import secrets
 import socket
@@ -35,6 +37,32 @@ def _reachable_host(host: str) -> str:
     return socket.getfqdn() if host in ("0.0.0.0", "::", "") else host
 
 
+def _listen(host: str, port: int) -> socket.socket:
+    """The API's socket, bound before anything else starts: a port in use then fails before a
+    token is printed or Redis started, and no other process can take the port meanwhile."""
+    from fiiray.cli import CliError
+
+    sock = socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM)
+    # As uvicorn does: a restart need not wait for the last run's connections to time out.
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+    except OSError as e:
+        sock.close()
+        if e.errno == errno.EADDRINUSE:
+            raise CliError(
+                f"port {port} on {host} is already in use (another fiiray serve?): "
+                "choose another with --port",
+                1,
+            ) from None
+        raise CliError(
+            f"cannot listen on {host} port {port}: {e.strerror}; "
+            "choose the address with --host and the port with --port",
+            1,
+        ) from None
+    return sock
+
+
 def _redis_password(data_dir: Path) -> str:
     path = data_dir / "redis-password"
     if not path.exists():
@@ -51,6 +79,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from fiiray.service.redis_server import RedisServer
     from fiiray.service.settings import ServiceSettings
 
+    listener = _listen(args.host, args.port)
     overrides: dict[str, object] = {}
     if args.data is not None:
         overrides["data_dir"] = args.data
@@ -112,8 +141,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
                     env=env,
                 )
             )
-        uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
+        server = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
+        # As uvicorn.run: uvicorn re-raises the Ctrl-C it handled, and that is how one stops it.
+        with contextlib.suppress(KeyboardInterrupt):
+            server.run(sockets=[listener])
     finally:
+        listener.close()
         for w in workers:
             w.terminate()
         for w in workers:

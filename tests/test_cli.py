@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -219,3 +220,19 @@ def test_render_pssmlt_options_reach_the_renderer(tmp_path: Path) -> None:
     bad = fiiray("render", str(CORNELL), "-o", str(out), *common, "--pssmlt-large-step", "2")
     _assert_clean_error(bad, "pssmlt_large_step")
     np.testing.assert_allclose(img, total.image(), rtol=1e-4, atol=1e-6)
+
+
+def test_serve_with_its_port_in_use_fails_first_and_names_the_flag(tmp_path: Path) -> None:
+    data = tmp_path / "data"
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = str(taken.getsockname()[1])
+        proc = fiiray("serve", "--port", port, "--data", str(data), "--workers", "0", timeout=60)
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("fiiray: error:"), proc.stderr
+    assert f"port {port}" in lines[0] and "in use" in lines[0] and "--port" in lines[0]
+    # Nothing was started or printed before the check: no URL, no token, no Redis.
+    assert proc.stdout == ""
+    assert not (data / "redis").exists() and not (data / "api-token").exists()

@@ -453,4 +453,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # `python -m fiiray.cli` runs this file as __main__, a second copy of the module: its
+    # CliError would not be the one the commands import from fiiray.cli and raise, and their
+    # errors would end in tracebacks. Run the imported module's main instead.
+    from fiiray.cli import main as imported_main
+
+    sys.exit(imported_main())
