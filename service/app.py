@@ -16,6 +16,7 @@ from fiiray import __version__
 from fiiray.bundles import BundleLimits
 from fiiray.service.auth import resolve_token
 from fiiray.service.farm import Farm
+from fiiray.service.request_gate import BodyLimit, RequestGate
 from fiiray.service.routers import jobs, scenes, workers
 from fiiray.service.scene_store import SceneStore
 from fiiray.service.settings import ServiceSettings
@@ -23,6 +24,9 @@ from fiiray.service.validation_errors import request_validation_error
 
 # The viewer's files sit beside this package, in the source tree and in the installed wheel.
 WEB_DIR = Path(__file__).resolve().parent.parent / "web"
+# An upload's multipart body holds the file and its framing (boundaries, part headers); the
+# endpoint then holds the file itself to FIIRAY_MAX_UPLOAD_BYTES exactly.
+MULTIPART_FRAMING_BYTES = 64 * 1024
 
 
 def create_app(
@@ -60,6 +64,16 @@ def create_app(
             max_unpacked_bytes=settings.max_unpacked_bytes, max_files=settings.max_bundle_files
         ),
         settings.max_triangles,
+    )
+    # Added before CORS, so that CORS wraps it and its refusals carry CORS headers too.
+    app.add_middleware(
+        RequestGate,
+        default=BodyLimit(settings.max_request_bytes, "FIIRAY_MAX_REQUEST_BYTES"),
+        routes={
+            ("POST", scenes.router.prefix): BodyLimit(
+                settings.max_upload_bytes + MULTIPART_FRAMING_BYTES, "FIIRAY_MAX_UPLOAD_BYTES"
+            )
+        },
     )
     if settings.cors_origins:
         app.add_middleware(

@@ -8,6 +8,7 @@ from typing import Annotated
 
 from fastapi import Depends, HTTPException, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from fastapi.security.utils import get_authorization_scheme_param
 
 from fiiray.service.settings import ServiceSettings
 
@@ -29,18 +30,36 @@ def resolve_token(settings: ServiceSettings) -> tuple[str, bool]:
     return token, True
 
 
-def _check(request: Request, credentials: HTTPAuthorizationCredentials | None) -> None:
-    if credentials is None:
-        raise HTTPException(
+def bearer_token(authorization: str | None) -> str | None:
+    """The token of an 'Authorization: Bearer <token>' header value, read as HTTPBearer does
+    (for the request gate, which sees only headers)."""
+    scheme, credentials = get_authorization_scheme_param(authorization)
+    if not (authorization and credentials) or scheme.lower() != "bearer":
+        return None
+    return credentials
+
+
+def token_refusal(token: str | None, expected: str) -> HTTPException | None:
+    """The answer to a request bearing `token` (401 none, 403 a wrong one), or None if it may
+    go on."""
+    if token is None:
+        return HTTPException(
             status.HTTP_401_UNAUTHORIZED,
             "missing API token: send the header 'Authorization: Bearer <token>' "
             "(`fiiray serve` prints the token)",
             headers={"WWW-Authenticate": "Bearer"},
         )
-    expected: str = request.app.state.api_token
     # Constant-time comparison, so the response time does not reveal how much of it matched.
-    if not hmac.compare_digest(credentials.credentials.encode(), expected.encode()):
-        raise HTTPException(status.HTTP_403_FORBIDDEN, "wrong API token")
+    if not hmac.compare_digest(token.encode(), expected.encode()):
+        return HTTPException(status.HTTP_403_FORBIDDEN, "wrong API token")
+    return None
+
+
+def _check(request: Request, credentials: HTTPAuthorizationCredentials | None) -> None:
+    token = None if credentials is None else credentials.credentials
+    refusal = token_refusal(token, request.app.state.api_token)
+    if refusal is not None:
+        raise refusal
 
 
 def require_token(

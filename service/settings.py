@@ -27,6 +27,8 @@ class ServiceSettings(BaseSettings):
     cors_origins: list[str] = Field(default_factory=list, description="Empty = CORS off")
 
     max_upload_bytes: int = 512 * MIB
+    # Every other body is a small JSON document (a job is a few hundred bytes).
+    max_request_bytes: int = Field(MIB, description="Largest body of a request but an upload")
     max_unpacked_bytes: int = 2048 * MIB
     max_bundle_files: int = 10_000
     max_width: int = 16384
