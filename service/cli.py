@@ -47,6 +47,9 @@ def _listen(host: str, port: int) -> socket.socket:
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     try:
         sock.bind((host, port))
+    except OverflowError:
+        sock.close()
+        raise CliError(f"--port {port} is not a port number: give one from 1 to 65535") from None
     except OSError as e:
         sock.close()
         if e.errno == errno.EADDRINUSE:
@@ -80,6 +83,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from fiiray.service.settings import ServiceSettings
 
     listener = _listen(args.host, args.port)
+    port = listener.getsockname()[1]  # --port 0: the one the system picked
     overrides: dict[str, object] = {}
     if args.data is not None:
         overrides["data_dir"] = args.data
@@ -114,14 +118,14 @@ def cmd_serve(args: argparse.Namespace) -> int:
     try:
         app = create_app(settings, redis_url, worker_redis_url)
         token = app.state.api_token
-        api_url = f"http://{_reachable_host(args.host)}:{args.port}"
+        api_url = f"http://{_reachable_host(args.host)}:{port}"
         print(f"fiiRay farm: viewer {api_url}/", flush=True)
         print(f"  API token: {token}", flush=True)
         print(f"  Redis: {worker_redis_url or redis_url}", flush=True)
         print(f"  data: {settings.data_dir.resolve()}", flush=True)
         cores = os.cpu_count() or 1
         env = {**os.environ, "FIIRAY_API_TOKEN": token}
-        local_api = f"http://127.0.0.1:{args.port}"
+        local_api = f"http://127.0.0.1:{port}"
         for _ in range(max(0, args.workers)):
             threads = max(1, cores // args.workers) if args.workers > 1 else 0
             workers.append(
