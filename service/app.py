@@ -25,7 +25,7 @@ from fiiray.service.validation_errors import request_validation_error
 # The viewer's files sit beside this package, in the source tree and in the installed wheel.
 WEB_DIR = Path(__file__).resolve().parent.parent / "web"
 # An upload's multipart body holds the file and its framing (boundaries, part headers); the
-# endpoint then holds the file itself to FIIRAY_MAX_UPLOAD_BYTES exactly.
+# endpoint holds the file itself to FIIRAY_MAX_UPLOAD_BYTES exactly.
 MULTIPART_FRAMING_BYTES = 64 * 1024
 
 
@@ -71,7 +71,7 @@ def create_app(
         default=BodyLimit(settings.max_request_bytes, "FIIRAY_MAX_REQUEST_BYTES"),
         routes={
             ("POST", scenes.router.prefix): BodyLimit(
-                settings.max_upload_bytes + MULTIPART_FRAMING_BYTES, "FIIRAY_MAX_UPLOAD_BYTES"
+                settings.max_upload_bytes, "FIIRAY_MAX_UPLOAD_BYTES", MULTIPART_FRAMING_BYTES
             )
         },
     )

@@ -38,6 +38,13 @@ from fiiray.service.auth import bearer_token, token_refusal
 class BodyLimit:
     max_bytes: int
     setting: str  # the environment variable that changes it, for the 413's message
+    # Bytes allowed beyond max_bytes for what wraps the content (an upload's multipart
+    # boundaries and part headers); the endpoint holds the content itself to max_bytes.
+    framing: int = 0
+
+    @property
+    def allowed(self) -> int:
+        return self.max_bytes + self.framing
 
     def refusal(self, declared: int | None) -> HTTPException:
         size = f"of {declared:,} bytes " if declared is not None else ""
@@ -92,7 +99,7 @@ class RequestGate:
         # A trailing slash would only earn a redirect to the same endpoint.
         path = scope["path"].rstrip("/") or "/"
         limit = self.routes.get((scope["method"], path), self.default)
-        if declared is not None and declared > limit.max_bytes:
+        if declared is not None and declared > limit.allowed:
             await _answer(scope, receive, send, limit.refusal(declared))
             return
         await _CountedRequest(self.app, limit)(scope, receive, send)
@@ -116,7 +123,7 @@ class _CountedRequest:
             message = await receive()
             if message["type"] == "http.request":
                 self.received += len(message.get("body", b""))
-                if self.received > self.limit.max_bytes:
+                if self.received > self.limit.allowed:
                     self.over = True
                     if not self.started:
                         self.answered = True

@@ -49,6 +49,10 @@ def test_cors_is_off_unless_origins_are_configured(tmp_path, redis_url):
     with client_for(tmp_path, redis_url, cors_origins=["https://elsewhere.example"]) as client:
         r = client.get("/api/v1/jobs", headers=origin)
         assert r.headers["access-control-allow-origin"] == "https://elsewhere.example"
+        # The request gate's refusals reach the browser too.
+        r = client.post("/api/v1/jobs", json={"scene_id": "x"}, headers=origin)
+        assert r.status_code == 401
+        assert r.headers["access-control-allow-origin"] == "https://elsewhere.example"
 
 
 def test_limits_on_active_jobs_and_triangles(tmp_path, redis_url):
