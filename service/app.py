@@ -8,6 +8,7 @@ from pathlib import Path
 
 import redis
 from fastapi import FastAPI
+from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 
@@ -15,12 +16,17 @@ from fiiray import __version__
 from fiiray.bundles import BundleLimits
 from fiiray.service.auth import resolve_token
 from fiiray.service.farm import Farm
+from fiiray.service.request_gate import BodyLimit, RequestGate
 from fiiray.service.routers import jobs, scenes, workers
 from fiiray.service.scene_store import SceneStore
 from fiiray.service.settings import ServiceSettings
+from fiiray.service.validation_errors import request_validation_error
 
 # The viewer's files sit beside this package, in the source tree and in the installed wheel.
 WEB_DIR = Path(__file__).resolve().parent.parent / "web"
+# An upload's multipart body holds the file and its framing (boundaries, part headers); the
+# endpoint holds the file itself to FIIRAY_MAX_UPLOAD_BYTES exactly.
+MULTIPART_FRAMING_BYTES = 64 * 1024
 
 
 def create_app(
@@ -47,6 +53,7 @@ def create_app(
         description="Upload scenes, submit render jobs, follow them and fetch their images.",
         lifespan=lifespan,
     )
+    app.add_exception_handler(RequestValidationError, request_validation_error)
     app.state.settings = settings
     app.state.api_token, _ = resolve_token(settings)
     app.state.worker_redis_url = worker_redis_url or redis_url
@@ -57,6 +64,16 @@ def create_app(
             max_unpacked_bytes=settings.max_unpacked_bytes, max_files=settings.max_bundle_files
         ),
         settings.max_triangles,
+    )
+    # Added before CORS, so that CORS wraps it and its refusals carry CORS headers too.
+    app.add_middleware(
+        RequestGate,
+        default=BodyLimit(settings.max_request_bytes, "FIIRAY_MAX_REQUEST_BYTES"),
+        routes={
+            ("POST", scenes.router.prefix): BodyLimit(
+                settings.max_upload_bytes, "FIIRAY_MAX_UPLOAD_BYTES", MULTIPART_FRAMING_BYTES
+            )
+        },
     )
     if settings.cors_origins:
         app.add_middleware(

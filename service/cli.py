@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import os
 import secrets
 import socket
@@ -35,6 +37,35 @@ def _reachable_host(host: str) -> str:
     return socket.getfqdn() if host in ("0.0.0.0", "::", "") else host
 
 
+def _listen(host: str, port: int) -> socket.socket:
+    """The API's socket, bound before anything else starts: a port in use then fails before a
+    token is printed or Redis started, and no other process can take the port meanwhile."""
+    from fiiray.cli import CliError
+
+    sock = socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM)
+    # As uvicorn does: a restart need not wait for the last run's connections to time out.
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+    except OverflowError:
+        sock.close()
+        raise CliError(f"--port {port} is not a port number: give one from 1 to 65535") from None
+    except OSError as e:
+        sock.close()
+        if e.errno == errno.EADDRINUSE:
+            raise CliError(
+                f"port {port} on {host} is already in use (another fiiray serve?): "
+                "choose another with --port",
+                1,
+            ) from None
+        raise CliError(
+            f"cannot listen on {host} port {port}: {e.strerror}; "
+            "choose the address with --host and the port with --port",
+            1,
+        ) from None
+    return sock
+
+
 def _redis_password(data_dir: Path) -> str:
     path = data_dir / "redis-password"
     if not path.exists():
@@ -51,6 +82,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from fiiray.service.redis_server import RedisServer
     from fiiray.service.settings import ServiceSettings
 
+    listener = _listen(args.host, args.port)
+    port = listener.getsockname()[1]  # --port 0: the one the system picked
     overrides: dict[str, object] = {}
     if args.data is not None:
         overrides["data_dir"] = args.data
@@ -85,14 +118,14 @@ def cmd_serve(args: argparse.Namespace) -> int:
     try:
         app = create_app(settings, redis_url, worker_redis_url)
         token = app.state.api_token
-        api_url = f"http://{_reachable_host(args.host)}:{args.port}"
+        api_url = f"http://{_reachable_host(args.host)}:{port}"
         print(f"fiiRay farm: viewer {api_url}/", flush=True)
         print(f"  API token: {token}", flush=True)
         print(f"  Redis: {worker_redis_url or redis_url}", flush=True)
         print(f"  data: {settings.data_dir.resolve()}", flush=True)
         cores = os.cpu_count() or 1
         env = {**os.environ, "FIIRAY_API_TOKEN": token}
-        local_api = f"http://127.0.0.1:{args.port}"
+        local_api = f"http://127.0.0.1:{port}"
         for _ in range(max(0, args.workers)):
             threads = max(1, cores // args.workers) if args.workers > 1 else 0
             workers.append(
@@ -112,8 +145,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
                     env=env,
                 )
             )
-        uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
+        server = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
+        # As uvicorn.run: uvicorn re-raises the Ctrl-C it handled, and that is how one stops it.
+        with contextlib.suppress(KeyboardInterrupt):
+            server.run(sockets=[listener])
     finally:
+        listener.close()
         for w in workers:
             w.terminate()
         for w in workers:

@@ -6,12 +6,15 @@ from __future__ import annotations
 import stat
 from pathlib import Path
 
+import pytest
+import redis
 from farm_harness import SCENES, zip_folder
 from fastapi.testclient import TestClient
 
 from fiiray.service.app import create_app
 from fiiray.service.auth import resolve_token
 from fiiray.service.settings import ServiceSettings
+from fiiray.service.store import JOBS_SET
 
 TOKEN = "in-process-token"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
@@ -45,6 +48,10 @@ def test_cors_is_off_unless_origins_are_configured(tmp_path, redis_url):
         assert "access-control-allow-origin" not in r.headers
     with client_for(tmp_path, redis_url, cors_origins=["https://elsewhere.example"]) as client:
         r = client.get("/api/v1/jobs", headers=origin)
+        assert r.headers["access-control-allow-origin"] == "https://elsewhere.example"
+        # The request gate's refusals reach the browser too.
+        r = client.post("/api/v1/jobs", json={"scene_id": "x"}, headers=origin)
+        assert r.status_code == 401
         assert r.headers["access-control-allow-origin"] == "https://elsewhere.example"
 
 
@@ -97,3 +104,59 @@ def test_a_token_is_generated_once_and_kept_private(tmp_path):
     mode = stat.S_IMODE(settings.token_file().stat().st_mode)
     assert mode == 0o600
     assert resolve_token(ServiceSettings(data_dir=tmp_path, api_token="given")) == ("given", False)
+
+
+def test_events_of_an_unknown_job_answer_404_without_an_exception(tmp_path, redis_url, caplog):
+    with client_for(tmp_path, redis_url) as client:
+        r = client.get("/api/v1/jobs/nope/events")
+    assert r.status_code == 404 and r.json()["detail"] == "no job nope"
+    assert not [rec for rec in caplog.records if rec.exc_info], caplog.text
+
+
+@pytest.mark.parametrize(
+    ("fields", "loc"),
+    [
+        ('"width": NaN', ["width"]),
+        ('"tile_size": Infinity', ["tile_size"]),
+        ('"stop": {"time_limit": Infinity}', ["stop", "time_limit"]),
+        ('"stop": {"target_error": NaN}', ["stop", "target_error"]),
+        ('"priority": -Infinity', ["priority"]),
+        ('"integrator": "pssmlt", "pssmlt": {"large_step": NaN}', ["pssmlt", "large_step"]),
+    ],
+)
+def test_non_finite_numbers_are_refused_naming_the_field(tmp_path, redis_url, fields, loc):
+    # Python's JSON parser reads NaN and Infinity; JSON has neither.
+    with client_for(tmp_path, redis_url) as client:
+        scene_id = upload(client)
+        body = f'{{"scene_id": "{scene_id}", {fields}}}'
+        headers = {**AUTH, "Content-Type": "application/json"}
+        r = client.post("/api/v1/jobs", content=body, headers=headers)
+        assert r.status_code == 422, r.text
+        errors = r.json()["detail"]
+        assert [e["loc"] for e in errors] == [["body", *loc]], errors
+        assert "finite" in errors[0]["msg"], errors
+        assert client.get("/api/v1/jobs").json() == []
+    assert redis.Redis.from_url(redis_url).scard(JOBS_SET) == 0
+
+
+def test_names_with_control_characters_are_refused_naming_the_field(tmp_path, redis_url):
+    # An ANSI escape in a name would rewrite the terminal of whoever lists the jobs.
+    with client_for(tmp_path, redis_url) as client:
+        bundle = zip_folder(SCENES / "cornell-box")
+        for filename in ("cornell\x1b[2J.zip", "cornell\x9b31m.zip", "cornell\x7f.zip"):
+            r = client.post("/api/v1/scenes", files={"file": (filename, bundle)}, headers=AUTH)
+            assert r.status_code == 422, (filename, r.text)
+            assert r.json()["detail"].startswith("file: the filename"), r.text
+            assert "control characters" in r.json()["detail"]
+        assert client.get("/api/v1/scenes").json() == []
+        scene_id = upload(client)
+        for name in ("red \x1b[31malert", "two\nlines", "bell\x07", "csi\x9b2J"):
+            r = client.post("/api/v1/jobs", json={"scene_id": scene_id, "name": name}, headers=AUTH)
+            assert r.status_code == 422, (name, r.text)
+            [error] = r.json()["detail"]
+            assert error["loc"] == ["body", "name"] and "control characters" in error["msg"]
+        assert client.get("/api/v1/jobs").json() == []
+        # Names in any script, with spaces and punctuation, are fine.
+        body = {"scene_id": scene_id, "name": "Cornell — test ✓ (ü, 漢字)", "stop": {"spp": 1}}
+        r = client.post("/api/v1/jobs", json=body, headers=AUTH)
+        assert r.status_code == 201 and r.json()["name"] == body["name"]
