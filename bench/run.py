@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from bench import (
+    blender,
     build,
     convergence,
     farm,
@@ -39,6 +40,7 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "transport": ("(h) Light transport: path, bidir, pssmlt", transport.run),
     "lights": ("(i) Lights: light BVH vs power selection", lights.run),
     "textures": ("(j) Textures: memory, load time, cost of a lookup", textures.run),
+    "blender": ("(k) Blender add-on: export, and fiiRay vs Cycles at equal error", blender.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

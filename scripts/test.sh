@@ -12,6 +12,12 @@ if [ ! -x /usr/bin/chromium ] && command -v apt-get >/dev/null; then
   sudo=$([ "$(id -u)" = 0 ] || echo sudo)
   $sudo apt-get update -qq && $sudo apt-get install -y --no-install-recommends chromium >/dev/null
 fi
-"$venv/bin/ruff" check python service worker tests bench
-"$venv/bin/ruff" format --check python service worker tests bench
+# The Blender add-on's tests drive Blender as a Python module; bpy pins its own numpy, so it
+# gets a virtual environment of its own (bpy 5.0.1 is built for CPython 3.11).
+blender_venv=${FIIRAY_BLENDER_VENV:-.venv-blender}
+[ -x "$blender_venv/bin/python" ] || python3.11 -m venv "$blender_venv"
+"$blender_venv/bin/python" -m pip install --quiet bpy==5.0.1
+export FIIRAY_BLENDER_PYTHON="$PWD/$blender_venv/bin/python"
+"$venv/bin/ruff" check python service worker tests bench blender
+"$venv/bin/ruff" format --check python service worker tests bench blender
 exec "$venv/bin/python" -m pytest -q "$@"

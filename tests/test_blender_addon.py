@@ -1,0 +1,261 @@
+"""The Blender add-on (blender/fiiray_blender), driven through the PyPI bpy module: scenes built
+with Blender's own operators are exported, rendered by fiiRay and by Cycles in the same bpy,
+and compared; every mapping is checked in the written scene file."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from blender_harness import (
+    block_z_scores,
+    build,
+    cycles,
+    export,
+    luminance,
+    render_fiiray,
+    run_bpy,
+    scene_xml,
+)
+from farm_harness import TOKEN, FarmHarness, reference_image
+
+import fiiray
+
+REPO = Path(__file__).resolve().parents[1]
+MUSEUM = REPO.parent / "shared" / "mitsuba-tests" / "common" / "textures" / "museum.exr"
+
+
+def _compare_with_cycles(
+    tmp_path: Path, name: str, spp: int, mean_tolerance: float, z_limit: float
+) -> None:
+    blend = build(name, tmp_path / f"{name}.blend")
+    export(blend, tmp_path / "export")
+    ours = [render_fiiray(tmp_path / "export" / "scene.xml", spp, seed) for seed in (1, 2)]
+    theirs = [cycles(blend, tmp_path / f"cycles{seed}.exr", spp, seed) for seed in (1, 2)]
+    assert ours[0].shape == theirs[0].shape
+    mean_ours = float(np.mean([luminance(i).mean() for i in ours]))
+    mean_theirs = float(np.mean([luminance(i).mean() for i in theirs]))
+    assert mean_theirs > 0.01
+    assert abs(mean_ours / mean_theirs - 1) < mean_tolerance, (mean_ours, mean_theirs)
+    z = block_z_scores((ours[0], ours[1]), (theirs[0], theirs[1]))
+    assert np.abs(z).max() < z_limit, np.round(z, 2)
+
+
+def test_diffuse_scene_with_area_point_and_spot_lamps_matches_cycles(tmp_path: Path) -> None:
+    _compare_with_cycles(tmp_path, "diffuse", spp=64, mean_tolerance=0.01, z_limit=3)
+
+
+def test_sun_and_world_match_cycles(tmp_path: Path) -> None:
+    _compare_with_cycles(tmp_path, "sun", spp=64, mean_tolerance=0.01, z_limit=3)
+
+
+def test_geometry_and_camera_match_cycles_pixel_by_pixel(tmp_path: Path) -> None:
+    """Emissive white objects on black: each pixel is the objects' coverage, so modifiers,
+    instancing, transforms, the portrait frame and the vertical sensor fit must all agree."""
+    blend = build("mask", tmp_path / "mask.blend")
+    export(blend, tmp_path / "export")
+    ours = luminance(render_fiiray(tmp_path / "export" / "scene.xml", 256))
+    theirs = luminance(cycles(blend, tmp_path / "cycles.exr", 256))
+    assert ours.shape == theirs.shape == (96, 60)
+    assert 0.5 < theirs.mean() < 0.95
+    difference = np.abs(ours - theirs)
+    # Edges differ only by antialiasing noise (measured: 8e-5 on average, 0.014 at most); an
+    # object shifted by a tenth of a pixel, or Cycles' filter read at half its width, would not.
+    assert difference.mean() < 0.001, difference.mean()
+    assert difference.max() < 0.1, difference.max()
+
+
+def test_textures_normal_map_hdri_and_metal_match_cycles_within_model_differences(
+    tmp_path: Path,
+) -> None:
+    blend = build(
+        "textured", tmp_path / "textured.blend", "--texture-dir", tmp_path / "tex", "--hdri", MUSEUM
+    )
+    export(blend, tmp_path / "export")
+    folder = tmp_path / "export"
+    assert sorted(p.name for p in (folder / "textures").iterdir()) == [
+        "checks.png",
+        "museum.exr",
+        "ridges.png",
+    ]
+    ours = render_fiiray(folder / "scene.xml", 64)
+    theirs = cycles(blend, tmp_path / "cycles.exr", 64)
+    # Known model differences (blender/README.md): Cycles' multiple-scattering GGX, its
+    # principled layering and its texture filtering; means agree within 5 %, blocks within 15 %.
+    assert abs(luminance(ours).mean() / luminance(theirs).mean() - 1) < 0.05
+    h, w = ours.shape[0] // 32 * 32, ours.shape[1] // 32 * 32
+    block = lambda i: luminance(i)[:h, :w].reshape(h // 32, 32, w // 32, 32).mean(axis=(1, 3))  # noqa: E731
+    ratio = block(ours) / block(theirs)
+    assert np.all(np.abs(ratio - 1) < 0.15), np.round(ratio, 3)
+
+
+def test_instancing_writes_each_mesh_once(tmp_path: Path) -> None:
+    blend = build("instances", tmp_path / "instances.blend")
+    export(blend, tmp_path / "export")
+    root = scene_xml(tmp_path / "export")
+    meshes = root.findall("mesh")
+    objects = root.find("objects").findall("obj")
+    # 1000 linked duplicates, 3 collection instances, 30 geometry-node instances: 3 meshes.
+    assert len(meshes) == 3
+    assert len(list((tmp_path / "export" / "meshes").iterdir())) == 3
+    assert len(objects) == 1000 + 3 + 30
+    used = {prim.get("name") for obj in objects for prim in obj.findall("prim")}
+    assert used == {m.get("name") for m in meshes}
+
+
+def test_every_setting_lands_in_the_scene_file(tmp_path: Path) -> None:
+    blend = build("settings", tmp_path / "settings.blend")
+    done = export(blend, tmp_path / "export")
+    root = scene_xml(tmp_path / "export")
+    rs = root.find("renderSettings")
+    assert [
+        rs.findtext(t)
+        for t in ("imageWidth", "imageHeight", "resolutionPercentage", "spp", "maxDepth")
+    ] == [
+        "200",
+        "100",
+        "50",
+        "37",
+        "6",
+    ]
+    assert rs.find("filter").attrib == {"type": "gauss", "radius": "1.0"}
+    camera = root.find("camera")
+    assert camera.findtext("type") == "thinlens"
+    # 50 mm lens on a 36 mm sensor, horizontal fit on a 2:1 frame.
+    vertical = math.degrees(2 * math.atan(math.tan(math.atan(36 / 100)) / 2))
+    assert float(camera.findtext("angle")) == pytest.approx(vertical, rel=1e-6)
+    assert float(camera.findtext("fstop")) == 2.0
+    assert float(camera.findtext("focalLength")) == pytest.approx(0.05)
+    position = np.array([float(camera.find("pos").get(a)) for a in "xyz"])
+    look = np.array([float(camera.find("lookAt").get(a)) for a in "xyz"]) - position
+    # The focus object's distance along the view axis.
+    assert float(camera.findtext("focusDistance")) == pytest.approx(
+        np.dot(np.array([0, 0, 0.5]) - position, look), rel=1e-5
+    )
+    spot = root.find("lights/light[@type='spot']")
+    assert float(spot.find("intensity").get("r")) == pytest.approx(100 / (4 * math.pi), rel=1e-6)
+    assert float(spot.findtext("cutoffAngle")) == pytest.approx(30)
+    assert float(spot.findtext("blend")) == 0.25
+    sun = root.find("lights/light[@type='directional']")
+    assert float(sun.find("irradiance").get("g")) == 3.0
+    assert float(sun.findtext("angle")) == pytest.approx(2)
+    # Area lamp: 40 W at exposure 1 over 2 × 0.5 m²: L = P / (π A).
+    area = root.find("materials/mat[@name='light.Area']")
+    assert float(area.find("radiance").get("b")) == pytest.approx(80 / math.pi, rel=1e-6)
+    environment = root.find("environment")
+    assert environment.get("type") == "constant"
+    assert [float(environment.find("color").get(c)) for c in "rgb"] == pytest.approx(
+        [0.4, 0.6, 0.8]
+    )
+    glass = root.find("materials/mat[@name='glass']")
+    assert glass.get("type") == "mix" and glass.findtext("ratio") == "0.25"
+    assert (
+        root.find(f"materials/mat[@name='{glass.findtext('a')}']").get("type") == "roughconductor"
+    )
+    assert root.find(f"materials/mat[@name='{glass.findtext('b')}']").findtext("ior") == "1.33"
+    lamp = root.find("materials/mat[@name='lamp']")
+    assert lamp.get("type") == "emitter" and lamp.find("radiance").get("r") == "7.0"
+    assert lamp.findtext("twoSided") == "true"
+    assert (
+        "material 'glass', node 'Mix Shader', node 'Glossy BSDF': node 'Wave Texture'"
+        in done.stderr
+    )
+
+
+def test_a_scene_without_camera_or_light_is_reported(tmp_path: Path) -> None:
+    blend = build("empty", tmp_path / "empty.blend")
+    done = export(blend, tmp_path / "export", check=False)
+    assert done.returncode == 1
+    assert "no active camera" in done.stderr and "no lights" in done.stderr
+    assert not (tmp_path / "export" / "scene.xml").exists()
+
+
+def test_headless_render_equals_the_fiiray_render_of_its_export(tmp_path: Path) -> None:
+    blend = build("sun", tmp_path / "sun.blend")
+    fiiray_command = Path(sys.executable).with_name("fiiray")
+    run_bpy(
+        "-m",
+        "fiiray_blender",
+        "render",
+        blend,
+        "-o",
+        tmp_path / "blender.exr",
+        "--spp",
+        "8",
+        "--fiiray",
+        fiiray_command,
+    )
+    export(blend, tmp_path / "export", "--spp", "8")
+    subprocess.run(
+        [
+            fiiray_command,
+            "render",
+            tmp_path / "export" / "scene.xml",
+            "-o",
+            tmp_path / "cli.exr",
+            "-q",
+        ],
+        check=True,
+    )
+    from_blender = fiiray.read_image(tmp_path / "blender.exr")
+    assert from_blender.shape == (96, 128, 4)
+    np.testing.assert_array_equal(
+        from_blender[..., :3], fiiray.read_image(tmp_path / "cli.exr")[..., :3]
+    )
+
+
+def test_headless_render_on_the_farm_equals_the_local_render(
+    tmp_path: Path, redis_url: str
+) -> None:
+    blend = build("sun", tmp_path / "sun.blend")
+    farm = FarmHarness(tmp_path, redis_url)
+    try:
+        farm.start_service()
+        farm.start_worker(threads=2)
+        done = run_bpy(
+            "-m",
+            "fiiray_blender",
+            "render",
+            blend,
+            "-o",
+            tmp_path / "farm.exr",
+            "--spp",
+            "8",
+            "--farm",
+            farm.url,
+            "--token",
+            TOKEN,
+        )
+        assert "wrote" in done.stdout
+        (job,) = farm.client.get("/api/v1/jobs").json()
+        assert job["state"] == "finished"
+    finally:
+        farm.close()
+    export(blend, tmp_path / "export", "--spp", "8")
+    local = reference_image(tmp_path / "export" / "scene.xml", job)
+    np.testing.assert_allclose(
+        fiiray.read_image(tmp_path / "farm.exr")[..., :3], local, rtol=1e-5, atol=1e-6
+    )
+
+
+def test_a_farm_that_refuses_is_reported_by_the_headless_render(tmp_path: Path) -> None:
+    blend = build("sun", tmp_path / "sun.blend")
+    done = run_bpy(
+        "-m",
+        "fiiray_blender",
+        "render",
+        blend,
+        "-o",
+        tmp_path / "x.exr",
+        "--farm",
+        "http://127.0.0.1:9",
+        "--token",
+        "t",
+        check=False,
+    )
+    assert done.returncode == 1
+    assert "cannot reach the farm at http://127.0.0.1:9" in done.stderr
