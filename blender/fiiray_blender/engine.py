@@ -40,6 +40,7 @@ class ExportRequest:
     folder: Path | None = None
     spp: int | None = None
     result = None
+    failure: Exception | None = None
 
 
 def render_target(context: bpy.types.Context, scene: bpy.types.Scene) -> RenderTarget:
@@ -71,7 +72,12 @@ class FiirayRenderEngine(bpy.types.RenderEngine):
 
     def render(self, depsgraph: bpy.types.Depsgraph) -> None:
         if ExportRequest.folder is not None:
-            ExportRequest.result = export_scene(ExportRequest.folder, depsgraph, ExportRequest.spp)
+            try:
+                ExportRequest.result = export_scene(
+                    ExportRequest.folder, depsgraph, ExportRequest.spp
+                )
+            except Exception as e:  # noqa: BLE001 - handed to the caller, Blender would only log it
+                ExportRequest.failure = e
             return
         FiirayRenderEngine.last_errors = []
         scene = depsgraph.scene

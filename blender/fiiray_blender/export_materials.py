@@ -7,6 +7,7 @@ fiiRay has (never silently dropped, never black unless Cycles renders black)."""
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 
 import bpy
 
@@ -212,11 +213,11 @@ class MaterialExporter:
         if kind == "ShaderNodeBsdfPrincipled":
             return self._principled(node, name, here, top)
         if kind == "ShaderNodeBsdfDiffuse":
-            return self._wrap_normal(node, self._lambert(node, name, here), here)
+            return self._normal_wrapped(node, name, here, self._lambert)
         if kind in GLOSSY_NODES:
-            return self._wrap_normal(node, self._glossy(node, name, here), here)
+            return self._normal_wrapped(node, name, here, self._glossy)
         if kind == "ShaderNodeBsdfGlass":
-            return self._wrap_normal(node, self._glass(node, name, here), here)
+            return self._normal_wrapped(node, name, here, self._glass)
         if kind == "ShaderNodeEmission":
             return self._emission(node, name, here, top, diffuse=(0.0, 0.0, 0.0))
         if kind == "ShaderNodeMixShader":
@@ -464,6 +465,18 @@ class MaterialExporter:
             )
         radiance = tuple(max(c * float(strength), 0.0) for c in _grey(rgb))  # type: ignore[union-attr]
         return radiance if max(radiance) > 0 else None  # type: ignore[return-value]
+
+    def _normal_wrapped(
+        self,
+        node: bpy.types.Node,
+        name: str,
+        where: str,
+        make: Callable[[bpy.types.Node, str, str], str],
+    ) -> str:
+        """The shader `make` builds, named `name`, or (with a Normal input) its wrapper so named."""
+        if linked_output(node.inputs["Normal"]) is None:
+            return make(node, name, where)
+        return self._wrap_normal(node, make(node, f"{name}.base", where), where, name=name)
 
     def _wrap_normal(
         self, node: bpy.types.Node, inner: str, where: str, name: str | None = None

@@ -20,11 +20,14 @@ def export_with_render_settings(
     engine = scene.render.engine
     scene.render.engine = FiirayRenderEngine.bl_idname
     ExportRequest.folder, ExportRequest.spp, ExportRequest.result = folder, spp, None
+    ExportRequest.failure = None
     try:
         bpy.ops.render.render(scene=scene.name)
     finally:
         ExportRequest.folder = None
         scene.render.engine = engine
+    if ExportRequest.failure is not None:
+        raise ExportRequest.failure
     if ExportRequest.result is None:
         raise RuntimeError("the render pipeline did not run the fiiRay exporter")
     return ExportRequest.result

@@ -167,6 +167,8 @@ def build_sun(scene: bpy.types.Scene) -> None:
     """The sun with an angular size, and the world. (Area lamps stay out: fiiRay's are meshes,
     which would shadow the sun where Cycles' lamps do not.)"""
     _geometry(_diffuse("clay", (0.8, 0.5, 0.35)))
+    # Hidden from renders: the exporter must leave it out too.
+    bpy.data.objects["Suzanne"].hide_render = True
     _world(scene, (0.1, 0.12, 0.16), 1.5)
     _light("SUN", (0, 0, 5), (40, 10, 30), energy=2.5, angle=math.radians(8))
     _camera(scene, (0.3, -5.2, 2.4), (68, 0, 3), lens=40, sensor_fit="HORIZONTAL")
@@ -366,6 +368,142 @@ def build_settings(scene: bpy.types.Scene) -> None:
     bpy.context.object.data.materials.append(_light_material)
 
 
+def _shader_material(name: str) -> tuple[bpy.types.Material, bpy.types.Nodes, bpy.types.NodeLinks]:
+    """A material with an empty node tree but its output."""
+    material = bpy.data.materials.new(name)
+    material.use_nodes = True
+    nodes = material.node_tree.nodes
+    nodes.remove(nodes["Principled BSDF"])
+    return material, nodes, material.node_tree.links
+
+
+def build_materials(scene: bpy.types.Scene, texture_dir: Path, hdri: Path) -> None:
+    """One object per material mapping the tests check in the scene file; an orthographic
+    camera; square, disk and ellipse lamps; a rotated HDRI world."""
+    texture_dir.mkdir(parents=True, exist_ok=True)
+    grid = [[(x / 7, y / 7, 0.5) for x in range(8)] for y in range(8)]
+    data = _image("data", texture_dir / "data.png", grid, non_color=True)
+    colour = _image("colour", texture_dir / "colour.png", grid)
+    materials = []
+
+    material, nodes, links = _shader_material("orm")
+    principled = nodes.new("ShaderNodeBsdfPrincipled")
+    image = nodes.new("ShaderNodeTexImage")
+    image.image, image.interpolation, image.extension = data, "Closest", "EXTEND"
+    split = nodes.new("ShaderNodeSeparateColor")
+    links.new(image.outputs["Color"], split.inputs["Color"])
+    links.new(split.outputs["Green"], principled.inputs["Roughness"])
+    links.new(image.outputs["Alpha"], principled.inputs["Alpha"])
+    links.new(principled.outputs[0], nodes["Material Output"].inputs["Surface"])
+    materials.append(material)
+
+    material, nodes, links = _shader_material("bumpy")
+    diffuse, bump, image = (
+        nodes.new("ShaderNodeBsdfDiffuse"),
+        nodes.new("ShaderNodeBump"),
+        nodes.new("ShaderNodeTexImage"),
+    )
+    image.image = data
+    bump.inputs["Strength"].default_value, bump.inputs["Distance"].default_value, bump.invert = (
+        0.5,
+        0.2,
+        True,
+    )
+    links.new(image.outputs["Color"], bump.inputs["Height"])
+    links.new(bump.outputs["Normal"], diffuse.inputs["Normal"])
+    links.new(diffuse.outputs[0], nodes["Material Output"].inputs["Surface"])
+    materials.append(material)
+
+    material, nodes, links = _shader_material("leaf")
+    mix, transparent, diffuse = (
+        nodes.new("ShaderNodeMixShader"),
+        nodes.new("ShaderNodeBsdfTransparent"),
+        nodes.new("ShaderNodeBsdfDiffuse"),
+    )
+    mix.inputs["Fac"].default_value = 0.7
+    links.new(transparent.outputs[0], mix.inputs[1])
+    links.new(diffuse.outputs[0], mix.inputs[2])
+    links.new(mix.outputs[0], nodes["Material Output"].inputs["Surface"])
+    materials.append(material)
+
+    material, nodes, links = _shader_material("clay")
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Roughness"].default_value = 0.4
+    links.new(diffuse.outputs[0], nodes["Material Output"].inputs["Surface"])
+    materials.append(material)
+
+    material, nodes, links = _shader_material("frosted")
+    glass = nodes.new("ShaderNodeBsdfGlass")
+    glass.distribution = "BECKMANN"
+    glass.inputs["Roughness"].default_value, glass.inputs["IOR"].default_value = 0.5, 1.45
+    links.new(glass.outputs[0], nodes["Material Output"].inputs["Surface"])
+    materials.append(material)
+
+    material, nodes, links = _shader_material("glowing")
+    add, emission, diffuse = (
+        nodes.new("ShaderNodeAddShader"),
+        nodes.new("ShaderNodeEmission"),
+        nodes.new("ShaderNodeBsdfDiffuse"),
+    )
+    emission.inputs["Color"].default_value, emission.inputs["Strength"].default_value = (
+        (1, 0.5, 0.25, 1),
+        4.0,
+    )
+    diffuse.inputs["Color"].default_value = (0.3, 0.3, 0.3, 1)
+    links.new(emission.outputs[0], add.inputs[0])
+    links.new(diffuse.outputs[0], add.inputs[1])
+    links.new(add.outputs[0], nodes["Material Output"].inputs["Surface"])
+    materials.append(material)
+
+    material, nodes, links = _shader_material("tinted")
+    diffuse, multiply, image = (
+        nodes.new("ShaderNodeBsdfDiffuse"),
+        nodes.new("ShaderNodeMix"),
+        nodes.new("ShaderNodeTexImage"),
+    )
+    multiply.data_type, multiply.blend_type = "RGBA", "MULTIPLY"
+    multiply.inputs["Factor"].default_value = 1.0
+    image.image = colour
+    links.new(image.outputs["Color"], next(s for s in multiply.inputs if s.identifier == "A_Color"))
+    next(s for s in multiply.inputs if s.identifier == "B_Color").default_value = (
+        0.5,
+        0.25,
+        1.0,
+        1,
+    )
+    links.new(multiply.outputs["Result"], diffuse.inputs["Color"])
+    links.new(diffuse.outputs[0], nodes["Material Output"].inputs["Surface"])
+    materials.append(material)
+
+    packed = bpy.data.images.new("packed", 4, 4)
+    packed.pack()
+    material = _material("packed", (1, 1, 1))
+    image = material.node_tree.nodes.new("ShaderNodeTexImage")
+    image.image = packed
+    material.node_tree.links.new(
+        image.outputs["Color"], material.node_tree.nodes["Principled BSDF"].inputs["Base Color"]
+    )
+    materials.append(material)
+
+    for i, material in enumerate(materials):
+        bpy.ops.mesh.primitive_cube_add(size=0.5, location=(i, 0, 0))
+        bpy.context.object.data.materials.append(material)
+    _light("AREA", (0, 0, 3), shape="SQUARE", size=0.5, energy=10.0)
+    _light("AREA", (1, 0, 3), shape="DISK", size=0.5, energy=10.0)
+    _light("AREA", (2, 0, 3), shape="ELLIPSE", size=0.5, size_y=0.25, energy=10.0)
+    scene.world = bpy.data.worlds.new("hdri")
+    scene.world.use_nodes = True
+    nodes, links = scene.world.node_tree.nodes, scene.world.node_tree.links
+    environment, mapping = nodes.new("ShaderNodeTexEnvironment"), nodes.new("ShaderNodeMapping")
+    environment.image = bpy.data.images.load(str(hdri))
+    mapping.inputs["Rotation"].default_value = (math.radians(10), 0, math.radians(30))
+    links.new(mapping.outputs["Vector"], environment.inputs["Vector"])
+    links.new(environment.outputs["Color"], nodes["Background"].inputs["Color"])
+    nodes["Background"].inputs["Strength"].default_value = 0.5
+    scene.render.resolution_x, scene.render.resolution_y = 100, 50
+    _camera(scene, (3, -5, 1), (90, 0, 0), type="ORTHO", ortho_scale=8.0)
+
+
 def build_big(scene: bpy.types.Scene) -> None:
     """About a million triangles: Suzanne subdivided five times for renders."""
     bpy.ops.mesh.primitive_monkey_add()
@@ -413,7 +551,7 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build")
-    build.add_argument("name", choices=sorted([*SCENES, "textured"]))
+    build.add_argument("name", choices=sorted([*SCENES, "textured", "materials"]))
     build.add_argument("output", type=Path)
     build.add_argument("--texture-dir", type=Path)
     build.add_argument("--hdri", type=Path)
@@ -428,6 +566,8 @@ def main() -> None:
         scene = _reset(128, 96)
         if args.name == "textured":
             build_textured(scene, args.texture_dir, args.hdri)
+        elif args.name == "materials":
+            build_materials(scene, args.texture_dir, args.hdri)
         elif args.name == "instances":
             build_instances(scene, args.count)
         else:
