@@ -29,14 +29,14 @@ def bpy_python() -> Path:
 
 
 def run_bpy(
-    *args: str | Path, timeout: float = 600, check: bool = True
+    *args: str | Path, timeout: float = 600, check: bool = True, env: dict[str, str] | None = None
 ) -> subprocess.CompletedProcess[str]:
     """Run bpy's Python with the add-on importable (as Blender would find an installed
     extension's package)."""
-    env = {**os.environ, "PYTHONPATH": str(ADDON)}
+    environment = {**os.environ, "PYTHONPATH": str(ADDON), **(env or {})}
     done = subprocess.run(
         [str(bpy_python()), *map(str, args)],
-        env=env,
+        env=environment,
         capture_output=True,
         text=True,
         timeout=timeout,

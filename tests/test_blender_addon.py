@@ -8,11 +8,13 @@ import math
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 from blender_harness import (
+    ADDON,
     block_z_scores,
     build,
     cycles,
@@ -27,6 +29,7 @@ from farm_harness import TOKEN, FarmHarness, reference_image
 import fiiray
 
 REPO = Path(__file__).resolve().parents[1]
+EXTENSION_SCRIPT = Path(__file__).resolve().parent / "blender" / "bpy_extension.py"
 CANCEL_SCRIPT = Path(__file__).resolve().parent / "blender" / "bpy_farm_cancel.py"
 MUSEUM = REPO.parent / "shared" / "mitsuba-tests" / "common" / "textures" / "museum.exr"
 
@@ -52,8 +55,9 @@ def test_diffuse_scene_with_area_point_and_spot_lamps_matches_cycles(tmp_path: P
 
 
 def test_sun_and_world_match_cycles(tmp_path: Path) -> None:
-    # One block (the far floor's edge behind the row of small cubes) differs by 3.8 standard
-    # errors, unexplained so far (blender/README.md); the others are within 2.1.
+    # One block, mostly sky, holds the floor's far edge: 0.1 % darker, 3.8 standard errors as
+    # the block is nearly noise-free (pixel filters differ in detail at such edges; see
+    # blender/README.md); the others are within 2.1.
     _compare_with_cycles(tmp_path, "sun", spp=64, mean_tolerance=0.01, z_limit=4.5)
 
 
@@ -337,3 +341,26 @@ def test_cancelling_a_farm_render_cancels_the_farm_job(tmp_path: Path, redis_url
         farm.wait(job["id"], states=("cancelled",))
     finally:
         farm.close()
+
+
+def test_the_installed_extension_renders_with_f12(tmp_path: Path) -> None:
+    """The extension's zip installed into a fresh user folder, fiiRay chosen as the engine,
+    its command set in the preferences, F12: the picture is fiiRay's render of the scene."""
+    addon = tmp_path / "fiiray.zip"
+    with zipfile.ZipFile(addon, "w") as z:
+        for path in sorted((ADDON / "fiiray_blender").rglob("*")):
+            if path.is_file() and "__pycache__" not in path.parts:
+                z.write(path, path.relative_to(ADDON / "fiiray_blender").as_posix())
+    blend = build("sun", tmp_path / "sun.blend")
+    fiiray_command = Path(sys.executable).with_name("fiiray")
+    # Not importable from the source tree: only the installed extension can render.
+    env = {"BLENDER_USER_RESOURCES": str(tmp_path / "user"), "PYTHONPATH": ""}
+    done = run_bpy(EXTENSION_SCRIPT, addon, blend, fiiray_command, tmp_path / "f12.exr", env=env)
+    assert "rendered with FIIRAY" in done.stdout
+    export(blend, tmp_path / "export", "--spp", "8")
+    cli = tmp_path / "cli.exr"
+    subprocess.run(
+        [fiiray_command, "render", tmp_path / "export" / "scene.xml", "-o", cli, "-q"], check=True
+    )
+    image = fiiray.read_image(tmp_path / "f12.exr")[..., :3]
+    np.testing.assert_array_equal(image, fiiray.read_image(cli)[..., :3])
