@@ -80,7 +80,7 @@ def _render_rows(cfg: BenchConfig) -> list[list[object]]:
     for spp in (16, 64) if cfg.quick else (16, 64, 256):
         start = time.perf_counter()
         scene = fiiray.load_scene(folder / "scene.xml")
-        settings = scene.settings.replace(spp=spp, seed=1, threads=2).to_native()
+        settings = scene.settings.replace(spp=spp, seed=1, threads=2)
         ours = fiiray.render_chunk(scene, settings).image()[..., :3]
         ours_seconds = time.perf_counter() - start
         out = _bpy(

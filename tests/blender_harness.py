@@ -66,7 +66,8 @@ def cycles(blend: Path, output: Path, spp: int, seed: int = 0) -> np.ndarray:
 
 def render_fiiray(scene_file: Path, spp: int, seed: int = 0) -> np.ndarray:
     scene = fiiray.load_scene(scene_file)
-    settings = scene.settings.replace(spp=spp, seed=seed, threads=2).to_native()
+    # A RenderSettings replaces the scene's (a dict from to_native() would keep its spp and seed).
+    settings = scene.settings.replace(spp=spp, seed=seed, threads=2)
     return fiiray.render_chunk(scene, settings).image()[..., :3]
 
 

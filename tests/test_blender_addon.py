@@ -51,14 +51,11 @@ def _compare_with_cycles(
 
 
 def test_diffuse_scene_with_area_point_and_spot_lamps_matches_cycles(tmp_path: Path) -> None:
-    _compare_with_cycles(tmp_path, "diffuse", spp=64, mean_tolerance=0.01, z_limit=3)
+    _compare_with_cycles(tmp_path, "diffuse", spp=128, mean_tolerance=0.01, z_limit=3)
 
 
 def test_sun_and_world_match_cycles(tmp_path: Path) -> None:
-    # One block, mostly sky, holds the floor's far edge: 0.1 % darker, 3.8 standard errors as
-    # the block is nearly noise-free (pixel filters differ in detail at such edges; see
-    # blender/README.md); the others are within 2.1.
-    _compare_with_cycles(tmp_path, "sun", spp=64, mean_tolerance=0.01, z_limit=4.5)
+    _compare_with_cycles(tmp_path, "sun", spp=64, mean_tolerance=0.01, z_limit=3)
 
 
 def test_geometry_and_camera_match_cycles_pixel_by_pixel(tmp_path: Path) -> None:
@@ -71,7 +68,7 @@ def test_geometry_and_camera_match_cycles_pixel_by_pixel(tmp_path: Path) -> None
     assert ours.shape == theirs.shape == (96, 60)
     assert 0.5 < theirs.mean() < 0.95
     difference = np.abs(ours - theirs)
-    # Edges differ only by antialiasing noise (measured: 8e-5 on average, 0.014 at most); an
+    # Edges differ only by antialiasing noise (measured: 1.1e-4 on average, 0.016 at most); an
     # object shifted by a tenth of a pixel, or Cycles' filter read at half its width, would not.
     assert difference.mean() < 0.001, difference.mean()
     assert difference.max() < 0.1, difference.max()

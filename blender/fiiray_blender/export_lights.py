@@ -4,6 +4,8 @@ Power conversions (Cycles' definitions; P is the lamp's Power in watts times 2^e
 - point and spot: radiant intensity I = P / (4π) W/sr (a spot is a point lamp masked by its
   cone, so its intensity does not depend on the cone's size);
 - sun: Strength is the irradiance E in W/m² on a surface facing it;
+- point with a Radius: a sphere of uniform radiance L = P / (π A), A its area (an
+  icosphere's; a convex emitter's mean projected area is A / 4);
 - area: radiance L = P / (π A) from the front (local −z), A the lamp's area (with Normalize
   off, A = 1); disks and ellipses are 64-gons, A the polygon's area, so the power is kept."""
 
@@ -24,6 +26,66 @@ from .report import ExportReport
 from .xml_scene import SceneDocument
 
 DISK_SEGMENTS = 64
+SPHERE_SUBDIVISIONS = 3  # an icosphere of 1,280 triangles
+
+
+def _icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit icosphere: vertices on the sphere, triangles wound outward."""
+    t = (1 + math.sqrt(5)) / 2
+    vertices = [
+        (-1, t, 0),
+        (1, t, 0),
+        (-1, -t, 0),
+        (1, -t, 0),
+        (0, -1, t),
+        (0, 1, t),
+        (0, -1, -t),
+        (0, 1, -t),
+        (t, 0, -1),
+        (t, 0, 1),
+        (-t, 0, -1),
+        (-t, 0, 1),
+    ]
+    faces = [
+        (0, 11, 5),
+        (0, 5, 1),
+        (0, 1, 7),
+        (0, 7, 10),
+        (0, 10, 11),
+        (1, 5, 9),
+        (5, 11, 4),
+        (11, 10, 2),
+        (10, 7, 6),
+        (7, 1, 8),
+        (3, 9, 4),
+        (3, 4, 2),
+        (3, 2, 6),
+        (3, 6, 8),
+        (3, 8, 9),
+        (4, 9, 5),
+        (2, 4, 11),
+        (6, 2, 10),
+        (8, 6, 7),
+        (9, 8, 1),
+    ]
+    points = [np.array(v, float) / np.linalg.norm(v) for v in vertices]
+    midpoint: dict[tuple[int, int], int] = {}  # edge -> its new vertex (edges split once)
+
+    def middle(a: int, b: int) -> int:
+        key = (min(a, b), max(a, b))
+        if key not in midpoint:
+            m = points[a] + points[b]
+            points.append(m / np.linalg.norm(m))
+            midpoint[key] = len(points) - 1
+        return midpoint[key]
+
+    for _ in range(subdivisions):
+        refined = []
+        for a, b, c in faces:
+            ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
+            refined += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+        faces = refined
+    return np.array(points, np.float32), np.array(faces, np.uint32)
 
 
 def _power(
@@ -73,22 +135,59 @@ def export_area_light(
     stretch = matrix.col[0].xyz.length * matrix.col[1].xyz.length
     area_used = area * stretch if getattr(light, "normalize", True) else 1.0
     radiance = tuple(p / (math.pi * area_used) for p in power)
-    positions = np.concatenate(
-        [[[0, 0, 0]], np.column_stack([outline, np.zeros(len(outline))])]
-    ).astype(np.float32)
+    rim = np.column_stack([outline, np.zeros(len(outline))])
+    positions = np.concatenate([[[0, 0, 0]], rim]).astype(np.float32)
     n = len(outline)
     # A fan around the centre, wound so the front faces −z (the way the lamp shines).
     triangles = np.array([[0, i + 1, (i + 1) % n + 1] for i in range(n)], np.uint32)
+    normals = np.tile(np.float32([[0, 0, -1]]), (len(positions), 1))
+    _emissive_mesh(document, folder, name, matrix, positions, triangles, normals, radiance)
+
+
+def _emissive_mesh(
+    document: SceneDocument,
+    folder: Path,
+    name: str,
+    matrix: Matrix,
+    positions: np.ndarray,
+    triangles: np.ndarray,
+    normals: np.ndarray,
+    radiance: tuple[float, ...],
+) -> None:
+    """A lamp as an emitter mesh placed by `matrix`."""
     mesh_name = f"light.{safe_name(name)}"
     path = f"meshes/{mesh_name}.bmsh"
     (folder / "meshes").mkdir(parents=True, exist_ok=True)
-    write_bmsh(folder / path, positions, triangles, np.tile([[0, 0, -1]], (len(positions), 1)))
+    write_bmsh(folder / path, positions, triangles, normals)
     document.meshes.append(ET.Element("mesh", name=mesh_name, path=path))
     material = ET.SubElement(document.section("materials"), "mat", type="emitter", name=mesh_name)
     xml_scene.color(material, "radiance", radiance)
     placed = ET.SubElement(document.objects, "obj", name=mesh_name)
     xml_scene.matrix(placed, matrix)
     ET.SubElement(placed, "prim", name=mesh_name, material=mesh_name)
+
+
+def export_sphere_light(
+    document: SceneDocument,
+    folder: Path,
+    obj: bpy.types.Object,
+    name: str,
+    matrix: Matrix,
+    report: ExportReport,
+) -> None:
+    """A point lamp with a radius: Cycles' sphere light, a ball of uniform radiance. Its
+    intensity is P / (4π) every way and a convex emitter's mean projected area is a quarter of
+    its surface area A, so L = P / (π A), A the icosphere's own area (the power is kept)."""
+    light = obj.data
+    unit, triangles = _icosphere(SPHERE_SUBDIVISIONS)
+    positions = unit * np.float32(light.shadow_soft_size)
+    corners = positions[triangles].astype(np.float64)
+    edges = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    area = float(np.linalg.norm(edges, axis=1).sum() / 2)
+    radiance = tuple(p / (math.pi * area) for p in _power(light, obj.name, report))
+    # Placed by the lamp's position only: a sphere light stays round under the object's scale.
+    placement = Matrix.Translation(matrix.translation)
+    _emissive_mesh(document, folder, name, placement, positions, triangles, unit, radiance)
 
 
 def export_lamp(
@@ -108,9 +207,8 @@ def export_lamp(
         return
     if light.shadow_soft_size > 0:
         report.warn(
-            f"light '{obj.name}': radius {light.shadow_soft_size:g} is rendered as a point "
-            f"(sharp shadows); "
-            f"set Radius to 0 to match"
+            f"light '{obj.name}': a spot's radius ({light.shadow_soft_size:g}) is rendered as a "
+            f"point (sharp shadows); set Radius to 0 to match"
         )
     intensity = tuple(p / (4 * math.pi) for p in power)
     if light.type == "POINT":

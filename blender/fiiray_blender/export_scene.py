@@ -15,7 +15,7 @@ import bpy
 
 from . import xml_scene
 from .export_camera import export_camera, export_render_settings
-from .export_lights import export_area_light, export_lamp
+from .export_lights import export_area_light, export_lamp, export_sphere_light
 from .export_materials import MaterialExporter
 from .export_mesh import MeshPart, export_mesh
 from .export_textures import TextureExporter, safe_name
@@ -86,6 +86,8 @@ def export_scene(
             matrix = instance.matrix_world.copy()
             if obj.data.type == "AREA":
                 export_area_light(document, folder, obj, name, matrix, report)
+            elif obj.data.type == "POINT" and obj.data.shadow_soft_size > 0:
+                export_sphere_light(document, folder, obj, name, matrix, report)
             else:
                 export_lamp(document, obj, name, matrix, report)
             lamps += 1
