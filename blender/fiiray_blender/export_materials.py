@@ -15,6 +15,7 @@ from . import xml_scene
 from .export_textures import TextureExporter, TextureRef, Value
 from .node_graph import constant, linked_output, output_node
 from .report import ExportReport
+from .unique_names import UniqueNames
 from .xml_scene import SceneDocument
 
 DEFAULT_MATERIAL = "fiiray.default"
@@ -76,16 +77,12 @@ class MaterialExporter:
     ) -> None:
         self.document, self.textures, self.report = document, textures, report
         self._done: dict[str, str] = {}
-        self._names: set[str] = set()
+        self._names = UniqueNames()
         self.emissive: set[str] = set()
 
     # -- naming and writing ------------------------------------------------------------------
     def _new(self, kind: str, name: str) -> tuple[str, ET.Element]:
-        candidate, n = name, 1
-        while candidate in self._names:
-            n += 1
-            candidate = f"{name}.{n}"
-        self._names.add(candidate)
+        candidate = self._names(name)
         element = ET.SubElement(
             self.document.section("materials"), "mat", type=kind, name=candidate
         )

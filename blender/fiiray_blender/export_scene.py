@@ -21,6 +21,7 @@ from .export_mesh import MeshPart, export_mesh
 from .export_textures import TextureExporter, safe_name
 from .export_world import export_world
 from .report import ExportReport
+from .unique_names import UniqueNames
 from .xml_scene import SceneDocument
 
 SCENE_FILE = "scene.xml"
@@ -35,21 +36,6 @@ class ExportResult:
     triangles: int = 0
     seconds: float = 0.0
     stats: dict[str, int] = field(default_factory=dict)
-
-
-class _Names:
-    """Unique object names, readable: the object's own name, numbered when repeated."""
-
-    def __init__(self) -> None:
-        self._used: set[str] = set()
-
-    def __call__(self, name: str) -> str:
-        candidate, n = name, 1
-        while candidate in self._used:
-            n += 1
-            candidate = f"{name}#{n}"
-        self._used.add(candidate)
-        return candidate
 
 
 def export_scene(
@@ -73,7 +59,7 @@ def export_scene(
     export_camera(document, scene, depsgraph, report)
     export_world(document, scene, textures, report)
 
-    names = _Names()
+    names = UniqueNames("#")
     mesh_parts: dict[int, list[MeshPart]] = {}
     lamps = 0
     for instance in depsgraph.object_instances:

@@ -15,6 +15,7 @@ import bpy
 from . import xml_scene
 from .node_graph import constant, linked_output
 from .report import ExportReport
+from .unique_names import UniqueNames
 from .xml_scene import SceneDocument
 
 EXTENSIONS = {
@@ -53,7 +54,7 @@ class TextureExporter:
         self.document, self.folder, self.report = document, folder, report
         self._files: dict[str, str] = {}  # image name -> path in the scene folder
         self._textures: dict[tuple, str] = {}
-        self._names: set[str] = set()
+        self._names = UniqueNames()
 
     def image_file(self, image: bpy.types.Image, where: str) -> str | None:
         """The image's path inside the scene folder, copying or writing it there once."""
@@ -96,13 +97,7 @@ class TextureExporter:
         return relative
 
     def unique_name(self, name: str) -> str:
-        name = safe_name(name)
-        candidate, n = name, 1
-        while candidate in self._names:
-            n += 1
-            candidate = f"{name}.{n}"
-        self._names.add(candidate)
-        return candidate
+        return self._names(safe_name(name))
 
     def image_texture(self, node: bpy.types.Node, channel: str, where: str) -> TextureRef | None:
         """The Image Texture node `node`, read as `channel` (rgb, r, g, b or a)."""
