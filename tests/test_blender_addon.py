@@ -340,24 +340,54 @@ def test_cancelling_a_farm_render_cancels_the_farm_job(tmp_path: Path, redis_url
         farm.close()
 
 
-def test_the_installed_extension_renders_with_f12(tmp_path: Path) -> None:
-    """The extension's zip installed into a fresh user folder, fiiRay chosen as the engine,
-    its command set in the preferences, F12: the picture is fiiRay's render of the scene."""
-    addon = tmp_path / "fiiray.zip"
-    with zipfile.ZipFile(addon, "w") as z:
-        for path in sorted((ADDON / "fiiray_blender").rglob("*")):
-            if path.is_file() and "__pycache__" not in path.parts:
-                z.write(path, path.relative_to(ADDON / "fiiray_blender").as_posix())
-    blend = build("sun", tmp_path / "sun.blend")
+def _addon_zip(path: Path) -> Path:
+    """The extension as an artist downloads it: the add-on folder zipped."""
+    with zipfile.ZipFile(path, "w") as z:
+        for file in sorted((ADDON / "fiiray_blender").rglob("*")):
+            if file.is_file() and "__pycache__" not in file.parts:
+                z.write(file, file.relative_to(ADDON / "fiiray_blender").as_posix())
+    return path
+
+
+def _press_f12(tmp_path: Path, blend: Path, *farm: str) -> np.ndarray:
+    """Install the extension into a fresh user folder, set its preferences, render (F12)."""
     fiiray_command = Path(sys.executable).with_name("fiiray")
     # Not importable from the source tree: only the installed extension can render.
     env = {"BLENDER_USER_RESOURCES": str(tmp_path / "user"), "PYTHONPATH": ""}
-    done = run_bpy(EXTENSION_SCRIPT, addon, blend, fiiray_command, tmp_path / "f12.exr", env=env)
+    addon = _addon_zip(tmp_path / "fiiray.zip")
+    out = tmp_path / "f12.exr"
+    done = run_bpy(EXTENSION_SCRIPT, addon, blend, fiiray_command, out, *farm, env=env)
     assert "rendered with FIIRAY" in done.stdout
+    return fiiray.read_image(out)[..., :3]
+
+
+def test_the_installed_extension_renders_with_f12(tmp_path: Path) -> None:
+    """The extension's zip installed into a fresh user folder, fiiRay chosen as the engine,
+    its command set in the preferences, F12: the picture is fiiRay's render of the scene."""
+    blend = build("sun", tmp_path / "sun.blend")
+    image = _press_f12(tmp_path, blend)
     export(blend, tmp_path / "export", "--spp", "8")
     cli = tmp_path / "cli.exr"
+    fiiray_command = Path(sys.executable).with_name("fiiray")
     subprocess.run(
         [fiiray_command, "render", tmp_path / "export" / "scene.xml", "-o", cli, "-q"], check=True
     )
-    image = fiiray.read_image(tmp_path / "f12.exr")[..., :3]
     np.testing.assert_array_equal(image, fiiray.read_image(cli)[..., :3])
+
+
+def test_the_installed_extension_renders_on_the_farm_with_f12(
+    tmp_path: Path, redis_url: str
+) -> None:
+    blend = build("sun", tmp_path / "sun.blend")
+    farm = FarmHarness(tmp_path, redis_url)
+    try:
+        farm.start_service()
+        farm.start_worker(threads=2)
+        image = _press_f12(tmp_path, blend, farm.url, TOKEN)
+        (job,) = farm.client.get("/api/v1/jobs").json()
+        assert job["state"] == "finished"
+    finally:
+        farm.close()
+    export(blend, tmp_path / "export", "--spp", "8")
+    local = reference_image(tmp_path / "export" / "scene.xml", job)
+    np.testing.assert_allclose(image, local, rtol=1e-5, atol=1e-6)
