@@ -60,7 +60,8 @@ def test_sun_and_world_match_cycles(tmp_path: Path) -> None:
 
 def test_geometry_and_camera_match_cycles_pixel_by_pixel(tmp_path: Path) -> None:
     """Emissive white objects on black: each pixel is the objects' coverage, so modifiers,
-    instancing, transforms, the portrait frame and the vertical sensor fit must all agree."""
+    instancing, transforms, the portrait frame, the vertical sensor fit and the lens shift must
+    all agree."""
     blend = build("mask", tmp_path / "mask.blend")
     export(blend, tmp_path / "export")
     ours = luminance(render_fiiray(tmp_path / "export" / "scene.xml", 256))
@@ -134,6 +135,8 @@ def test_every_setting_lands_in_the_scene_file(tmp_path: Path) -> None:
     vertical = math.degrees(2 * math.atan(math.tan(math.atan(36 / 100)) / 2))
     assert float(camera.findtext("angle")) == pytest.approx(vertical, rel=1e-6)
     assert float(camera.findtext("fstop")) == 2.0
+    # Shift 0.1 of the fitted (horizontal) side of a 2:1 frame: 0.2 image heights.
+    assert float(camera.findtext("shiftX")) == pytest.approx(0.2) and camera.find("shiftY") is None
     assert float(camera.findtext("focalLength")) == pytest.approx(0.05)
     position = np.array([float(camera.find("pos").get(a)) for a in "xyz"])
     look = np.array([float(camera.find("lookAt").get(a)) for a in "xyz"]) - position

@@ -74,3 +74,51 @@ def test_every_filter_reproduces_a_constant_image(name: str) -> None:
     tolerance = 0.05 if name == "mitchell" else 1e-6
     np.testing.assert_allclose(img.mean(), 1.0, atol=tolerance / 4)
     np.testing.assert_allclose(img, 1.0, atol=tolerance)
+
+
+@pytest.mark.parametrize("kind", ["pinhole", "thinlens", "orthographic"])
+def test_lens_shift_moves_the_image_window_for_camera_rays_and_light_paths(kind: str) -> None:
+    # The frame spans [-1, 1]^2 at z = 0 (fov 90 at distance 1, or half-height 1); a shift of
+    # (0.5, -0.25) image heights moves it to x in [0, 2], y in [-1.5, 0.5]: the unit quad then
+    # fills x in [0, 0.5] (a quarter of the width) and y in [-0.5, 0.5] (the top half).
+    place = {"pos": (0, 0, 1), "lookAt": (0, 0, 0), "up": (0, 1, 0), "shiftX": 0.5, "shiftY": -0.25}
+    own = {
+        "pinhole": {"fov": 90.0},
+        "thinlens": {"fov": 90.0, "focusDistance": 1.0, "focalLength": 0.01, "fstop": 8.0},
+        "orthographic": {"scale": 1.0},
+    }[kind]
+    scene = emitter_quad_scene((kind, {**place, **own}))
+    camera_rays = image(scene, 64, 16)
+    assert camera_rays.mean() == pytest.approx(0.125, rel=0.02)
+    # Lit: the left quarter of the columns and the top half of the rows (y from 0.5 down to -0.5).
+    lit = camera_rays > 0.5
+    assert lit[2:30, 2:14].all() and not lit[:, 18:].any() and not lit[34:].any()
+    # Light paths reach the camera through connections, which must land in the same window:
+    # a floor lit from below the lens by a lamp facing it, by camera rays and by light tracing.
+    floor = _native.SceneBuilder()
+    quad = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    lamp = (quad * [0.2, 0.2, 0] + [0.3, -0.2, 0.4]).astype(np.float32)
+    floor.add_instance(
+        floor.add_mesh(quad, quads_to_triangles([(0, 1, 2, 3)]).astype(np.uint32)),
+        np.eye(4),
+        floor.add_material("diffuse", {"color": (0.8, 0.8, 0.8)}),
+    )
+    floor.add_instance(  # wound to face down, toward the floor
+        floor.add_mesh(lamp, quads_to_triangles([(0, 3, 2, 1)]).astype(np.uint32)),
+        np.eye(4),
+        floor.add_material("emitter", {"radiance": (5, 5, 5)}),
+    )
+    floor.set_camera(kind, {**place, **own})
+    lit_floor = floor.build()
+    by_camera = image(lit_floor, 64, 64, max_depth=2)
+    traced = _native.render_chunk(
+        lit_floor,
+        {"width": 64, "height": 64, "max_depth": 2, "filter": "box", "integrator": "light"},
+        (0, 0, 64, 64),
+        (0, 256),
+        seed=3,
+    )
+    by_light = traced["splat"][..., 0] / 256
+    blocks = lambda a: a.reshape(8, 8, 8, 8).mean(axis=(1, 3))  # noqa: E731
+    assert by_camera.mean() > 0.05
+    np.testing.assert_allclose(blocks(by_light), blocks(by_camera), atol=0.1 * by_camera.max())

@@ -6,6 +6,7 @@ vertical = 2 atan(tan(fit / 2) · height / width) when the fit axis is horizonta
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 
 import bpy
 
@@ -66,8 +67,9 @@ def export_camera(
     up = mw.col[1].xyz.normalized()
     element = document.section("camera")
     unit = scene.unit_settings.scale_length or 1.0
-    if abs(camera.shift_x) > 1e-6 or abs(camera.shift_y) > 1e-6:
-        report.warn(f"camera '{obj.name}': lens shift is not supported; the image is centred")
+    # Blender's shift is a fraction of the sensor-fit side; fiiRay's is in image heights.
+    fit_side = width / height if _horizontal_fit(camera, width, height) else 1.0
+    shift = (camera.shift_x * fit_side, camera.shift_y * fit_side)
     if camera.type == "PANO":
         report.warn(
             f"camera '{obj.name}': panoramic cameras are not supported; rendered as perspective"
@@ -81,6 +83,7 @@ def export_camera(
         xml_scene.vector(element, "lookAt", position + forward)
         xml_scene.vector(element, "up", up)
         xml_scene.text(element, "scale", half)
+        _shift(element, shift)
         return True
     dof = camera.dof
     xml_scene.text(element, "type", "thinlens" if dof.use_dof else "pinhole")
@@ -88,6 +91,7 @@ def export_camera(
     xml_scene.vector(element, "lookAt", position + forward)
     xml_scene.vector(element, "up", up)
     xml_scene.text(element, "angle", vertical_fov(camera, width, height))
+    _shift(element, shift)
     if dof.use_dof:
         distance = dof.focus_distance
         if dof.focus_object is not None:
@@ -99,6 +103,12 @@ def export_camera(
         xml_scene.text(element, "fstop", dof.aperture_fstop)
         xml_scene.text(element, "focalLength", camera.lens / 1000 / unit)
     return True
+
+
+def _shift(element: ET.Element, shift: tuple[float, float]) -> None:
+    for tag, value in zip(("shiftX", "shiftY"), shift, strict=True):
+        if value != 0:
+            xml_scene.text(element, tag, value)
 
 
 def export_render_settings(

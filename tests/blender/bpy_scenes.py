@@ -176,7 +176,8 @@ def build_sun(scene: bpy.types.Scene) -> None:
 
 def build_mask(scene: bpy.types.Scene) -> None:
     """Every object emits white on black: the image is the objects' coverage, so geometry,
-    transforms and camera can be compared pixel by pixel. Portrait, vertical sensor fit."""
+    transforms and camera can be compared pixel by pixel. Portrait, vertical sensor fit, lens
+    shift."""
     _geometry(_emissive("white"))
     for obj in bpy.data.objects:
         if obj.type == "MESH":
@@ -184,7 +185,16 @@ def build_mask(scene: bpy.types.Scene) -> None:
             obj.data.materials.append(bpy.data.materials["white"])
     _world(scene, (0, 0, 0))
     scene.render.resolution_x, scene.render.resolution_y = 60, 96
-    _camera(scene, (1.0, -4.5, 3.0), (55, 0, 12), lens=28, sensor_fit="VERTICAL", sensor_height=20)
+    _camera(
+        scene,
+        (1.0, -4.5, 3.0),
+        (55, 0, 12),
+        lens=28,
+        sensor_fit="VERTICAL",
+        sensor_height=20,
+        shift_x=0.12,
+        shift_y=0.1,
+    )
 
 
 def _image(name: str, path: Path, pixels, non_color: bool = False) -> bpy.types.Image:
@@ -321,7 +331,7 @@ def build_settings(scene: bpy.types.Scene) -> None:
     )
     scene.cycles.samples, scene.cycles.max_bounces = 37, 5
     scene.cycles.pixel_filter_type, scene.cycles.filter_width = "GAUSSIAN", 2.0
-    camera = _camera(scene, (1, -5, 2), (80, 0, 10), lens=50, sensor_width=36)
+    camera = _camera(scene, (1, -5, 2), (80, 0, 10), lens=50, sensor_width=36, shift_x=0.1)
     camera.data.dof.use_dof = True
     bpy.ops.object.empty_add(location=(0, 0, 0.5))
     camera.data.dof.focus_object = bpy.context.object

@@ -20,6 +20,7 @@ struct CameraDesc {
     float fstop = 0;                      // thin lens
     float focal_length = 0;               // thin lens, scene units
     float scale = 0;                      // orthographic half-height
+    Vec2 shift;                           // lens shift, in image heights (every camera)
 };
 
 // A camera type: reads a CameraDesc through its declared parameters.
@@ -45,14 +46,15 @@ struct CameraBasis {
     float aspect;                  // width / height
     float pixel;                   // a pixel's height on the image plane (screen units)
     Vec2 margin;                   // how far connections may land outside the film, in ndc
+    Vec2 shift;                    // the lens shift, in screen units (2 per image height)
     // margin_pixels: a pixel filter wider than a pixel gathers camera samples from beyond the
     // film's edge, so connections (splats) must reach that far too.
     CameraBasis(const CameraDesc& d, int width, int height, float margin_pixels = 0);
     // ndc in [0,1]^2 with (0,0) the top-left corner of the image; returns the image-plane offset.
-    Vec2 screen(Vec2 ndc) const { return {(2 * ndc.x - 1) * aspect, 1 - 2 * ndc.y}; }
+    Vec2 screen(Vec2 ndc) const { return {(2 * ndc.x - 1) * aspect + shift.x, 1 - 2 * ndc.y + shift.y}; }
     // The inverse of screen(); nothing outside the film and its margin.
     std::optional<Vec2> ndc(Vec2 screen_pos) const {
-        Vec2 n{(screen_pos.x / aspect + 1) * 0.5f, (1 - screen_pos.y) * 0.5f};
+        Vec2 n{((screen_pos.x - shift.x) / aspect + 1) * 0.5f, (1 - (screen_pos.y - shift.y)) * 0.5f};
         if (!(n.x >= -margin.x && n.x < 1 + margin.x && n.y >= -margin.y && n.y < 1 + margin.y)) return std::nullopt;
         return n;
     }

@@ -19,11 +19,24 @@ const ParamSpec& up_param() {
     return p;
 }
 
+const ParamSpec& shift_x_param() {
+    static const ParamSpec p = number_param(
+        "shiftX", 0.0, -100, 100, "lens shift: moves the image window right by this many image heights");
+    return p;
+}
+const ParamSpec& shift_y_param() {
+    static const ParamSpec p = number_param(
+        "shiftY", 0.0, -100, 100, "lens shift: moves the image window up by this many image heights");
+    return p;
+}
+
 }  // namespace
 
 std::vector<ParamSpec> with_placement(std::vector<ParamSpec> own) {
     std::vector<ParamSpec> params = {pos_param(), look_at_param(), up_param()};
     params.insert(params.end(), own.begin(), own.end());
+    params.push_back(shift_x_param());
+    params.push_back(shift_y_param());
     return params;
 }
 
@@ -32,6 +45,7 @@ CameraDesc placed_camera(const ParamMap& p) {
     d.pos = p.vector(pos_param());
     d.look_at = p.vector(look_at_param());
     d.up = p.vector(up_param());
+    d.shift = {static_cast<float>(p.number(shift_x_param())), static_cast<float>(p.number(shift_y_param()))};
     return d;
 }
 
@@ -59,6 +73,7 @@ CameraBasis::CameraBasis(const CameraDesc& d, int width, int height, float margi
     up = cross(right, forward);
     aspect = static_cast<float>(width) / static_cast<float>(height);
     pixel = 2.0f / static_cast<float>(height);
+    shift = d.shift * 2.0f;
 }
 
 std::unique_ptr<Camera> make_camera(const CameraDesc& d, int width, int height, float margin_pixels) {
