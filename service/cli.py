@@ -7,10 +7,14 @@ import contextlib
 import errno
 import os
 import secrets
+import signal
 import socket
 import subprocess
 import sys
 from pathlib import Path
+from types import FrameType
+
+from fiiray.service.child_process import die_with_parent
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -74,7 +78,33 @@ def _redis_password(data_dir: Path) -> str:
     return path.read_text().strip()
 
 
+class _Terminated(Exception):
+    """SIGTERM, raised in the main thread so that it stops what `serve` started, as Ctrl-C does.
+
+    uvicorn catches SIGTERM itself, shuts down, then raises the signal again with the handler
+    that was there before it: without this one the default handler would end the process before
+    its workers are stopped, and they would go on with parent 1.
+    """
+
+
+def _on_sigterm(signum: int, frame: FrameType | None) -> None:
+    # Once: a second SIGTERM must not cut the shutdown short and orphan the workers after all.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    raise _Terminated
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        _serve(args)
+    except _Terminated:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    return 0
+
+
+def _serve(args: argparse.Namespace) -> None:
     import uvicorn
 
     from fiiray.cli import CliError
@@ -92,30 +122,30 @@ def cmd_serve(args: argparse.Namespace) -> int:
     settings = ServiceSettings(**overrides)
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     embedded: RedisServer | None = None
-    redis_url = settings.redis_url
-    worker_redis_url = settings.public_redis_url
-    if redis_url is None:
-        # Remote workers need to reach the embedded Redis too: listen where the API listens,
-        # with a password whenever that is beyond this machine.
-        local_only = args.host in ("127.0.0.1", "localhost", "::1")
-        embedded = RedisServer(
-            settings.data_dir / "redis",
-            host="127.0.0.1" if local_only else "0.0.0.0",
-            password=None if local_only else _redis_password(settings.data_dir),
-        )
-        try:
-            embedded.start()
-        except RuntimeError as e:
-            raise CliError(f"cannot start the embedded Redis: {e}", 1) from None
-        redis_url = embedded.url
-        if not local_only:
-            auth = f":{embedded.password}@"
-            redis_url = f"redis://{auth}127.0.0.1:{embedded.port}/0"
-            if worker_redis_url is None:
-                reachable = _reachable_host(args.host)
-                worker_redis_url = f"redis://{auth}{reachable}:{embedded.port}/0"
     workers: list[subprocess.Popen[bytes]] = []
     try:
+        redis_url = settings.redis_url
+        worker_redis_url = settings.public_redis_url
+        if redis_url is None:
+            # Remote workers need to reach the embedded Redis too: listen where the API listens,
+            # with a password whenever that is beyond this machine.
+            local_only = args.host in ("127.0.0.1", "localhost", "::1")
+            embedded = RedisServer(
+                settings.data_dir / "redis",
+                host="127.0.0.1" if local_only else "0.0.0.0",
+                password=None if local_only else _redis_password(settings.data_dir),
+            )
+            try:
+                embedded.start()
+            except RuntimeError as e:
+                raise CliError(f"cannot start the embedded Redis: {e}", 1) from None
+            redis_url = embedded.url
+            if not local_only:
+                auth = f":{embedded.password}@"
+                redis_url = f"redis://{auth}127.0.0.1:{embedded.port}/0"
+                if worker_redis_url is None:
+                    reachable = _reachable_host(args.host)
+                    worker_redis_url = f"redis://{auth}{reachable}:{embedded.port}/0"
         app = create_app(settings, redis_url, worker_redis_url)
         token = app.state.api_token
         api_url = f"http://{_reachable_host(args.host)}:{port}"
@@ -143,6 +173,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
                         str(threads),
                     ],
                     env=env,
+                    # Even a SIGKILL of serve must not leave them rendering for nobody.
+                    preexec_fn=die_with_parent(),
                 )
             )
         server = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
@@ -160,4 +192,3 @@ def cmd_serve(args: argparse.Namespace) -> int:
                 w.kill()
         if embedded is not None:
             embedded.stop()
-    return 0

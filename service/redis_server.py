@@ -9,20 +9,15 @@ restart on the same directory recovers it. Works with redis-server 6.2 (bundled 
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import importlib.util
 import ipaddress
 import logging
 import os
 import re
 import shutil
-import signal
 import socket
 import subprocess
-import sys
-import threading
 import time
-from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -30,10 +25,11 @@ from urllib.parse import quote
 
 import redis
 
+from fiiray.service.child_process import die_with_parent
+
 log = logging.getLogger(__name__)
 
 LOG_NAME = "redis.log"
-_PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
 _START_ATTEMPTS = 3
 _LOG_TAIL_LINES = 20
 
@@ -111,32 +107,6 @@ def _is_loopback(host: str) -> bool:
 def _config_quote(value: str) -> str:
     # Redis config syntax: a double-quoted string with \xHH escapes takes any byte sequence.
     return '"' + "".join(f"\\x{b:02x}" for b in value.encode()) + '"'
-
-
-def _die_with_parent() -> Callable[[], None] | None:
-    """A preexec_fn asking Linux to SIGTERM the child when this process dies, or None.
-
-    PR_SET_PDEATHSIG fires when the *thread* that forked exits, so it is only armed when
-    starting from the main thread: from a pool thread Redis would be stopped when the pool
-    retires that thread. SIGTERM rather than SIGKILL lets Redis flush its append-only file.
-    """
-    if not sys.platform.startswith("linux"):
-        return None
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    try:
-        prctl = ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):
-        return None
-    parent = os.getpid()
-
-    def preexec() -> None:
-        prctl(_PR_SET_PDEATHSIG, ctypes.c_ulong(signal.SIGTERM))
-        # The parent may have died before prctl ran; then no signal would ever come.
-        if os.getppid() != parent:
-            os._exit(1)
-
-    return preexec
 
 
 class RedisServer:
@@ -276,7 +246,7 @@ class RedisServer:
                 # Own session: a Ctrl-C on the terminal reaches the parent, which then stops
                 # Redis after its own shutdown instead of Redis vanishing under it.
                 start_new_session=True,
-                preexec_fn=_die_with_parent(),
+                preexec_fn=die_with_parent(),
             )
         if self.password is not None:
             assert self._process.stdin is not None

@@ -50,8 +50,18 @@ class FarmHarness:
         )
 
     # --- processes ----------------------------------------------------------------------------
-    def start_service(self, timeout: float = 60.0) -> None:
+    def start_service(
+        self,
+        timeout: float = 60.0,
+        *,
+        embedded_redis: bool = False,
+        workers: int = 0,
+        host: str = "",
+    ) -> None:
+        """`fiiray serve` on the test's Redis, or with `embedded_redis` on the one it starts."""
         log = open(self.tmp_path / "service.log", "ab")  # noqa: SIM115 - lives with the process
+        redis_args = [] if embedded_redis else ["--redis", self.redis_url]
+        host_args = ["--host", host] if host else []
         self.service = subprocess.Popen(
             [
                 sys.executable,
@@ -60,12 +70,12 @@ class FarmHarness:
                 "serve",
                 "--port",
                 str(self.port),
+                *host_args,
                 "--data",
                 str(self.data),
-                "--redis",
-                self.redis_url,
+                *redis_args,
                 "--workers",
-                "0",
+                str(workers),
             ],
             env=self.env,
             stdout=log,
