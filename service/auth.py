@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import hmac
-import secrets
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from fastapi.security.utils import get_authorization_scheme_param
 
+from fiiray.service.secret_file import read_or_create_secret
 from fiiray.service.settings import ServiceSettings
 
 _bearer = HTTPBearer(auto_error=False, description="The farm's API token")
@@ -20,14 +20,7 @@ def resolve_token(settings: ServiceSettings) -> tuple[str, bool]:
     data directory, else a new one stored there. Returns (token, whether it was generated)."""
     if settings.api_token:
         return settings.api_token, False
-    path = settings.token_file()
-    if path.exists():
-        return path.read_text().strip(), False
-    token = secrets.token_urlsafe(32)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.touch(mode=0o600)
-    path.write_text(token + "\n")
-    return token, True
+    return read_or_create_secret(settings.token_file())
 
 
 def bearer_token(authorization: str | None) -> str | None:

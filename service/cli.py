@@ -6,15 +6,16 @@ import argparse
 import contextlib
 import errno
 import os
-import secrets
 import signal
 import socket
 import subprocess
 import sys
 from pathlib import Path
 from types import FrameType
+from urllib.parse import quote, urlsplit, urlunsplit
 
 from fiiray.service.child_process import die_with_parent
+from fiiray.service.secret_file import read_or_create_secret
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -70,12 +71,13 @@ def _listen(host: str, port: int) -> socket.socket:
     return sock
 
 
-def _redis_password(data_dir: Path) -> str:
-    path = data_dir / "redis-password"
-    if not path.exists():
-        path.touch(mode=0o600)
-        path.write_text(secrets.token_urlsafe(24) + "\n")
-    return path.read_text().strip()
+def _without_password(url: str) -> str:
+    # What serve prints: its output ends up in terminals' scrollback and service logs.
+    parts = urlsplit(url)
+    if parts.password is None:
+        return url
+    netloc = parts.netloc.rsplit("@", 1)[1]
+    return urlunsplit(parts._replace(netloc=f"{parts.username or ''}:***@{netloc}"))
 
 
 class _Terminated(Exception):
@@ -126,35 +128,41 @@ def _serve(args: argparse.Namespace) -> None:
     try:
         redis_url = settings.redis_url
         worker_redis_url = settings.public_redis_url
+        redis_shown = None if redis_url is None else _without_password(redis_url)
         if redis_url is None:
-            # Remote workers need to reach the embedded Redis too: listen where the API listens,
-            # with a password whenever that is beyond this machine.
+            # Always a password: on loopback too, any local user could read and forge the farm.
+            password, _ = read_or_create_secret(settings.redis_password_file(), 24)
+            # Remote workers need to reach the embedded Redis too: listen where the API listens.
             local_only = args.host in ("127.0.0.1", "localhost", "::1")
             embedded = RedisServer(
                 settings.data_dir / "redis",
                 host="127.0.0.1" if local_only else "0.0.0.0",
-                password=None if local_only else _redis_password(settings.data_dir),
+                password=password,
             )
             try:
                 embedded.start()
             except RuntimeError as e:
                 raise CliError(f"cannot start the embedded Redis: {e}", 1) from None
-            redis_url = embedded.url
-            if not local_only:
-                auth = f":{embedded.password}@"
-                redis_url = f"redis://{auth}127.0.0.1:{embedded.port}/0"
-                if worker_redis_url is None:
-                    reachable = _reachable_host(args.host)
-                    worker_redis_url = f"redis://{auth}{reachable}:{embedded.port}/0"
+            auth = f":{quote(password, safe='')}@"
+            reachable = "127.0.0.1" if local_only else _reachable_host(args.host)
+            redis_url = f"redis://{auth}127.0.0.1:{embedded.port}/0"
+            if worker_redis_url is None and not local_only:
+                worker_redis_url = f"redis://{auth}{reachable}:{embedded.port}/0"
+            redis_shown = (
+                f"redis://{reachable}:{embedded.port}/0 "
+                f"(password in {settings.redis_password_file().resolve()})"
+            )
         app = create_app(settings, redis_url, worker_redis_url)
         token = app.state.api_token
         api_url = f"http://{_reachable_host(args.host)}:{port}"
         print(f"fiiRay farm: viewer {api_url}/", flush=True)
         print(f"  API token: {token}", flush=True)
-        print(f"  Redis: {worker_redis_url or redis_url}", flush=True)
+        print(f"  Redis: {redis_shown}", flush=True)
         print(f"  data: {settings.data_dir.resolve()}", flush=True)
         cores = os.cpu_count() or 1
-        env = {**os.environ, "FIIRAY_API_TOKEN": token}
+        # Secrets by environment, which only their owner can read (/proc/PID/environ is 0400);
+        # anyone sees command lines in `ps`.
+        env = {**os.environ, "FIIRAY_API_TOKEN": token, "FIIRAY_REDIS_URL": redis_url}
         local_api = f"http://127.0.0.1:{port}"
         for _ in range(max(0, args.workers)):
             threads = max(1, cores // args.workers) if args.workers > 1 else 0
@@ -167,8 +175,6 @@ def _serve(args: argparse.Namespace) -> None:
                         "worker",
                         "--api",
                         local_api,
-                        "--redis",
-                        redis_url,
                         "--threads",
                         str(threads),
                     ],

@@ -48,3 +48,7 @@ class ServiceSettings(BaseSettings):
 
     def token_file(self) -> Path:
         return self.data_dir / "api-token"
+
+    def redis_password_file(self) -> Path:
+        # The embedded Redis's password, 0600 as the token: it guards all of the farm's state.
+        return self.data_dir / "redis-password"

@@ -1,12 +1,16 @@
-"""`fiiray serve` as a process: whatever it starts, it stops."""
+"""`fiiray serve` as a process: whatever it starts, it stops, and its secrets stay private."""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import re
 import signal
+import stat
 from pathlib import Path
 
+import pytest
+import redis
 from farm_harness import FarmHarness
 
 
@@ -48,6 +52,47 @@ def test_sigterm_stops_everything_serve_started(tmp_path: Path) -> None:
             timeout=30,
             what="the worker and Redis to stop with serve",
         )
+    finally:
+        farm.close()
+        _kill_leftovers([pid for pid in started if _alive(pid)])
+
+
+def _embedded_redis_port(farm: FarmHarness) -> int:
+    match = re.search(r"Redis: redis://[^ ]*:(\d+)/0", farm.service_log())
+    assert match, farm.service_log()
+    return int(match.group(1))
+
+
+def test_the_embedded_redis_has_a_private_password_even_on_loopback(tmp_path: Path) -> None:
+    farm = FarmHarness(tmp_path, redis_url="")
+    try:
+        farm.start_service(embedded_redis=True)
+        port = _embedded_redis_port(farm)
+        secret = farm.data / "redis-password"
+        assert stat.S_IMODE(secret.stat().st_mode) == 0o600
+        password = secret.read_text().strip()
+        assert len(password) >= 24
+        with pytest.raises(redis.AuthenticationError):
+            redis.Redis(port=port).ping()
+        assert redis.Redis(port=port, password=password).ping()
+        assert password not in farm.service_log()  # nor printed where logs keep it
+    finally:
+        farm.close()
+
+
+def test_local_workers_get_the_redis_password_out_of_sight_of_ps(tmp_path: Path) -> None:
+    farm = FarmHarness(tmp_path, redis_url="")
+    started: list[int] = []
+    try:
+        # On all addresses: the case where the password always was there, and was in `ps`.
+        farm.start_service(embedded_redis=True, workers=1, host="0.0.0.0")
+        farm.wait_for(lambda: farm.client.get("/api/v1/workers").json(), what="the local worker")
+        assert farm.service is not None
+        started = _children(farm.service.pid)
+        password = (farm.data / "redis-password").read_text().strip()
+        command_lines = [Path(f"/proc/{pid}/cmdline").read_bytes() for pid in started]
+        assert len(command_lines) == 2  # Redis and the worker, which got its URL all the same
+        assert not any(password.encode() in line for line in command_lines)
     finally:
         farm.close()
         _kill_leftovers([pid for pid in started if _alive(pid)])

@@ -24,7 +24,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=os.environ.get("FIIRAY_API_TOKEN"),
         help="API token (default: $FIIRAY_API_TOKEN)",
     )
-    w.add_argument("--redis", metavar="URL", help="Redis URL (default: ask the API)")
+    w.add_argument(
+        "--redis",
+        metavar="URL",
+        default=os.environ.get("FIIRAY_REDIS_URL"),
+        help="Redis URL (default: $FIIRAY_REDIS_URL, else ask the API)",
+    )
     w.add_argument("--threads", type=int, default=0, help="render threads (0 = all cores)")
     w.add_argument(
         "--slots", type=int, default=2, help="chunks rendered at once, each on all threads"
