@@ -35,6 +35,9 @@ _LOG_TAIL_LINES = 20
 
 
 VERSION_FILE = "server-major-version"  # in data_dir: which Redis wrote the files there
+# In data_dir: the port picked at the first start. A restart of the farm comes back on it, so
+# workers that hold its URL (a worker on another machine, told once by the API) find it again.
+PORT_FILE = "port"
 
 
 def server_major_version(executable: str) -> int:
@@ -112,7 +115,8 @@ def _config_quote(value: str) -> str:
 class RedisServer:
     """A redis-server child process listening on 127.0.0.1 (or `host`) at `port`.
 
-    `port=0` picks a free port at the first start() and keeps it for restarts. Data persists
+    `port=0` picks a free port at the first start() and keeps it for restarts, in this and
+    later processes (it is stored in `data_dir`; another is picked if it was taken). Data persists
     under `data_dir` with AOF (appendonly yes, appendfsync everysec, no RDB snapshots); the
     server's log is `data_dir/redis.log`. `password` sets requirepass; it is handed over on
     stdin, never on the command line where `ps` would show it.
@@ -174,27 +178,46 @@ class RedisServer:
         executable = self.executable or find_redis_server()
         self.data_dir.mkdir(parents=True, exist_ok=True)
         self._check_data_version(executable)
+        kept = self._kept_port() if self._pick_port else None
         for attempt in range(1, _START_ATTEMPTS + 1):
             if self._pick_port:
-                self.port = free_port(self.host)
+                self.port = kept if kept is not None and attempt == 1 else free_port(self.host)
             log_offset = self.log_path.stat().st_size if self.log_path.exists() else 0
             self._spawn(executable)
             try:
                 self._wait_ready(timeout)
                 self._pick_port = False
                 (self.data_dir / VERSION_FILE).write_text(f"{server_major_version(executable)}\n")
+                if kept is not None and self.port != kept:
+                    log.warning(
+                        "redis port %d of the last run was taken, now on %d: workers that ask "
+                        "the API find it, those given --redis need the new URL",
+                        kept,
+                        self.port,
+                    )
+                if self.port != kept:
+                    (self.data_dir / PORT_FILE).write_text(f"{self.port}\n")
                 return
             except RuntimeError as error:
                 self.kill()
                 tail = self._log_tail(log_offset)
-                # Someone took the free port between our probe and redis-server's bind: retry.
-                in_use = "Address already in use" in tail
+                # Someone took the free port between our probe and redis-server's bind, or
+                # the kept port since the last run (maybe a server that refuses our password
+                # before ours has even failed): retry on another.
+                in_use = "Address already in use" in tail or (attempt == 1 and kept is not None)
                 if self._pick_port and in_use and attempt < _START_ATTEMPTS:
                     log.info("redis port %d was taken, retrying on another", self.port)
                     continue
                 raise RuntimeError(
                     f"{error}; {executable} log ({self.log_path}):\n{tail}"
                 ) from None
+
+    def _kept_port(self) -> int | None:
+        try:
+            port = int((self.data_dir / PORT_FILE).read_text())
+        except (OSError, ValueError):
+            return None  # first start, or an unreadable file: pick a new port
+        return port if 0 < port < 65536 else None
 
     def _check_data_version(self, executable: str) -> None:
         # Redis reads the append-only files of older versions but not of newer ones (7 keeps

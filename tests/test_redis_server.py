@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -62,6 +63,31 @@ def test_restart_keeps_the_picked_port(tmp_path: Path) -> None:
         assert server.url == url
     finally:
         server.stop()
+
+
+def test_a_new_server_on_the_same_data_comes_back_on_its_port(tmp_path: Path) -> None:
+    # As `fiiray serve` restarted: workers elsewhere still hold the old URL.
+    with RedisServer(tmp_path) as first:
+        first.client().set("k", "v")
+        port = first.port
+    with RedisServer(tmp_path) as second:
+        assert second.port == port
+        assert second.client().get("k") == b"v"
+
+
+def test_a_kept_port_taken_meanwhile_is_replaced(tmp_path: Path) -> None:
+    with RedisServer(tmp_path) as first:
+        first.client().set("k", "v")
+        port = first.port
+    with socket.socket() as squatter:
+        squatter.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        squatter.bind(("127.0.0.1", port))
+        squatter.listen()
+        with RedisServer(tmp_path) as second:
+            assert second.port != port
+            assert second.client().get("k") == b"v"
+    with RedisServer(tmp_path) as third:  # the new port is the one kept now
+        assert third.port == second.port
 
 
 def test_data_written_a_second_before_a_crash_survives(tmp_path: Path) -> None:
