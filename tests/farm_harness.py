@@ -4,6 +4,7 @@ the test started, and an HTTP client. Timeouts are shortened through the service
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -92,6 +93,12 @@ class FarmHarness:
                 pass
             time.sleep(0.1)
         raise RuntimeError(f"the service did not answer in {timeout} s:\n{self.service_log()}")
+
+    def embedded_redis_port(self) -> int:
+        """The port of the Redis that the last `start_service(embedded_redis=True)` printed."""
+        ports = re.findall(r"Redis: redis://[^ ]*:(\d+)/0", self.service_log())
+        assert ports, self.service_log()
+        return int(ports[-1])
 
     def service_log(self) -> str:
         path = self.tmp_path / "service.log"

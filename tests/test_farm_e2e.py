@@ -449,3 +449,87 @@ def test_sigterm_hands_back_or_finishes_the_current_chunk(farm):
     done = farm.wait(job["id"], timeout=120)
     assert done["chunks"]["failed"] == 0 and not done["chunk_errors"]
     assert_same_image(farm.image(job["id"]), reference_image(CORNELL_FILE, done))
+
+
+# --- a farm that moves: workers find it again, and SIGTERM ends them whatever Redis does ------
+
+
+def _small_job(farm: FarmHarness, seed: int) -> dict:
+    return farm.submit(
+        farm.upload(CORNELL),
+        width=16,
+        height=16,
+        tile_size=16,
+        samples_per_chunk=16,
+        seed=seed,
+        stop={"spp": 32},
+    )
+
+
+def _listed(farm: FarmHarness) -> bool:
+    return bool(farm.client.get("/api/v1/workers").json())
+
+
+def test_a_worker_finds_the_farm_again_after_serve_restarts(tmp_path):
+    farm = FarmHarness(tmp_path, redis_url="")
+    try:
+        farm.start_service(embedded_redis=True)
+        port = farm.embedded_redis_port()
+        worker = farm.start_worker(ask_api_for_redis=True)  # as on another machine
+        farm.wait_for(lambda: _listed(farm), what="the worker to register")
+        farm.service.send_signal(signal.SIGTERM)
+        assert farm.service.wait(timeout=30) == 0
+        farm.start_service(embedded_redis=True)
+        assert farm.embedded_redis_port() == port  # where the worker looks for it
+        done = farm.wait(_small_job(farm, seed=6)["id"], timeout=60)
+        assert done["samples_done"] == 32
+        assert worker.poll() is None  # the same worker rendered it
+    finally:
+        farm.close()
+
+
+def test_a_worker_told_by_the_api_follows_its_redis_to_a_new_address(tmp_path, redis_server):
+    farm = FarmHarness(tmp_path, redis_server.url)
+    moved = RedisServer(tmp_path / "moved")
+    try:
+        farm.start_service()
+        worker = farm.start_worker(ask_api_for_redis=True)
+        farm.wait_for(lambda: _listed(farm), what="the worker to register")
+        # The farm comes back on another Redis (another port, say): only the API knows it.
+        farm.kill_service()
+        redis_server.kill()
+        moved.start()
+        farm.redis_url = moved.url
+        farm.start_service()
+        done = farm.wait(_small_job(farm, seed=7)["id"], timeout=60)
+        assert done["samples_done"] == 32
+        assert worker.poll() is None
+    finally:
+        farm.close()
+        moved.stop()
+
+
+def test_sigterm_ends_a_worker_in_time_while_redis_is_gone(farm, redis_server):
+    scene_id = farm.upload(CORNELL)
+    grace = 1.0
+    worker = farm.start_worker(grace=grace)
+    job = farm.submit(
+        scene_id,
+        width=32,
+        height=32,
+        tile_size=32,
+        samples_per_chunk=1024,
+        seed=8,
+        stop={"spp": 1024},
+    )
+    farm.wait_for(lambda: _worker_on(farm, job["id"]), what="the worker to start a chunk")
+    redis_server.kill()  # its handed-back report can go nowhere now
+    started = time.monotonic()
+    worker.send_signal(signal.SIGTERM)
+    try:
+        code = worker.wait(timeout=grace + 10)
+    finally:
+        redis_server.start()  # for the fixture's farm to stop cleanly
+    took = time.monotonic() - started
+    assert code == 0
+    assert took <= grace + 3.0, f"the worker took {took:.1f} s to end after SIGTERM"

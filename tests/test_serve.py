@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import re
 import signal
 import stat
 from pathlib import Path
@@ -57,17 +56,11 @@ def test_sigterm_stops_everything_serve_started(tmp_path: Path) -> None:
         _kill_leftovers([pid for pid in started if _alive(pid)])
 
 
-def _embedded_redis_port(farm: FarmHarness) -> int:
-    match = re.search(r"Redis: redis://[^ ]*:(\d+)/0", farm.service_log())
-    assert match, farm.service_log()
-    return int(match.group(1))
-
-
 def test_the_embedded_redis_has_a_private_password_even_on_loopback(tmp_path: Path) -> None:
     farm = FarmHarness(tmp_path, redis_url="")
     try:
         farm.start_service(embedded_redis=True)
-        port = _embedded_redis_port(farm)
+        port = farm.embedded_redis_port()
         secret = farm.data / "redis-password"
         assert stat.S_IMODE(secret.stat().st_mode) == 0o600
         password = secret.read_text().strip()

@@ -32,7 +32,9 @@ class ApiClient:
         return response
 
     def redis_url(self) -> str:
-        return self._check(self._client.get("/api/v1/farm")).json()["redis_url"]
+        # A short timeout: asked again while Redis is away, when the service may be away too.
+        response = self._client.get("/api/v1/farm", timeout=10.0)
+        return self._check(response).json()["redis_url"]
 
     def download_bundle(self, scene_id: str, dest: Path) -> None:
         with self._client.stream("GET", f"/api/v1/scenes/{scene_id}/bundle") as response:

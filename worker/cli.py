@@ -56,11 +56,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_worker(args: argparse.Namespace) -> int:
-    import redis
-
     from fiiray.cli import CliError
     from fiiray.worker.api_client import ApiClient, ApiError
     from fiiray.worker.loop import Worker, WorkerOptions, new_worker_id
+    from fiiray.worker.redis_link import RedisLink
     from fiiray.worker.scene_cache import SceneCache
 
     if not args.token:
@@ -75,7 +74,8 @@ def cmd_worker(args: argparse.Namespace) -> int:
     cache = args.cache or Path(tempfile.mkdtemp(prefix="fiiray-worker-"))
     worker_id = new_worker_id()
     worker = Worker(
-        redis.Redis.from_url(redis_url),
+        # Told by the API: ask it again when that Redis stops answering (the farm moved it).
+        RedisLink(redis_url, locate=None if args.redis else api.redis_url),
         SceneCache(cache / worker_id, api, args.scene_memory * MIB),
         WorkerOptions(
             threads=args.threads,

@@ -3,7 +3,9 @@
 A render checks about every second whether its job is still to be rendered (cancel reaches it
 within a couple of seconds) and touches its stream entry every few seconds so the service's
 visibility timeout only fires for chunks nobody is working on. SIGTERM stops taking chunks;
-the current one gets `shutdown_grace` seconds to finish, then it is handed back.
+the current one gets `shutdown_grace` seconds to finish, then it is handed back; the worker has
+ended FAREWELL seconds later whatever Redis does (a report it could not deliver by then is lost,
+and the service hands that chunk out again after its visibility timeout).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import redis
 from fiiray import farm_protocol as fp
 from fiiray._native import RenderCancelled
 from fiiray.render import render_chunk
+from fiiray.worker.redis_link import RedisLink
 from fiiray.worker.scene_cache import SceneCache
 
 log = logging.getLogger("fiiray.worker")
@@ -31,6 +34,7 @@ log = logging.getLogger("fiiray.worker")
 CHECK_JOB_EVERY = 1.0  # seconds between job-state checks during a render
 TOUCH_ENTRY_EVERY = 5.0  # seconds between resets of the entry's idle time
 REDIS_RETRY_SECONDS = 1.0
+FAREWELL = 2.0  # after the grace: for the last reports and leaving the workers' list
 
 
 @dataclass
@@ -50,9 +54,9 @@ def new_worker_id() -> str:
 
 class Worker:
     def __init__(
-        self, client: redis.Redis, scenes: SceneCache, options: WorkerOptions, worker_id: str
+        self, link: RedisLink, scenes: SceneCache, options: WorkerOptions, worker_id: str
     ) -> None:
-        self.redis = client
+        self.link = link
         self.scenes = scenes
         self.options = options
         self.worker_id = worker_id
@@ -63,9 +67,15 @@ class Worker:
         self._stopping = threading.Event()
         self._stop_deadline = float("inf")
         self._heartbeat_stop = threading.Event()
+        self._slots_done = threading.Event()
         # Reports go out from a thread of their own, so the next chunk is claimed and rendered
         # while the last one's buffers travel (a bounded queue: at most two results waiting).
-        self._outbox: queue.Queue[fp.ChunkReport | None] = queue.Queue(maxsize=2)
+        self._outbox: queue.Queue[fp.ChunkReport] = queue.Queue(maxsize=2)
+
+    @property
+    def redis(self) -> redis.Redis:
+        # Looked up at each call: the link replaces its client when the farm's Redis moves.
+        return self.link.client
 
     # --- control --------------------------------------------------------------------------
     def request_stop(self, grace: float | None = None) -> None:
@@ -76,6 +86,9 @@ class Worker:
             deadline = time.monotonic()  # asked twice: hand back now
         self._stop_deadline = min(self._stop_deadline, deadline)
         self._stopping.set()
+
+    def _grace_over(self) -> bool:
+        return self._stopping.is_set() and time.monotonic() >= self._stop_deadline
 
     # --- heartbeat ------------------------------------------------------------------------
     def heartbeat(self) -> None:
@@ -103,8 +116,10 @@ class Worker:
         while not self._heartbeat_stop.wait(self.options.heartbeat_interval):
             try:
                 self.heartbeat()
+                self.link.ok()
             except redis.RedisError as e:
                 log.warning("heartbeat failed: %s", e)
+                self.link.failed(e)
 
     def samples_per_second(self, window: float = 10.0) -> float:
         """Pixel samples per second over the chunks finished in the last `window` seconds."""
@@ -119,40 +134,62 @@ class Worker:
 
     # --- main loop ------------------------------------------------------------------------
     def run(self) -> None:
-        self._ensure_group()
-        self.heartbeat()
+        try:
+            self._ensure_group()
+            self.heartbeat()
+        except redis.RedisError as e:  # the loops below retry (and find a moved Redis)
+            log.warning("Redis not reachable at start: %s; retrying", e)
+            self.link.failed(e)
         beat = threading.Thread(target=self._heartbeat_loop, name="heartbeat", daemon=True)
         beat.start()
         sender = threading.Thread(target=self._send_loop, name="reports", daemon=True)
         sender.start()
+        # Daemon threads, joined until the grace and the farewell are over: a slot blocked on an
+        # unreachable Redis must not keep the process from ending.
         slots = [
-            threading.Thread(target=self._slot_loop, name=f"slot{i}")
+            threading.Thread(target=self._slot_loop, name=f"slot{i}", daemon=True)
             for i in range(max(1, self.options.slots))
         ]
         try:
             for slot in slots:
                 slot.start()
-            for slot in slots:
-                slot.join()
+            self._join_in_time(slots)
         finally:
-            self._outbox.put(None)
-            sender.join()
+            self._slots_done.set()
+            self._join_in_time([sender])
             self._heartbeat_stop.set()
-            beat.join(timeout=5)
-            try:
-                pipe = self.redis.pipeline(transaction=False)
-                pipe.srem(fp.WORKERS_SET, self.worker_id)
-                pipe.delete(fp.worker_key(self.worker_id))
-                pipe.execute()
-            except redis.RedisError:
-                pass
+            leave = threading.Thread(target=self._leave, name="leave", daemon=True)
+            leave.start()
+            self._join_in_time([beat, leave])
+
+    def _join_in_time(self, threads: list[threading.Thread]) -> None:
+        """Join `threads`; once stopping, give up FAREWELL seconds after the grace is over."""
+        for thread in threads:
+            while thread.is_alive():
+                thread.join(0.1)
+                if self._stopping.is_set() and time.monotonic() >= self._stop_deadline + FAREWELL:
+                    if thread.is_alive():
+                        log.warning("%s still waits for Redis: leaving it", thread.name)
+                    return
+
+    def _leave(self) -> None:
+        # Off the workers' list at once rather than after the service's worker timeout.
+        try:
+            pipe = self.redis.pipeline(transaction=False)
+            pipe.srem(fp.WORKERS_SET, self.worker_id)
+            pipe.delete(fp.worker_key(self.worker_id))
+            pipe.execute()
+        except redis.RedisError:
+            pass
 
     def _slot_loop(self) -> None:
         while not self._stopping.is_set():
             try:
                 self.step(block_ms=1000)
+                self.link.ok()
             except redis.RedisError as e:
                 log.warning("Redis error: %s; retrying", e)
+                self.link.failed(e)
                 self._stopping.wait(REDIS_RETRY_SECONDS)
 
     def _ensure_group(self) -> None:
@@ -177,7 +214,7 @@ class Worker:
         entry_id = entry_id.decode()
         task = fp.ChunkTask.from_fields(fields)
         report = self.handle(task, entry_id)
-        self._outbox.put(report)
+        self._post(report)
         if report.type == fp.REPORT_DECLINED:
             self._stopping.wait(self.options.decline_pause)
         return True
@@ -258,20 +295,49 @@ class Worker:
                     )
             except redis.RedisError as e:
                 log.warning("cannot reach Redis during a render: %s", e)
+                self.link.failed(e)
             return True
 
         return progress
 
+    def _post(self, report: fp.ChunkReport) -> None:
+        # The queue is full while Redis is away: wait for room, but not beyond the grace.
+        while True:
+            try:
+                self._outbox.put(report, timeout=0.1)
+                return
+            except queue.Full:
+                if self._grace_over():
+                    log.warning("report for %s not sent: Redis unreachable", report.chunk_id)
+                    return
+
     def _send_loop(self) -> None:
-        while (report := self._outbox.get()) is not None:
+        while True:
+            try:
+                report = self._outbox.get(timeout=0.1)
+            except queue.Empty:
+                if self._slots_done.is_set():
+                    return
+                continue
             self._send(report)
 
     def _send(self, report: fp.ChunkReport) -> None:
-        """Deliver the report; a finished render is worth retrying for until Redis is back."""
+        """Deliver the report; a finished render is worth retrying for until Redis is back, or
+        until the grace of a stop is over."""
         while True:
             try:
                 self.redis.xadd(fp.REPORT_STREAM, report.to_fields())
+                self.link.ok()
                 return
             except redis.RedisError as e:
+                self.link.failed(e)
+                if self._grace_over():
+                    log.warning(
+                        "report for %s not sent, Redis unreachable: %s; the farm hands the "
+                        "chunk out again after its visibility timeout",
+                        report.chunk_id,
+                        e,
+                    )
+                    return
                 log.warning("cannot send report for %s: %s; retrying", report.chunk_id, e)
                 time.sleep(REDIS_RETRY_SECONDS)
