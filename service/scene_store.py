@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from fiiray.bundle_messages import relative_to_bundle
 from fiiray.bundles import BundleError, BundleLimits, unpack_bundle
 from fiiray.scene_info import scene_info
 
@@ -77,11 +78,9 @@ class SceneStore:
         try:
             scene = load_scene(scene_file)
         except (ValueError, OSError) as e:  # SceneError is a ValueError
-            # Paths in the loader's message are the service's staging folder: show them
-            # relative to the bundle instead.
-            message = (
-                str(e).replace(str(files.resolve()) + os.sep, "").replace(str(files) + os.sep, "")
-            )
+            # The loader names the staging folder and where paths resolved to (through
+            # /proc/self/cwd, say): the sender knows only the bundle's member names.
+            message = relative_to_bundle(str(e), files)
             raise BundleError(f"the scene does not load: {message}", bundle=filename) from None
         stats = scene_info(scene)
         stats.pop("path", None)

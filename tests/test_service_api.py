@@ -3,7 +3,9 @@ access, CORS, limits, the generated token, and answers for what does not exist."
 
 from __future__ import annotations
 
+import io
 import stat
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -160,3 +162,39 @@ def test_names_with_control_characters_are_refused_naming_the_field(tmp_path, re
         body = {"scene_id": scene_id, "name": "Cornell — test ✓ (ü, 漢字)", "stop": {"spp": 1}}
         r = client.post("/api/v1/jobs", json=body, headers=AUTH)
         assert r.status_code == 201 and r.json()["name"] == body["name"]
+
+
+def _bundle(members: dict[str, str | bytes]) -> bytes:
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w") as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return out.getvalue()
+
+
+_CORNELL_XML = (SCENES / "cornell-box" / "cornell-box.xml").read_text()
+
+
+@pytest.mark.parametrize(
+    ("mesh", "shown"),
+    [
+        ("meshes/missing.msh", "'meshes/missing.msh' not found (looked for meshes/missing.msh)"),
+        # Resolved through /proc/self/cwd: the service's working folder.
+        ("../" * 12 + "proc/self/cwd/x.msh", "(to a path outside the bundle)"),
+        ("../" * 12 + "etc/hostname", "(to a path outside the bundle)"),
+        ("/proc/self/cwd/x.msh", "relative to the scene file's folder (the bundle's top folder)"),
+    ],
+)
+def test_upload_errors_show_paths_relative_to_the_bundle_only(
+    tmp_path, redis_url, monkeypatch, mesh, shown
+):
+    monkeypatch.chdir(tmp_path)  # a working folder of the service's own, to look for
+    client = client_for(tmp_path, redis_url)
+    xml = _CORNELL_XML.replace('path="cornell-box.msh"', f'path="{mesh}"')
+    files = {"file": ("scene.zip", _bundle({"scene.xml": xml}))}
+    r = client.post("/api/v1/scenes", files=files, headers=AUTH)
+    assert r.status_code == 422, r.text
+    detail = r.json()["detail"]
+    assert shown in detail
+    for server_path in (str(tmp_path), ".incoming", "(to /"):
+        assert server_path not in detail

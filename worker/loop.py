@@ -25,6 +25,7 @@ import redis
 
 from fiiray import farm_protocol as fp
 from fiiray._native import RenderCancelled
+from fiiray.bundle_messages import relative_to_bundle
 from fiiray.render import render_chunk
 from fiiray.worker.redis_link import RedisLink
 from fiiray.worker.scene_cache import SceneCache
@@ -259,12 +260,12 @@ class Worker:
             kind = fp.REPORT_HANDED_BACK if self._stopping.is_set() else fp.REPORT_ABORTED
             return report(kind, seconds=time.monotonic() - start)
         except Exception as e:  # any failure is the chunk's: report it, keep serving
-            log.warning("chunk %s failed: %s", task.chunk_id, e)
+            # The traceback, with this machine's paths, stays in the worker's log; the farm's
+            # users see the message with paths relative to the bundle.
+            log.warning("chunk %s failed", task.chunk_id, exc_info=True)
             text = "".join(traceback.format_exception_only(e)).strip()
-            detail = "".join(traceback.format_exception(e)[-6:])
-            return report(
-                fp.REPORT_FAILED, error=f"{text}\n{detail}", seconds=time.monotonic() - start
-            )
+            error = relative_to_bundle(text, self.scenes.files_folder(task.scene_id))
+            return report(fp.REPORT_FAILED, error=error, seconds=time.monotonic() - start)
         finally:
             with self._stats_lock:
                 del self._current[slot]

@@ -28,6 +28,10 @@ class SceneCache:
         self.loads = 0  # scenes loaded (BVHs built) since start
         self._lock = threading.Lock()
 
+    def files_folder(self, scene_id: str) -> Path:
+        """Where the scene's bundle is unpacked."""
+        return self.folder / scene_id / "files"
+
     def get(self, scene_id: str) -> Any:
         # One lock for all: a worker's render slots asking for a scene being loaded wait for
         # it rather than load it twice.
@@ -61,5 +65,5 @@ class SceneCache:
                 f"scene {scene_id}: the downloaded bundle's hash is {digest[: len(scene_id)]}; "
                 "the download was corrupted or the service's store was changed"
             )
-        scene_file = unpack_bundle(bundle, target / "files")
+        scene_file = unpack_bundle(bundle, self.files_folder(scene_id))
         return load_scene(scene_file)
