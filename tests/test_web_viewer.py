@@ -45,12 +45,11 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
     proc.wait()
 
 
-@pytest.fixture(scope="module")
-def farm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    """Base URL of a running farm whose API token is TOKEN."""
-    root = tmp_path_factory.mktemp("farm")
+@contextlib.contextmanager
+def _serve(root: Path, **settings: str) -> Iterator[str]:
+    """Base URL of a running farm whose API token is TOKEN (settings: FIIRAY_* variables)."""
     port = free_port()
-    env = {**os.environ, "FIIRAY_API_TOKEN": TOKEN}
+    env = {**os.environ, "FIIRAY_API_TOKEN": TOKEN, **settings}
     env.pop("FIIRAY_REDIS_URL", None)  # the farm then starts a Redis of its own
     cmd = [sys.executable, "-m", "fiiray.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
     cmd += ["--data", str(root / "data"), "--workers", "1"]
@@ -68,7 +67,7 @@ def farm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
                     f"`fiiray serve` exited with {proc.returncode}:\n{log_path.read_text()}"
                 )
             try:
-                if httpx.get(f"{base}/api/v1/jobs", timeout=2).status_code == 200:
+                if httpx.get(f"{base}/api/v1/jobs", headers=AUTH, timeout=2).status_code == 200:
                     break
             except httpx.TransportError:
                 pass
@@ -78,6 +77,20 @@ def farm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
         yield base
     finally:
         _stop(proc)
+
+
+@pytest.fixture(scope="module")
+def farm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """A farm with public reads, the default."""
+    with _serve(tmp_path_factory.mktemp("farm")) as base:
+        yield base
+
+
+@pytest.fixture(scope="module")
+def private_farm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """A farm that wants the token for every read too."""
+    with _serve(tmp_path_factory.mktemp("private"), FIIRAY_PUBLIC_READ="false") as base:
+        yield base
 
 
 @pytest.fixture(scope="module")
@@ -109,10 +122,10 @@ def browser() -> Iterator[Browser]:
         browser.close()
 
 
-@pytest.fixture
-def viewer(browser: Browser, farm: str) -> Iterator[Page]:
+@contextlib.contextmanager
+def _open_viewer(browser: Browser, base: str) -> Iterator[Page]:
     """The viewer in a fresh context (no saved token); fails the test on any script error."""
-    context = browser.new_context(viewport={"width": 1400, "height": 900})
+    context = browser.new_context(viewport={"width": 1400, "height": 900}, accept_downloads=True)
     page = context.new_page()
     problems: list[str] = []
     page.on("pageerror", lambda err: problems.append(f"page error: {err}"))
@@ -123,10 +136,22 @@ def viewer(browser: Browser, farm: str) -> Iterator[Page]:
             problems.append(f"console error: {msg.text}")
 
     page.on("console", on_console)
-    page.goto(farm + "/")
+    page.goto(base + "/")
     yield page
     context.close()
     assert not problems, "\n".join(problems)
+
+
+@pytest.fixture
+def viewer(browser: Browser, farm: str) -> Iterator[Page]:
+    with _open_viewer(browser, farm) as page:
+        yield page
+
+
+@pytest.fixture
+def private_viewer(browser: Browser, private_farm: str) -> Iterator[Page]:
+    with _open_viewer(browser, private_farm) as page:
+        yield page
 
 
 def _mean(png: bytes, path: Path) -> float:
@@ -134,9 +159,13 @@ def _mean(png: bytes, path: Path) -> float:
     return float(read_image(path).mean())
 
 
+# The preview shows a blob: URL; data-source is the API URL the image was fetched from.
+_SOURCE = "img => new URL(img.dataset.source, location.href)"
+
+
 def _img_param(page: Page, name: str) -> str | None:
     return page.eval_on_selector(
-        "#preview", "(img, name) => new URL(img.src, location.href).searchParams.get(name)", name
+        "#preview", f"(img, name) => ({_SOURCE})(img).searchParams.get(name)", name
     )
 
 
@@ -176,12 +205,12 @@ def test_render_through_the_viewer(
     job = httpx.get(f"{farm}/api/v1/jobs/{job_id}", headers=AUTH).json()
     assert job["state"] == "finished"
     page.wait_for_function(
-        "v => new URL(document.querySelector('#preview').src).searchParams.get('v') === v",
+        f"v => ({_SOURCE})(document.querySelector('#preview')).searchParams.get('v') === v",
         arg=str(job["image_version"]),
     )
     assert _img_param(page, "exposure") == "0"
     assert _img_param(page, "gamma") is None  # the sRGB default
-    src0 = page.eval_on_selector("#preview", "img => img.src")
+    src0 = page.eval_on_selector("#preview", f"img => ({_SOURCE})(img).href")
     png0 = httpx.get(src0, headers=AUTH)
     assert png0.status_code == 200 and png0.headers["content-type"].startswith("image/png")
     dark = _mean(png0.content, tmp_path / "exposure0.png")
@@ -189,9 +218,9 @@ def test_render_through_the_viewer(
 
     page.fill("#exposure", "2")
     expect(page.locator("#preview")).to_have_attribute(
-        "src", re.compile(r"[?&]exposure=2(&|$)"), timeout=10_000
+        "data-source", re.compile(r"[?&]exposure=2(&|$)"), timeout=10_000
     )
-    src2 = page.eval_on_selector("#preview", "img => img.src")
+    src2 = page.eval_on_selector("#preview", f"img => ({_SOURCE})(img).href")
     assert page.eval_on_selector("#preview", "img => img.naturalWidth") == 64
     bright = _mean(httpx.get(src2, headers=AUTH).content, tmp_path / "exposure2.png")
     assert bright > dark
@@ -240,3 +269,43 @@ def test_workers_panel_shows_the_worker(viewer: Page) -> None:
     rows = viewer.locator("#workers .worker-row")
     expect(rows).to_have_count(1, timeout=60_000)
     expect(rows.first.locator(".worker-state")).to_have_text(re.compile(r"^(idle|rendering)$"))
+
+
+def test_a_private_farms_preview_and_downloads_send_the_token(
+    private_viewer: Page, private_farm: str, scene_zip: Path, tmp_path: Path
+) -> None:
+    page = private_viewer
+    upload = httpx.post(
+        f"{private_farm}/api/v1/scenes",
+        headers=AUTH,
+        files={"file": (scene_zip.name, scene_zip.read_bytes(), "application/zip")},
+        timeout=60,
+    )
+    assert upload.status_code in (200, 201), upload.text
+    body = {"scene_id": upload.json()["id"], "name": "private", "width": 64, "height": 64}
+    job = httpx.post(
+        f"{private_farm}/api/v1/jobs", headers=AUTH, json={**body, "stop": {"spp": 16}}
+    )
+    assert job.status_code == 201, job.text
+    job_id = job.json()["id"]
+    assert httpx.get(f"{private_farm}/api/v1/jobs/{job_id}/image.png").status_code == 401
+
+    page.fill("#token", TOKEN)
+    page.dispatch_event("#token", "change")
+    row = page.locator(f'.job-row[data-job-id="{job_id}"]')
+    expect(row.locator(".job-state")).to_have_text("finished", timeout=RENDER_TIMEOUT_MS)
+    row.click()
+    page.wait_for_function(
+        "() => document.querySelector('#preview').naturalWidth === 64", timeout=RENDER_TIMEOUT_MS
+    )
+    assert page.eval_on_selector("#preview", "img => img.src").startswith("blob:")
+
+    for link, suffix in (("#download-png", "png"), ("#download-exr", "exr")):
+        with page.expect_download() as download:
+            page.click(link)
+        assert download.value.suggested_filename == f"private.{suffix}"
+        saved = tmp_path / f"image.{suffix}"
+        download.value.save_as(saved)
+        assert read_image(saved).shape[:2] == (64, 64)
+    # The banner may still tell of the reads refused before the token was given; not of these.
+    expect(page.locator("#error-banner")).not_to_contain_text("Downloading")

@@ -64,6 +64,14 @@ async function api(path, { method = "GET", json, body } = {}) {
 
 const jobPath = (id) => `/jobs/${encodeURIComponent(id)}`;
 
+// Images come through fetch() as well: an <img src> or a link cannot send the Authorization
+// header, which a farm that keeps its reads private (FIIRAY_PUBLIC_READ=false) requires.
+async function fetchImage(url) {
+  const res = await fetch(url, { headers: authHeaders(), cache: "no-store" });
+  if (!res.ok) throw new ApiError(res.status, await errorDetail(res));
+  return res.blob();
+}
+
 // ---------------------------------------------------------------- formatting
 
 function fmtDuration(s) {
@@ -434,28 +442,63 @@ function previewUrl(job) {
 }
 
 // At most one load in flight; when it ends the newest wanted URL is loaded, so a burst of image
-// events costs one extra request, not one each. The visible <img> only switches to a loaded URL.
+// events costs one extra request, not one each. The visible <img> only switches to a decoded
+// image, shown from a blob: URL (the API URL it came from is its data-source).
+async function loadPreview(job, url) {
+  const objectUrl = URL.createObjectURL(await fetchImage(url));
+  try {
+    const img = new Image();
+    img.src = objectUrl;
+    await img.decode();
+  } catch (err) {
+    URL.revokeObjectURL(objectUrl);
+    throw err;
+  }
+  if (job.id !== state.selected) {
+    URL.revokeObjectURL(objectUrl);
+    return;
+  }
+  const shown = $("preview");
+  const old = shown.src;
+  shown.src = objectUrl;
+  shown.dataset.source = url;
+  shown.hidden = false;
+  preview.shown = url;
+  if (old.startsWith("blob:")) URL.revokeObjectURL(old); // one image's memory, not every version's
+}
+
 function requestPreview() {
   const job = selectedJob();
   if (!job || job.image_version < 1 || preview.loading) return; // version 0: nothing merged yet
   const url = previewUrl(job);
   if (url === preview.shown || url === preview.failed) return;
   preview.loading = url;
-  const img = new Image();
-  img.src = url;
-  img.decode().then(
-    () => {
-      if (job.id === state.selected) {
-        $("preview").src = url;
-        $("preview").hidden = false;
-        preview.shown = url;
-      }
-    },
-    () => (preview.failed = url),
-  ).finally(() => {
-    preview.loading = "";
-    requestPreview();
-  });
+  loadPreview(job, url)
+    .catch(() => (preview.failed = url))
+    .finally(() => {
+      preview.loading = "";
+      requestPreview();
+    });
+}
+
+// A click on PNG or EXR: fetched with the token, then saved from a blob: URL under the link's
+// download name. The link keeps the API URL as its href, to copy or open on a public farm.
+async function downloadImage(event) {
+  const link = event.currentTarget;
+  event.preventDefault();
+  if (!link.href) return; // disabled: no image yet
+  try {
+    const objectUrl = URL.createObjectURL(await fetchImage(link.href));
+    const save = document.createElement("a");
+    save.href = objectUrl;
+    save.download = link.download;
+    save.click();
+    // The download has started reading the blob once click() returned; freeing it at once
+    // could still cut it short in some browsers, so a little later.
+    setTimeout(() => URL.revokeObjectURL(objectUrl), 60_000);
+  } catch (err) {
+    showError(`Downloading ${link.download} failed`, err);
+  }
 }
 
 function updateDownloads() {
@@ -675,6 +718,8 @@ function start() {
   token.addEventListener("change", () => {
     loadScenes().catch((err) => showError("Loading scenes failed", err));
     watchJob(state.selected);
+    preview.failed = ""; // refused without the token, maybe: try the image again
+    requestPreview();
   });
 
   $("upload-button").addEventListener("click", uploadScene);
@@ -691,6 +736,8 @@ function start() {
     $(`${action}-button`).addEventListener("click", () => jobAction(action));
   }
 
+  $("download-png").addEventListener("click", downloadImage);
+  $("download-exr").addEventListener("click", downloadImage);
   $("exposure").addEventListener("input", onToneChange);
   $("exposure").addEventListener("dblclick", () => {
     $("exposure").value = "0";
