@@ -6,6 +6,7 @@ buffers (bench/stress_worker.py) so that rendering does not hide the farm's own 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import threading
@@ -42,8 +43,10 @@ def run(cfg: BenchConfig) -> Section:
     workers = []
     try:
         redis_url = farm.redis_url()
+        # The URL carries the farm's Redis password: by environment, not in `ps`.
+        env = {**os.environ, "FIIRAY_REDIS_URL": redis_url}
         workers = [
-            subprocess.Popen([sys.executable, "-m", "bench.stress_worker", redis_url, f"s{i}"])
+            subprocess.Popen([sys.executable, "-m", "bench.stress_worker", f"s{i}"], env=env)
             for i in range(WORKERS)
         ]
         farm.wait_for_workers(WORKERS)

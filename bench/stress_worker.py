@@ -1,9 +1,11 @@
 """A worker for the stresser: speaks the farm protocol like `fiiray worker` but returns empty
 buffers of the right shape instead of rendering, so the scheduler, Redis and the merger are
-what is measured. Run as `python -m bench.stress_worker REDIS_URL WORKER_ID`."""
+what is measured. Run as `FIIRAY_REDIS_URL=URL python -m bench.stress_worker WORKER_ID` (the URL
+may carry a password: not on the command line)."""
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -27,7 +29,7 @@ def _empty(task: fp.ChunkTask) -> ChunkBuffers:
 
 
 def main() -> None:
-    url, worker_id = sys.argv[1], sys.argv[2]
+    url, worker_id = os.environ["FIIRAY_REDIS_URL"], sys.argv[1]
     client = redis.Redis.from_url(url)
     client.sadd(fp.WORKERS_SET, worker_id)
     client.hset(fp.worker_key(worker_id), mapping={"last_seen": time.time(), "host": "stress"})
