@@ -6,11 +6,16 @@ import argparse
 import contextlib
 import errno
 import os
-import secrets
+import signal
 import socket
 import subprocess
 import sys
 from pathlib import Path
+from types import FrameType
+from urllib.parse import quote, urlsplit, urlunsplit
+
+from fiiray.service.child_process import die_with_parent
+from fiiray.service.secret_file import read_or_create_secret
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -66,15 +71,42 @@ def _listen(host: str, port: int) -> socket.socket:
     return sock
 
 
-def _redis_password(data_dir: Path) -> str:
-    path = data_dir / "redis-password"
-    if not path.exists():
-        path.touch(mode=0o600)
-        path.write_text(secrets.token_urlsafe(24) + "\n")
-    return path.read_text().strip()
+def _without_password(url: str) -> str:
+    # What serve prints: its output ends up in terminals' scrollback and service logs.
+    parts = urlsplit(url)
+    if parts.password is None:
+        return url
+    netloc = parts.netloc.rsplit("@", 1)[1]
+    return urlunsplit(parts._replace(netloc=f"{parts.username or ''}:***@{netloc}"))
+
+
+class _Terminated(Exception):
+    """SIGTERM, raised in the main thread so that it stops what `serve` started, as Ctrl-C does.
+
+    uvicorn catches SIGTERM itself, shuts down, then raises the signal again with the handler
+    that was there before it: without this one the default handler would end the process before
+    its workers are stopped, and they would go on with parent 1.
+    """
+
+
+def _on_sigterm(signum: int, frame: FrameType | None) -> None:
+    # Once: a second SIGTERM must not cut the shutdown short and orphan the workers after all.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    raise _Terminated
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        _serve(args)
+    except _Terminated:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    return 0
+
+
+def _serve(args: argparse.Namespace) -> None:
     import uvicorn
 
     from fiiray.cli import CliError
@@ -92,39 +124,45 @@ def cmd_serve(args: argparse.Namespace) -> int:
     settings = ServiceSettings(**overrides)
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     embedded: RedisServer | None = None
-    redis_url = settings.redis_url
-    worker_redis_url = settings.public_redis_url
-    if redis_url is None:
-        # Remote workers need to reach the embedded Redis too: listen where the API listens,
-        # with a password whenever that is beyond this machine.
-        local_only = args.host in ("127.0.0.1", "localhost", "::1")
-        embedded = RedisServer(
-            settings.data_dir / "redis",
-            host="127.0.0.1" if local_only else "0.0.0.0",
-            password=None if local_only else _redis_password(settings.data_dir),
-        )
-        try:
-            embedded.start()
-        except RuntimeError as e:
-            raise CliError(f"cannot start the embedded Redis: {e}", 1) from None
-        redis_url = embedded.url
-        if not local_only:
-            auth = f":{embedded.password}@"
-            redis_url = f"redis://{auth}127.0.0.1:{embedded.port}/0"
-            if worker_redis_url is None:
-                reachable = _reachable_host(args.host)
-                worker_redis_url = f"redis://{auth}{reachable}:{embedded.port}/0"
     workers: list[subprocess.Popen[bytes]] = []
     try:
+        redis_url = settings.redis_url
+        worker_redis_url = settings.public_redis_url
+        redis_shown = None if redis_url is None else _without_password(redis_url)
+        if redis_url is None:
+            # Always a password: on loopback too, any local user could read and forge the farm.
+            password, _ = read_or_create_secret(settings.redis_password_file(), 24)
+            # Remote workers need to reach the embedded Redis too: listen where the API listens.
+            local_only = args.host in ("127.0.0.1", "localhost", "::1")
+            embedded = RedisServer(
+                settings.data_dir / "redis",
+                host="127.0.0.1" if local_only else "0.0.0.0",
+                password=password,
+            )
+            try:
+                embedded.start()
+            except RuntimeError as e:
+                raise CliError(f"cannot start the embedded Redis: {e}", 1) from None
+            auth = f":{quote(password, safe='')}@"
+            reachable = "127.0.0.1" if local_only else _reachable_host(args.host)
+            redis_url = f"redis://{auth}127.0.0.1:{embedded.port}/0"
+            if worker_redis_url is None and not local_only:
+                worker_redis_url = f"redis://{auth}{reachable}:{embedded.port}/0"
+            redis_shown = (
+                f"redis://{reachable}:{embedded.port}/0 "
+                f"(password in {settings.redis_password_file().resolve()})"
+            )
         app = create_app(settings, redis_url, worker_redis_url)
         token = app.state.api_token
         api_url = f"http://{_reachable_host(args.host)}:{port}"
         print(f"fiiRay farm: viewer {api_url}/", flush=True)
         print(f"  API token: {token}", flush=True)
-        print(f"  Redis: {worker_redis_url or redis_url}", flush=True)
+        print(f"  Redis: {redis_shown}", flush=True)
         print(f"  data: {settings.data_dir.resolve()}", flush=True)
         cores = os.cpu_count() or 1
-        env = {**os.environ, "FIIRAY_API_TOKEN": token}
+        # Secrets by environment, which only their owner can read (/proc/PID/environ is 0400);
+        # anyone sees command lines in `ps`.
+        env = {**os.environ, "FIIRAY_API_TOKEN": token, "FIIRAY_REDIS_URL": redis_url}
         local_api = f"http://127.0.0.1:{port}"
         for _ in range(max(0, args.workers)):
             threads = max(1, cores // args.workers) if args.workers > 1 else 0
@@ -137,12 +175,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
                         "worker",
                         "--api",
                         local_api,
-                        "--redis",
-                        redis_url,
                         "--threads",
                         str(threads),
                     ],
                     env=env,
+                    # Even a SIGKILL of serve must not leave them rendering for nobody.
+                    preexec_fn=die_with_parent(),
                 )
             )
         server = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
@@ -160,4 +198,3 @@ def cmd_serve(args: argparse.Namespace) -> int:
                 w.kill()
         if embedded is not None:
             embedded.stop()
-    return 0

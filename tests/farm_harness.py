@@ -4,6 +4,7 @@ the test started, and an HTTP client. Timeouts are shortened through the service
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -50,8 +51,18 @@ class FarmHarness:
         )
 
     # --- processes ----------------------------------------------------------------------------
-    def start_service(self, timeout: float = 60.0) -> None:
+    def start_service(
+        self,
+        timeout: float = 60.0,
+        *,
+        embedded_redis: bool = False,
+        workers: int = 0,
+        host: str = "",
+    ) -> None:
+        """`fiiray serve` on the test's Redis, or with `embedded_redis` on the one it starts."""
         log = open(self.tmp_path / "service.log", "ab")  # noqa: SIM115 - lives with the process
+        redis_args = [] if embedded_redis else ["--redis", self.redis_url]
+        host_args = ["--host", host] if host else []
         self.service = subprocess.Popen(
             [
                 sys.executable,
@@ -60,12 +71,12 @@ class FarmHarness:
                 "serve",
                 "--port",
                 str(self.port),
+                *host_args,
                 "--data",
                 str(self.data),
-                "--redis",
-                self.redis_url,
+                *redis_args,
                 "--workers",
-                "0",
+                str(workers),
             ],
             env=self.env,
             stdout=log,
@@ -82,6 +93,12 @@ class FarmHarness:
                 pass
             time.sleep(0.1)
         raise RuntimeError(f"the service did not answer in {timeout} s:\n{self.service_log()}")
+
+    def embedded_redis_port(self) -> int:
+        """The port of the Redis that the last `start_service(embedded_redis=True)` printed."""
+        ports = re.findall(r"Redis: redis://[^ ]*:(\d+)/0", self.service_log())
+        assert ports, self.service_log()
+        return int(ports[-1])
 
     def service_log(self) -> str:
         path = self.tmp_path / "service.log"
