@@ -9,6 +9,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,28 @@ REPO = Path(__file__).resolve().parents[1]
 EXTENSION_SCRIPT = Path(__file__).resolve().parent / "blender" / "bpy_extension.py"
 CANCEL_SCRIPT = Path(__file__).resolve().parent / "blender" / "bpy_farm_cancel.py"
 MUSEUM = REPO.parent / "shared" / "mitsuba-tests" / "common" / "textures" / "museum.exr"
+
+
+@pytest.fixture
+def farm(tmp_path: Path, redis_url: str) -> Iterator[FarmHarness]:
+    """`fiiray serve` with one two-thread worker, around the test's own Redis."""
+    harness = FarmHarness(tmp_path, redis_url)
+    try:
+        harness.start_service()
+        harness.start_worker(threads=2)
+        yield harness
+    finally:
+        harness.close()
+
+
+def _cli_render(tmp_path: Path, blend: Path, spp: int) -> np.ndarray:
+    """`fiiray render` of the add-on's export of `blend` at `spp`."""
+    export(blend, tmp_path / "export", "--spp", str(spp))
+    out = tmp_path / "cli.exr"
+    fiiray_command = Path(sys.executable).with_name("fiiray")
+    command = [fiiray_command, "render", tmp_path / "export" / "scene.xml", "-o", out, "-q"]
+    subprocess.run(command, check=True)
+    return fiiray.read_image(out)[..., :3]
 
 
 def _compare_with_cycles(
@@ -185,68 +208,47 @@ def test_a_scene_without_camera_or_light_is_reported(tmp_path: Path) -> None:
 def test_headless_render_equals_the_fiiray_render_of_its_export(tmp_path: Path) -> None:
     blend = build("sun", tmp_path / "sun.blend")
     fiiray_command = Path(sys.executable).with_name("fiiray")
+    out = tmp_path / "blender.exr"
     run_bpy(
+        "-m", "fiiray_blender", "render", blend, "-o", out, "--spp", "8", "--fiiray", fiiray_command
+    )
+    from_blender = fiiray.read_image(out)
+    assert from_blender.shape == (96, 128, 4)
+    np.testing.assert_array_equal(from_blender[..., :3], _cli_render(tmp_path, blend, 8))
+
+
+def _the_finished_job_equals_the_local_render(
+    farm: FarmHarness, tmp_path: Path, blend: Path, image: np.ndarray
+) -> None:
+    (job,) = farm.client.get("/api/v1/jobs").json()
+    assert job["state"] == "finished"
+    export(blend, tmp_path / "export", "--spp", "8")
+    local = reference_image(tmp_path / "export" / "scene.xml", job)
+    np.testing.assert_allclose(image, local, rtol=1e-5, atol=1e-6)
+
+
+def test_headless_render_on_the_farm_equals_the_local_render(
+    tmp_path: Path, farm: FarmHarness
+) -> None:
+    blend = build("sun", tmp_path / "sun.blend")
+    out = tmp_path / "farm.exr"
+    done = run_bpy(
         "-m",
         "fiiray_blender",
         "render",
         blend,
         "-o",
-        tmp_path / "blender.exr",
+        out,
         "--spp",
         "8",
-        "--fiiray",
-        fiiray_command,
+        "--farm",
+        farm.url,
+        "--token",
+        TOKEN,
     )
-    export(blend, tmp_path / "export", "--spp", "8")
-    subprocess.run(
-        [
-            fiiray_command,
-            "render",
-            tmp_path / "export" / "scene.xml",
-            "-o",
-            tmp_path / "cli.exr",
-            "-q",
-        ],
-        check=True,
-    )
-    from_blender = fiiray.read_image(tmp_path / "blender.exr")
-    assert from_blender.shape == (96, 128, 4)
-    np.testing.assert_array_equal(
-        from_blender[..., :3], fiiray.read_image(tmp_path / "cli.exr")[..., :3]
-    )
-
-
-def test_headless_render_on_the_farm_equals_the_local_render(
-    tmp_path: Path, redis_url: str
-) -> None:
-    blend = build("sun", tmp_path / "sun.blend")
-    farm = FarmHarness(tmp_path, redis_url)
-    try:
-        farm.start_service()
-        farm.start_worker(threads=2)
-        done = run_bpy(
-            "-m",
-            "fiiray_blender",
-            "render",
-            blend,
-            "-o",
-            tmp_path / "farm.exr",
-            "--spp",
-            "8",
-            "--farm",
-            farm.url,
-            "--token",
-            TOKEN,
-        )
-        assert "wrote" in done.stdout
-        (job,) = farm.client.get("/api/v1/jobs").json()
-        assert job["state"] == "finished"
-    finally:
-        farm.close()
-    export(blend, tmp_path / "export", "--spp", "8")
-    local = reference_image(tmp_path / "export" / "scene.xml", job)
-    np.testing.assert_allclose(
-        fiiray.read_image(tmp_path / "farm.exr")[..., :3], local, rtol=1e-5, atol=1e-6
+    assert "wrote" in done.stdout
+    _the_finished_job_equals_the_local_render(
+        farm, tmp_path, blend, fiiray.read_image(out)[..., :3]
     )
 
 
@@ -328,19 +330,13 @@ def test_material_nodes_textures_lamps_world_and_orthographic_camera_map_as_docu
     assert camera.findtext("type") == "orthographic" and camera.findtext("scale") == "2.0"
 
 
-def test_cancelling_a_farm_render_cancels_the_farm_job(tmp_path: Path, redis_url: str) -> None:
+def test_cancelling_a_farm_render_cancels_the_farm_job(tmp_path: Path, farm: FarmHarness) -> None:
     blend = build("diffuse", tmp_path / "d.blend")
-    farm = FarmHarness(tmp_path, redis_url)
-    try:
-        farm.start_service()
-        farm.start_worker(threads=1)
-        done = run_bpy(CANCEL_SCRIPT, blend, farm.url, TOKEN, tmp_path / "x.exr", check=False)
-        assert done.returncode == 0, done.stderr
-        assert "cancelled: the farm job was cancelled too" in done.stdout
-        (job,) = farm.client.get("/api/v1/jobs").json()
-        farm.wait(job["id"], states=("cancelled",))
-    finally:
-        farm.close()
+    done = run_bpy(CANCEL_SCRIPT, blend, farm.url, TOKEN, tmp_path / "x.exr", check=False)
+    assert done.returncode == 0, done.stderr
+    assert "cancelled: the farm job was cancelled too" in done.stdout
+    (job,) = farm.client.get("/api/v1/jobs").json()
+    farm.wait(job["id"], states=("cancelled",))
 
 
 def _addon_zip(path: Path) -> Path:
@@ -368,29 +364,12 @@ def test_the_installed_extension_renders_with_f12(tmp_path: Path) -> None:
     """The extension's zip installed into a fresh user folder, fiiRay chosen as the engine,
     its command set in the preferences, F12: the picture is fiiRay's render of the scene."""
     blend = build("sun", tmp_path / "sun.blend")
-    image = _press_f12(tmp_path, blend)
-    export(blend, tmp_path / "export", "--spp", "8")
-    cli = tmp_path / "cli.exr"
-    fiiray_command = Path(sys.executable).with_name("fiiray")
-    subprocess.run(
-        [fiiray_command, "render", tmp_path / "export" / "scene.xml", "-o", cli, "-q"], check=True
-    )
-    np.testing.assert_array_equal(image, fiiray.read_image(cli)[..., :3])
+    np.testing.assert_array_equal(_press_f12(tmp_path, blend), _cli_render(tmp_path, blend, 8))
 
 
 def test_the_installed_extension_renders_on_the_farm_with_f12(
-    tmp_path: Path, redis_url: str
+    tmp_path: Path, farm: FarmHarness
 ) -> None:
     blend = build("sun", tmp_path / "sun.blend")
-    farm = FarmHarness(tmp_path, redis_url)
-    try:
-        farm.start_service()
-        farm.start_worker(threads=2)
-        image = _press_f12(tmp_path, blend, farm.url, TOKEN)
-        (job,) = farm.client.get("/api/v1/jobs").json()
-        assert job["state"] == "finished"
-    finally:
-        farm.close()
-    export(blend, tmp_path / "export", "--spp", "8")
-    local = reference_image(tmp_path / "export" / "scene.xml", job)
-    np.testing.assert_allclose(image, local, rtol=1e-5, atol=1e-6)
+    image = _press_f12(tmp_path, blend, farm.url, TOKEN)
+    _the_finished_job_equals_the_local_render(farm, tmp_path, blend, image)
