@@ -195,6 +195,10 @@ def test_every_setting_lands_in_the_scene_file(tmp_path: Path) -> None:
         "material 'glass', node 'Mix Shader', node 'Glossy BSDF': node 'Wave Texture'"
         in done.stderr
     )
+    # A text object is meshed like a mesh.
+    text = root.find("objects/obj[@name='Text']")
+    text_mesh = root.find(f"mesh[@name='{text.find('prim').get('name')}']")
+    assert (tmp_path / "export" / text_mesh.get("path")).stat().st_size > 1000
 
 
 def test_a_scene_without_camera_or_light_is_reported(tmp_path: Path) -> None:

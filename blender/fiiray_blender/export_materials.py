@@ -199,7 +199,11 @@ class MaterialExporter:
                     self.report.warn(f"{where}: volumes are not supported; the volume is ignored")
                 if linked_output(output.inputs["Displacement"]) is not None:
                     self.report.warn(f"{where}: displacement is not supported; ignored")
-                name = self.shader(surface, material.name, where, top=True)
+                try:
+                    name = self.shader(surface, material.name, where, top=True)
+                except Exception as e:  # noqa: BLE001 - one bad material must not stop the export
+                    self.report.warn(f"{where} could not be exported ({e}); a grey diffuse is used")
+                    name = self._diffuse(f"{material.name}.fallback")
         self._done[material.name] = name
         return name
 

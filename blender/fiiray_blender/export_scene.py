@@ -84,49 +84,12 @@ def export_scene(
             continue
         if not obj.visible_camera and not obj.visible_diffuse:
             continue
-        mesh = obj.data if obj.type == "MESH" else None
-        owned = None
-        if mesh is None:
-            owned = obj.to_mesh()
-            mesh = owned
-        key = mesh.as_pointer()
-        if key not in mesh_parts or owned is not None:
-            original = obj.original
-            base = safe_name(
-                original.data.name if original.type == "MESH" and owned is None else obj.name
+        try:
+            result.objects += _place_mesh_object(
+                instance, folder, document, materials, names, mesh_parts, result
             )
-            parts = export_mesh(mesh, folder, names(f"mesh.{base}"))
-            if owned is None:
-                mesh_parts[key] = parts
-            for part in parts:
-                document.meshes.append(ET.Element("mesh", name=part.name, path=part.path))
-                result.triangles += part.triangles
-            result.meshes += len(parts)
-        else:
-            parts = mesh_parts[key]
-        slots = obj.material_slots
-        prims = [
-            (
-                part.name,
-                materials.material(slots[part.slot].material if part.slot < len(slots) else None),
-            )
-            for part in parts
-        ]
-        if owned is not None:
-            obj.to_mesh_clear()
-        if not prims:
-            continue
-        placed = ET.SubElement(
-            document.objects,
-            "obj",
-            name=names(
-                obj.name if not instance.is_instance else f"{instance.parent.name}/{obj.name}"
-            ),
-        )
-        xml_scene.matrix(placed, instance.matrix_world)
-        for mesh_name, material in prims:
-            ET.SubElement(placed, "prim", name=mesh_name, material=material)
-        result.objects += 1
+        except Exception as e:  # noqa: BLE001 - one bad object must not stop the export
+            report.warn(f"object '{obj.name}' could not be exported ({e}); it is left out")
 
     if (
         lamps == 0
@@ -140,3 +103,53 @@ def export_scene(
         document.write(result.scene_file)
     result.seconds = time.perf_counter() - start
     return result
+
+
+def _place_mesh_object(
+    instance: bpy.types.DepsgraphObjectInstance,
+    folder: Path,
+    document: SceneDocument,
+    materials: MaterialExporter,
+    names: UniqueNames,
+    mesh_parts: dict[int, list[MeshPart]],
+    result: ExportResult,
+) -> int:
+    """Place one mesh-like object instance, writing its mesh the first time it is seen;
+    returns the number of objects placed (0 or 1)."""
+    obj = instance.object
+    owned = obj.to_mesh() if obj.type != "MESH" else None
+    mesh = owned if owned is not None else obj.data
+    try:
+        key = mesh.as_pointer()
+        if owned is None and key in mesh_parts:
+            parts = mesh_parts[key]
+        else:
+            original = obj.original
+            from_data = original.type == "MESH" and owned is None
+            base = safe_name(original.data.name if from_data else obj.name)
+            parts = export_mesh(mesh, folder, names(f"mesh.{base}"))
+            if owned is None:
+                mesh_parts[key] = parts
+            for part in parts:
+                document.meshes.append(ET.Element("mesh", name=part.name, path=part.path))
+                result.triangles += part.triangles
+            result.meshes += len(parts)
+        slots = obj.material_slots
+        prims = [
+            (
+                part.name,
+                materials.material(slots[part.slot].material if part.slot < len(slots) else None),
+            )
+            for part in parts
+        ]
+    finally:
+        if owned is not None:
+            obj.to_mesh_clear()
+    if not prims:
+        return 0
+    label = obj.name if not instance.is_instance else f"{instance.parent.name}/{obj.name}"
+    placed = ET.SubElement(document.objects, "obj", name=names(label))
+    xml_scene.matrix(placed, instance.matrix_world)
+    for mesh_name, material in prims:
+        ET.SubElement(placed, "prim", name=mesh_name, material=material)
+    return 1

@@ -376,6 +376,7 @@ def build_settings(scene: bpy.types.Scene) -> None:
     _light_material = _emissive("lamp")
     _light_material.node_tree.nodes["Emission"].inputs["Strength"].default_value = 7.0
     bpy.context.object.data.materials.append(_light_material)
+    bpy.ops.object.text_add(location=(0, 2, 0))  # a text object: meshed by the exporter
 
 
 def _shader_material(name: str) -> tuple[bpy.types.Material, bpy.types.Nodes, bpy.types.NodeLinks]:
