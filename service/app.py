@@ -14,12 +14,14 @@ from fastapi.staticfiles import StaticFiles
 
 from fiiray import __version__
 from fiiray.bundles import BundleLimits
+from fiiray.service import api_document
 from fiiray.service.auth import resolve_token
 from fiiray.service.farm import Farm
 from fiiray.service.request_gate import BodyLimit, RequestGate
 from fiiray.service.routers import jobs, scenes, workers
 from fiiray.service.scene_store import SceneStore
 from fiiray.service.settings import ServiceSettings
+from fiiray.service.unrouted import fallback_route
 from fiiray.service.validation_errors import request_validation_error
 
 # The viewer's files sit beside this package, in the source tree and in the installed wheel.
@@ -27,6 +29,7 @@ WEB_DIR = Path(__file__).resolve().parent.parent / "web"
 # An upload's multipart body holds the file and its framing (boundaries, part headers); the
 # endpoint holds the file itself to FIIRAY_MAX_UPLOAD_BYTES exactly.
 MULTIPART_FRAMING_BYTES = 64 * 1024
+ROUTERS = (scenes.router, jobs.router, workers.router)
 
 
 def create_app(
@@ -52,7 +55,9 @@ def create_app(
         version=__version__,
         description="Upload scenes, submit render jobs, follow them and fetch their images.",
         lifespan=lifespan,
+        generate_unique_id_function=api_document.operation_id,
     )
+    api_document.install(app, ROUTERS, settings.public_read)
     app.add_exception_handler(RequestValidationError, request_validation_error)
     app.state.settings = settings
     app.state.api_token, _ = resolve_token(settings)
@@ -82,7 +87,8 @@ def create_app(
             allow_methods=["*"],
             allow_headers=["Authorization", "Content-Type"],
         )
-    for module in (scenes, jobs, workers):
-        app.include_router(module.router)
+    for router in ROUTERS:
+        app.include_router(router)
+    app.router.routes.append(fallback_route(ROUTERS))
     app.mount("/", StaticFiles(directory=WEB_DIR, html=True), name="viewer")
     return app

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from fiiray.service.names import control_character_problem
 from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
@@ -13,6 +13,12 @@ from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
 Integrator = Literal[INTEGRATORS]  # type: ignore[valid-type]
 PssmltIntegrator = Literal[PSSMLT_INTEGRATORS]  # type: ignore[valid-type]
 JobState = Literal["queued", "running", "paused", "finished", "failed", "cancelled"]
+
+
+class ErrorMessage(BaseModel):
+    """The body of every error but 422 (which is HTTPValidationError)."""
+
+    detail: str = Field(description="What is wrong and how to fix it")
 
 
 class SceneInfo(BaseModel):
@@ -60,7 +66,14 @@ class JobCreate(RequestBody):
     width: int | None = Field(None, ge=1, description="Default: the scene's")
     height: int | None = Field(None, ge=1, description="Default: the scene's")
     integrator: Integrator | None = Field(None, description="Default: the scene's")
-    max_depth: int | None = Field(None, ge=-1, le=1024, description="-1 unbounded; not 0")
+    max_depth: int | None = Field(
+        None,
+        ge=-1,
+        le=1024,
+        description="Path segments; -1 unbounded; not 0",
+        # So the schema itself refuses 0, which ge/le cannot say.
+        json_schema_extra={"not": {"const": 0}},
+    )
     seed: int | None = Field(None, ge=0, lt=2**64)
     pssmlt: PssmltOptions | None = Field(None, description="Options of integrator pssmlt")
     mode: Literal["tiles", "progressive"] | None = Field(
@@ -84,11 +97,12 @@ class JobCreate(RequestBody):
             raise ValueError(problem)
         return name
 
-    @model_validator(mode="after")
-    def _depth_not_zero(self) -> JobCreate:
-        if self.max_depth == 0:
+    @field_validator("max_depth")
+    @classmethod
+    def _depth_not_zero(cls, max_depth: int | None) -> int | None:
+        if max_depth == 0:
             raise ValueError("max_depth must be -1 (unbounded) or at least 1, not 0")
-        return self
+        return max_depth
 
 
 class ChunkCounts(BaseModel):

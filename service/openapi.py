@@ -16,9 +16,13 @@ from fiiray.service.app import create_app
 from fiiray.service.settings import ServiceSettings
 
 
-def openapi_document() -> dict[str, Any]:
+def openapi_document(public_read: bool = True) -> dict[str, Any]:
+    """The document of a farm with default settings (the committed one), or with reads that
+    need the token."""
     with tempfile.TemporaryDirectory() as folder:
-        settings = ServiceSettings(data_dir=Path(folder), api_token="unused")
+        settings = ServiceSettings(
+            data_dir=Path(folder), api_token="unused", public_read=public_read
+        )
         # No connection is made: the document only needs the routes.
         return create_app(settings, "redis://127.0.0.1:1/0").openapi()
 

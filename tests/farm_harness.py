@@ -30,6 +30,15 @@ FAST_TIMEOUTS = {
 }
 
 
+def error_message(response: httpx.Response) -> str:
+    """The message of an error answer: a 422's (the document's HTTPValidationError) joins its
+    errors' messages, every other error's is its detail (ErrorMessage)."""
+    detail = response.json()["detail"]
+    if isinstance(detail, list):
+        return "; ".join(error["msg"] for error in detail)
+    return detail
+
+
 class FarmHarness:
     def __init__(self, tmp_path: Path, redis_url: str, **settings: str) -> None:
         self.tmp_path = tmp_path

@@ -20,7 +20,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import redis
-from farm_harness import SCENES, TOKEN, FarmHarness, reference_image, zip_folder
+from farm_harness import (
+    SCENES,
+    TOKEN,
+    FarmHarness,
+    error_message,
+    reference_image,
+    zip_folder,
+)
 
 from fiiray import farm_protocol as fp
 from fiiray.service.redis_server import RedisServer
@@ -190,7 +197,7 @@ def test_bad_uploads_are_refused_clearly_and_other_jobs_go_on(shared, cornell_id
     for name, data, status, mentioned in cases:
         r = shared.client.post("/api/v1/scenes", files={"file": (name, data)})
         assert r.status_code == status, (name, r.text)
-        assert mentioned in r.json()["detail"], (name, r.text)
+        assert mentioned in error_message(r), (name, r.text)
     done = shared.wait(job["id"])
     assert_same_image(shared.image(job["id"]), reference_image(CORNELL_FILE, done))
     assert all(s["id"] == cornell_id for s in shared.client.get("/api/v1/scenes").json())

@@ -12,9 +12,11 @@ import pytest
 import redis
 from farm_harness import SCENES, zip_folder
 from fastapi.testclient import TestClient
+from jsonschema import Draft202012Validator
 
 from fiiray.service.app import create_app
 from fiiray.service.auth import resolve_token
+from fiiray.service.openapi import openapi_document
 from fiiray.service.settings import ServiceSettings
 from fiiray.service.store import JOBS_SET
 
@@ -148,8 +150,10 @@ def test_names_with_control_characters_are_refused_naming_the_field(tmp_path, re
         for filename in ("cornell\x1b[2J.zip", "cornell\x9b31m.zip", "cornell\x7f.zip"):
             r = client.post("/api/v1/scenes", files={"file": (filename, bundle)}, headers=AUTH)
             assert r.status_code == 422, (filename, r.text)
-            assert r.json()["detail"].startswith("file: the filename"), r.text
-            assert "control characters" in r.json()["detail"]
+            [error] = r.json()["detail"]
+            assert error["loc"] == ["body", "file"], r.text
+            assert error["msg"].startswith("file: the filename"), r.text
+            assert "control characters" in error["msg"]
         assert client.get("/api/v1/scenes").json() == []
         scene_id = upload(client)
         for name in ("red \x1b[31malert", "two\nlines", "bell\x07", "csi\x9b2J"):
@@ -194,7 +198,94 @@ def test_upload_errors_show_paths_relative_to_the_bundle_only(
     files = {"file": ("scene.zip", _bundle({"scene.xml": xml}))}
     r = client.post("/api/v1/scenes", files=files, headers=AUTH)
     assert r.status_code == 422, r.text
-    detail = r.json()["detail"]
+    [error] = r.json()["detail"]
+    assert error["loc"] == ["body", "file"], r.text
+    detail = error["msg"]
     assert shown in detail
     for server_path in (str(tmp_path), ".incoming", "(to /"):
         assert server_path not in detail
+
+
+def _documented_body(document: dict, operation_id: str, status: int) -> Draft202012Validator:
+    """A validator of the body that the document promises `operation_id` answers `status` with
+    (its $refs resolve against the document's components)."""
+    [operation] = [
+        op
+        for item in document["paths"].values()
+        for op in item.values()
+        if op["operationId"] == operation_id
+    ]
+    schema = operation["responses"][str(status)]["content"]["application/json"]["schema"]
+    return Draft202012Validator({**schema, "components": document["components"]})
+
+
+def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
+    # A client generated from the document parses a 422 as HTTPValidationError: the farm's
+    # own 422s (after the models' checks) must be that array too, naming the field.
+    document = openapi_document()
+    with client_for(tmp_path, redis_url, max_spp=64, max_active_jobs=1, max_width=256) as client:
+        scene_id = upload(client)
+        small = {"scene_id": scene_id, "width": 32, "height": 32, "stop": {"spp": 4}}
+        cases = [
+            ({"scene_id": "f" * 32}, ["body", "scene_id"], "no such scene"),
+            ({**small, "width": 257}, ["body", "width"], "FIIRAY_MAX_WIDTH"),
+            ({**small, "stop": {"spp": 65}}, ["body", "stop", "spp"], "MAX_SPP"),
+            ({**small, "max_depth": 0}, ["body", "max_depth"], "not 0"),
+            (
+                {**small, "integrator": "pssmlt", "mode": "tiles"},
+                ["body", "mode"],
+                "progressive",
+            ),
+        ]
+        for body, loc, mentioned in cases:
+            r = client.post("/api/v1/jobs", json=body, headers=AUTH)
+            assert r.status_code == 422, r.text
+            _documented_body(document, "create_job", 422).validate(r.json())
+            [error] = r.json()["detail"]
+            assert error["loc"] == loc and mentioned in error["msg"], (body, error)
+        job = client.post("/api/v1/jobs", json=small, headers=AUTH).json()
+        answers = [
+            ("create_job", client.post("/api/v1/jobs", json=small), 401),
+            (
+                "create_job",
+                client.post(
+                    "/api/v1/jobs",
+                    json=small,
+                    headers={"Authorization": "Bearer wrong"},
+                ),
+                403,
+            ),
+            (
+                "create_job",
+                client.post("/api/v1/jobs", json=small, headers=AUTH),
+                429,
+            ),
+            ("get_job", client.get("/api/v1/jobs/nope"), 404),
+            ("resume_job", client.post(f"/api/v1/jobs/{job['id']}/resume", headers=AUTH), 409),
+            ("image_png", client.get(f"/api/v1/jobs/{job['id']}/image.png?gamma=0"), 422),
+            ("job_events", client.get("/api/v1/jobs/nope/events"), 404),
+        ]
+        for operation_id, r, status in answers:
+            assert r.status_code == status, (operation_id, r.text)
+            assert r.headers["content-type"] == "application/json", (operation_id, r.headers)
+            _documented_body(document, operation_id, status).validate(r.json())
+
+
+def test_unrouted_methods_on_api_paths_answer_405_naming_the_allowed_ones(tmp_path, redis_url):
+    # Not the viewer's static files, which answered 405 with their own "Allow: GET, HEAD".
+    with client_for(tmp_path, redis_url) as client:
+        for method, path, allowed in [
+            ("PUT", "/api/v1/jobs", "GET, POST"),
+            ("PATCH", "/api/v1/jobs/abc", "DELETE, GET"),
+            ("GET", "/api/v1/jobs/abc/cancel", "POST"),
+            ("DELETE", "/api/v1/scenes", "GET, POST"),
+        ]:
+            r = client.request(method, path, headers=AUTH)
+            assert r.status_code == 405, (method, path, r.text)
+            assert r.headers["allow"] == allowed, (method, path)
+            assert method in r.json()["detail"] and allowed in r.json()["detail"]
+        r = client.get("/api/v1/nothing")
+        assert r.status_code == 404 and "/api/v1/nothing" in r.json()["detail"]
+        # The viewer and the document are still where they were.
+        assert client.get("/").status_code == 200
+        assert client.get("/openapi.json").json() == openapi_document()

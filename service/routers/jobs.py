@@ -13,10 +13,12 @@ from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response,
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
 from fiiray.imageio import encode_image
+from fiiray.service.api_document import binary, errors
 from fiiray.service.auth import Reader, Writer
 from fiiray.service.farm import Farm
 from fiiray.service.job import FINAL_STATES, JobSpec, JobStateError
 from fiiray.service.models import JobCreate, JobStatus
+from fiiray.service.validation_errors import unprocessable
 from fiiray.settings import SPLATTING_INTEGRATORS, RenderSettings
 
 router = APIRouter(prefix="/api/v1/jobs", tags=["jobs"])
@@ -30,15 +32,13 @@ def _farm(request: Request) -> Farm:
     return request.app.state.farm
 
 
-def _unprocessable(message: str) -> HTTPException:
-    return HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, message)
-
-
 def _spec(request: Request, body: JobCreate) -> JobSpec:
     settings = request.app.state.settings
     info = request.app.state.scenes.get(body.scene_id)
     if info is None:
-        raise _unprocessable(f"scene_id {body.scene_id}: no such scene; upload it first")
+        raise unprocessable(
+            ("scene_id",), f"scene_id {body.scene_id}: no such scene; upload it first"
+        )
     scene_settings = info["info"].get("settings", {})
     stop = body.stop
     spp_default = None if (stop.time_limit or stop.target_error) else scene_settings.get("spp")
@@ -59,30 +59,37 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
     try:
         render = RenderSettings(**scene_settings).merge(overrides)
     except (TypeError, ValueError) as e:
-        raise _unprocessable(f"settings: {e}") from None
+        raise unprocessable((), f"settings: {e}") from None
     if render.width > settings.max_width or render.height > settings.max_height:
-        raise _unprocessable(
+        field = "width" if render.width > settings.max_width else "height"
+        raise unprocessable(
+            (field,),
             f"resolution {render.width}x{render.height} is above this farm's limit "
-            f"{settings.max_width}x{settings.max_height} (FIIRAY_MAX_WIDTH/FIIRAY_MAX_HEIGHT)"
+            f"{settings.max_width}x{settings.max_height} (FIIRAY_MAX_WIDTH/FIIRAY_MAX_HEIGHT)",
         )
     spp_cap = stop.spp or spp_default or settings.max_spp
     if spp_cap > settings.max_spp:
-        raise _unprocessable(
-            f"stop.spp {spp_cap} is above this farm's limit {settings.max_spp} (FIIRAY_MAX_SPP)"
+        raise unprocessable(
+            ("stop", "spp"),
+            f"stop.spp {spp_cap} is above this farm's limit {settings.max_spp} (FIIRAY_MAX_SPP)",
         )
     splatting = render.integrator in SPLATTING_INTEGRATORS
     if stop.target_error is not None and splatting:
-        raise _unprocessable(
+        raise unprocessable(
+            ("stop", "target_error"),
             f"stop.target_error needs per-pixel variances, which the {render.integrator} "
-            "integrator's splats do not carry: give stop.spp or stop.time_limit instead"
+            "integrator's splats do not carry: give stop.spp or stop.time_limit instead",
         )
     if body.pssmlt is not None and render.integrator != "pssmlt":
-        raise _unprocessable(f"pssmlt options given for integrator {render.integrator!r}")
+        raise unprocessable(
+            ("pssmlt",), f"pssmlt options given for integrator {render.integrator!r}"
+        )
     mode = body.mode or ("progressive" if render.integrator == "pssmlt" else "tiles")
     if render.integrator == "pssmlt" and mode != "progressive":
-        raise _unprocessable(
+        raise unprocessable(
+            ("mode",),
             "integrator pssmlt renders whole frames (its chains wander over every pixel): "
-            "use mode progressive"
+            "use mode progressive",
         )
     per_chunk = body.samples_per_chunk or DEFAULT_SAMPLES_PER_CHUNK[mode]
     job_id = secrets.token_hex(8)
@@ -105,7 +112,11 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
 
 
 @router.post(
-    "", response_model=JobStatus, status_code=status.HTTP_201_CREATED, dependencies=[Writer]
+    "",
+    response_model=JobStatus,
+    status_code=status.HTTP_201_CREATED,
+    dependencies=[Writer],
+    responses=errors(413, 429),
 )
 def create_job(request: Request, body: JobCreate) -> JobStatus:
     farm = _farm(request)
@@ -139,7 +150,7 @@ def _job_status(farm: Farm, job_id: str) -> dict[str, Any]:
         return farm.status(job)
 
 
-@router.get("/{job_id}", response_model=JobStatus, dependencies=[Reader])
+@router.get("/{job_id}", response_model=JobStatus, dependencies=[Reader], responses=errors(404))
 def get_job(request: Request, job_id: str) -> JobStatus:
     return JobStatus(**_job_status(_farm(request), job_id))
 
@@ -156,24 +167,44 @@ def _act(request: Request, job_id: str, action: str) -> JobStatus:
         return JobStatus(**farm.status(job))
 
 
-@router.post("/{job_id}/cancel", response_model=JobStatus, dependencies=[Writer])
+@router.post(
+    "/{job_id}/cancel",
+    response_model=JobStatus,
+    dependencies=[Writer],
+    responses=errors(404, 409),
+)
 def cancel_job(request: Request, job_id: str) -> JobStatus:
     """Stop issuing chunks; workers abort the job's chunks within a few seconds."""
     return _act(request, job_id, "cancel")
 
 
-@router.post("/{job_id}/pause", response_model=JobStatus, dependencies=[Writer])
+@router.post(
+    "/{job_id}/pause",
+    response_model=JobStatus,
+    dependencies=[Writer],
+    responses=errors(404, 409),
+)
 def pause_job(request: Request, job_id: str) -> JobStatus:
     """Stop issuing chunks; the ones already out finish and merge."""
     return _act(request, job_id, "pause")
 
 
-@router.post("/{job_id}/resume", response_model=JobStatus, dependencies=[Writer])
+@router.post(
+    "/{job_id}/resume",
+    response_model=JobStatus,
+    dependencies=[Writer],
+    responses=errors(404, 409),
+)
 def resume_job(request: Request, job_id: str) -> JobStatus:
     return _act(request, job_id, "resume")
 
 
-@router.delete("/{job_id}", status_code=status.HTTP_204_NO_CONTENT, dependencies=[Writer])
+@router.delete(
+    "/{job_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    dependencies=[Writer],
+    responses=errors(404),
+)
 def delete_job(request: Request, job_id: str) -> Response:
     """Cancel the job if it is active, then remove it and its images."""
     farm = _farm(request)
@@ -197,7 +228,7 @@ def _image(request: Request, job_id: str) -> np.ndarray:
     "/{job_id}/image.png",
     dependencies=[Reader],
     response_class=Response,
-    responses={200: {"content": {"image/png": {}}}},
+    responses={**binary("image/png", "8-bit sRGB PNG"), **errors(404)},
 )
 def image_png(
     request: Request,
@@ -216,7 +247,7 @@ def image_png(
     "/{job_id}/image.exr",
     dependencies=[Reader],
     response_class=Response,
-    responses={200: {"content": {"image/x-exr": {}}}},
+    responses={**binary("image/x-exr", "Linear float32 OpenEXR"), **errors(404)},
 )
 def image_exr(request: Request, job_id: str) -> Response:
     """The image so far as linear float32 OpenEXR."""
@@ -239,6 +270,21 @@ def _known_job(request: Request, job_id: str) -> None:
     "/{job_id}/events",
     response_class=EventSourceResponse,
     dependencies=[Reader, Depends(_known_job)],
+    responses={
+        200: {
+            "description": "A text/event-stream",
+            "content": {
+                "text/event-stream": {
+                    "schema": {
+                        "type": "string",
+                        "description": "Events progress, image, finished, failed and "
+                        "cancelled, each with a JobStatus as JSON in its data",
+                    }
+                }
+            },
+        },
+        **errors(404),
+    },
 )
 async def job_events(request: Request, job_id: str) -> AsyncIterator[ServerSentEvent]:
     """Server-sent events: progress, image (the preview changed), finished, failed, cancelled.

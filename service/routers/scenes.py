@@ -11,10 +11,12 @@ from fastapi import APIRouter, File, HTTPException, Request, Response, UploadFil
 from fastapi.responses import FileResponse
 
 from fiiray.bundles import BundleError
+from fiiray.service.api_document import binary, errors
 from fiiray.service.auth import Reader, Writer
 from fiiray.service.models import SceneInfo
 from fiiray.service.names import control_character_problem
 from fiiray.service.scene_store import SceneStore
+from fiiray.service.validation_errors import unprocessable
 
 router = APIRouter(prefix="/api/v1/scenes", tags=["scenes"])
 
@@ -28,7 +30,10 @@ def _store(request: Request) -> SceneStore:
     response_model=SceneInfo,
     status_code=status.HTTP_201_CREATED,
     dependencies=[Writer],
-    responses={200: {"model": SceneInfo, "description": "The same bundle was uploaded before"}},
+    responses={
+        200: {"model": SceneInfo, "description": "The same bundle was uploaded before"},
+        **errors(400, 413, 415),
+    },
 )
 def upload_scene(
     request: Request,
@@ -41,7 +46,7 @@ def upload_scene(
     settings = request.app.state.settings
     problem = control_character_problem("file: the filename", file.filename or "")
     if problem:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, problem)
+        raise unprocessable(("file",), problem)
     with tempfile.TemporaryDirectory(prefix="upload-", dir=settings.data_dir) as folder:
         saved = Path(folder) / "bundle"
         size = 0
@@ -58,6 +63,8 @@ def upload_scene(
         try:
             info, created = _store(request).add(saved, file.filename or "bundle")
         except BundleError as e:
+            if e.status == status.HTTP_422_UNPROCESSABLE_CONTENT:
+                raise unprocessable(("file",), str(e)) from None
             raise HTTPException(e.status, str(e)) from None
         finally:
             shutil.rmtree(folder, ignore_errors=True)
@@ -71,7 +78,7 @@ def list_scenes(request: Request) -> list[SceneInfo]:
     return [SceneInfo(**i) for i in _store(request).list()]
 
 
-@router.get("/{scene_id}", response_model=SceneInfo, dependencies=[Reader])
+@router.get("/{scene_id}", response_model=SceneInfo, dependencies=[Reader], responses=errors(404))
 def get_scene(request: Request, scene_id: str) -> SceneInfo:
     info = _store(request).get(scene_id)
     if info is None:
@@ -83,7 +90,7 @@ def get_scene(request: Request, scene_id: str) -> SceneInfo:
     "/{scene_id}/bundle",
     dependencies=[Writer],
     response_class=FileResponse,
-    responses={200: {"content": {"application/octet-stream": {}}}},
+    responses={**binary("application/octet-stream", "The bundle as uploaded"), **errors(404)},
 )
 def get_bundle(request: Request, scene_id: str) -> FileResponse:
     """The bundle as uploaded, for workers (its SHA-256 starts with the scene id)."""
