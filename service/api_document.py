@@ -26,7 +26,7 @@ from fiiray.service.auth import require_token, require_token_to_read
 from fiiray.service.models import ErrorMessage
 
 ERROR_DESCRIPTIONS = {
-    400: "The body could not be parsed (a broken multipart upload)",
+    400: "The body could not be parsed (JSON that is not UTF-8, a broken multipart upload)",
     401: "No API token: send 'Authorization: Bearer <token>'",
     403: "Wrong API token",
     404: "No such job or scene, or nothing to show yet",

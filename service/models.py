@@ -147,6 +147,13 @@ class JobStatus(BaseModel):
     image_version: int = Field(description="Grows each time the preview changes")
 
 
+class ImageEvent(BaseModel):
+    """The data of an event stream's `image` event: the preview changed."""
+
+    image_version: int
+    samples_done: float
+
+
 class WorkerStatus(BaseModel):
     id: str
     host: str

@@ -43,7 +43,7 @@ ERRORS = {
     "list_scenes": set(),
     "get_scene": {404},
     "get_bundle": {401, 403, 404},
-    "create_job": {401, 403, 413, 422, 429},
+    "create_job": {400, 401, 403, 413, 422, 429},
     "list_jobs": set(),
     "get_job": {404},
     "cancel_job": {401, 403, 404, 409},
@@ -68,7 +68,14 @@ def test_the_document_validates_as_openapi_3_1(public_read):
     # 3.2's, which 3.1 tools refuse or ignore (FastAPI writes it for event streams).
     assert "itemSchema" not in json.dumps(document)
     events = document["paths"]["/api/v1/jobs/{job_id}/events"]["get"]["responses"]["200"]
-    assert events["content"]["text/event-stream"]["schema"]["type"] == "string"
+    event = events["content"]["text/event-stream"]["schema"]
+    assert event["properties"]["event"]["enum"] == [
+        "progress",
+        "image",
+        "cancelled",
+        "failed",
+        "finished",
+    ]
 
 
 def test_operation_ids_are_the_endpoint_names():

@@ -17,7 +17,7 @@ from fiiray.service.api_document import binary, errors
 from fiiray.service.auth import Reader, Writer
 from fiiray.service.farm import Farm
 from fiiray.service.job import FINAL_STATES, JobSpec, JobStateError
-from fiiray.service.models import JobCreate, JobStatus
+from fiiray.service.models import ImageEvent, JobCreate, JobStatus
 from fiiray.service.validation_errors import unprocessable
 from fiiray.settings import SPLATTING_INTEGRATORS, RenderSettings
 
@@ -116,7 +116,7 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
     response_model=JobStatus,
     status_code=status.HTTP_201_CREATED,
     dependencies=[Writer],
-    responses=errors(413, 429),
+    responses=errors(400, 413, 429),
 )
 def create_job(request: Request, body: JobCreate) -> JobStatus:
     farm = _farm(request)
@@ -259,6 +259,29 @@ def image_exr(request: Request, job_id: str) -> Response:
     )
 
 
+# One event of the stream. OpenAPI 3.1 has no schema for a stream's items (3.2's itemSchema),
+# and tools that check event streams (schemathesis) read a text/event-stream schema per event.
+EVENT_SCHEMA = {
+    "type": "object",
+    "description": "One event: its name, and its data as JSON",
+    "required": ["event", "data"],
+    "properties": {
+        "event": {"enum": ["progress", "image", *sorted(FINAL_STATES)]},
+        "data": {
+            "type": "string",
+            "contentMediaType": "application/json",
+            "description": "A JobStatus; for `image`, an ImageEvent",
+            "contentSchema": {
+                "anyOf": [
+                    {"$ref": "#/components/schemas/JobStatus"},
+                    ImageEvent.model_json_schema(),
+                ]
+            },
+        },
+    },
+}
+
+
 def _known_job(request: Request, job_id: str) -> None:
     # A generator endpoint's body runs after the response has started (200, then an empty
     # stream and a logged exception), so an unknown job is answered 404 by this dependency,
@@ -273,15 +296,7 @@ def _known_job(request: Request, job_id: str) -> None:
     responses={
         200: {
             "description": "A text/event-stream",
-            "content": {
-                "text/event-stream": {
-                    "schema": {
-                        "type": "string",
-                        "description": "Events progress, image, finished, failed and "
-                        "cancelled, each with a JobStatus as JSON in its data",
-                    }
-                }
-            },
+            "content": {"text/event-stream": {"schema": EVENT_SCHEMA}},
         },
         **errors(404),
     },
