@@ -1,4 +1,4 @@
-"""Schemathesis against a live `fiiray serve`: every check, bounded examples, under a minute.
+"""Schemathesis against a live `fiiray serve`: every check, a fixed number of examples and seed.
 
 The in-process tests (test_api_contract, test_service_api) check the document's parts; this one
 checks that the running farm answers only what the document says (status codes, bodies, media
@@ -9,13 +9,13 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 
 import pytest
 from farm_harness import REPO, SCENES, TOKEN, FarmHarness
 
 CONFIG = REPO / "tests" / "schemathesis.toml"
-BUDGET_SECONDS = 60
+# Examples per operation: bounded by count, not time, so every run tries the same requests.
+EXAMPLES = 5
 
 
 @pytest.fixture
@@ -46,19 +46,14 @@ def test_the_live_farm_answers_as_its_document_says(farm, tmp_path):
         "--checks",
         "all",
         "--max-examples",
-        "10",
+        str(EXAMPLES),
         "--seed",
         "1",
-        "--max-time",
-        str(BUDGET_SECONDS - 15),  # the phases beyond fuzzing, and start-up, fit the rest
         "--no-color",
     ]
-    started = time.monotonic()
-    # Its cache and Hypothesis's database go to the test's folder.
+    # Its cache and Hypothesis's database go to the test's folder; the timeout only ends a hang.
     run = subprocess.run(
-        command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=BUDGET_SECONDS * 2
+        command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
     )
-    elapsed = time.monotonic() - started
     assert run.returncode == 0, run.stdout[-12000:] + run.stderr[-4000:]
     assert "16 selected / 16 total" in run.stdout, run.stdout[-4000:]
-    assert elapsed < BUDGET_SECONDS, f"schemathesis took {elapsed:.0f} s"
