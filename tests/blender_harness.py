@@ -59,6 +59,13 @@ def export(
     return run_bpy("-m", "fiiray_blender", "export", blend, "-o", folder, *extra, check=check)
 
 
+def headless_render(
+    blend: Path, output: Path, *extra: str | Path, check: bool = True
+) -> subprocess.CompletedProcess[str]:
+    """`python -m fiiray_blender render BLEND -o OUTPUT ...`."""
+    return run_bpy("-m", "fiiray_blender", "render", blend, "-o", output, *extra, check=check)
+
+
 def cycles(blend: Path, output: Path, spp: int, seed: int = 0) -> np.ndarray:
     run_bpy(SCENES_SCRIPT, "cycles", blend, output, "--spp", str(spp), "--seed", str(seed))
     return fiiray.read_image(output)[..., :3]

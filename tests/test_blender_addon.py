@@ -20,6 +20,7 @@ from blender_harness import (
     build,
     cycles,
     export,
+    headless_render,
     luminance,
     render_fiiray,
     run_bpy,
@@ -213,9 +214,7 @@ def test_headless_render_equals_the_fiiray_render_of_its_export(tmp_path: Path) 
     blend = build("sun", tmp_path / "sun.blend")
     fiiray_command = Path(sys.executable).with_name("fiiray")
     out = tmp_path / "blender.exr"
-    run_bpy(
-        "-m", "fiiray_blender", "render", blend, "-o", out, "--spp", "8", "--fiiray", fiiray_command
-    )
+    headless_render(blend, out, "--spp", "8", "--fiiray", fiiray_command)
     from_blender = fiiray.read_image(out)
     assert from_blender.shape == (96, 128, 4)
     np.testing.assert_array_equal(from_blender[..., :3], _cli_render(tmp_path, blend, 8))
@@ -236,12 +235,8 @@ def test_headless_render_on_the_farm_equals_the_local_render(
 ) -> None:
     blend = build("sun", tmp_path / "sun.blend")
     out = tmp_path / "farm.exr"
-    done = run_bpy(
-        "-m",
-        "fiiray_blender",
-        "render",
+    done = headless_render(
         blend,
-        "-o",
         out,
         "--spp",
         "8",
@@ -258,12 +253,8 @@ def test_headless_render_on_the_farm_equals_the_local_render(
 
 def test_a_farm_that_refuses_is_reported_by_the_headless_render(tmp_path: Path) -> None:
     blend = build("sun", tmp_path / "sun.blend")
-    done = run_bpy(
-        "-m",
-        "fiiray_blender",
-        "render",
+    done = headless_render(
         blend,
-        "-o",
         tmp_path / "x.exr",
         "--farm",
         "http://127.0.0.1:9",

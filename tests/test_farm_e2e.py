@@ -430,20 +430,26 @@ def _worker_on(farm: FarmHarness, job_id: str) -> bool:
     return any(w["current_job"] == job_id for w in farm.client.get("/api/v1/workers").json())
 
 
-def test_sigterm_hands_back_or_finishes_the_current_chunk(farm):
-    scene_id = farm.upload(CORNELL)
-    # Asks the API which Redis to use, as a worker on another machine would.
-    impatient = farm.start_worker(ask_api_for_redis=True, grace=0.0)
+def _one_long_chunk(farm: FarmHarness, scene_id: str, seed: int, spp: int) -> dict:
+    """A 32x32 job in 1024-sample chunks, once a worker has started rendering one."""
     job = farm.submit(
         scene_id,
         width=32,
         height=32,
         tile_size=32,
         samples_per_chunk=1024,
-        seed=3,
-        stop={"spp": 2048},
+        seed=seed,
+        stop={"spp": spp},
     )
     farm.wait_for(lambda: _worker_on(farm, job["id"]), what="the worker to start a chunk")
+    return job
+
+
+def test_sigterm_hands_back_or_finishes_the_current_chunk(farm):
+    scene_id = farm.upload(CORNELL)
+    # Asks the API which Redis to use, as a worker on another machine would.
+    impatient = farm.start_worker(ask_api_for_redis=True, grace=0.0)
+    job = _one_long_chunk(farm, scene_id, seed=3, spp=2048)
     impatient.send_signal(signal.SIGTERM)
     assert impatient.wait(timeout=10) == 0
     # Handed back: the chunk is queued again at once, without waiting for a timeout.
@@ -520,16 +526,7 @@ def test_sigterm_ends_a_worker_in_time_while_redis_is_gone(farm, redis_server):
     scene_id = farm.upload(CORNELL)
     grace = 1.0
     worker = farm.start_worker(grace=grace)
-    job = farm.submit(
-        scene_id,
-        width=32,
-        height=32,
-        tile_size=32,
-        samples_per_chunk=1024,
-        seed=8,
-        stop={"spp": 1024},
-    )
-    farm.wait_for(lambda: _worker_on(farm, job["id"]), what="the worker to start a chunk")
+    _one_long_chunk(farm, scene_id, seed=8, spp=1024)
     redis_server.kill()  # its handed-back report can go nowhere now
     started = time.monotonic()
     worker.send_signal(signal.SIGTERM)
