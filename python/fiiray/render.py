@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -45,6 +45,9 @@ class ChunkBuffers:
     # Metropolis (pssmlt) only: (sum, count) of the brightness of the uniform points its chains
     # saw; the splats are scaled by their mean, so buffers add these up too.
     brightness: tuple[float, int] | None = None
+    # The requested AOVs' filter-weighted sums by name (settings.AOVS), like radiance: albedo,
+    # normal, position (h, w, 3) and depth (h, w, 1), float64. Pixel value = sum / weight.
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)
 
     @staticmethod
     def brightness_scale(brightness: tuple[float, int] | None) -> float:
@@ -67,6 +70,15 @@ class ChunkBuffers:
             rgb = rgb + self.splat[y0:y1, x0:x1] * scale
         return rgb.astype(np.float32)
 
+    def aov_image(self, name: str) -> np.ndarray:
+        """An AOV's pixel values as float32 (h, w, c): its sum / weight (0 where no weight)."""
+        if name not in self.aovs:
+            have = ", ".join(self.aovs) or "none"
+            raise KeyError(f"AOV {name!r} was not rendered (rendered: {have}); ask for it in aovs")
+        w = self.weight[..., None]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(w > 0.0, self.aovs[name] / w, 0.0).astype(np.float32)
+
     def accumulate(self, other: ChunkBuffers) -> ChunkBuffers:
         """Buffers of this range followed by `other`'s range (same rectangle, next samples)."""
         if other.rect != self.rect:
@@ -88,6 +100,7 @@ class ChunkBuffers:
             nonfinite_samples=self.nonfinite_samples + other.nonfinite_samples,
             splat=None if self.splat is None or other.splat is None else self.splat + other.splat,
             brightness=add_brightness(self.brightness, other.brightness),
+            aovs=add_aovs(self.aovs, other.aovs),
         )
 
 
@@ -98,6 +111,13 @@ def add_brightness(
     if a is None or b is None:
         return a or b
     return (a[0] + b[0], a[1] + b[1])
+
+
+def add_aovs(a: Mapping[str, np.ndarray], b: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The AOV sums of two sample ranges of one rectangle together; both must hold the same."""
+    if set(a) != set(b):
+        raise ValueError(f"cannot add AOVs {sorted(b)} to AOVs {sorted(a)}: render the same AOVs")
+    return {name: a[name] + b[name] for name in a}
 
 
 def resolve_settings(
@@ -224,6 +244,7 @@ def render_chunk(
         brightness=(float(out["brightness"][0]), int(out["brightness"][1]))
         if "brightness" in out
         else None,
+        aovs={name: np.asarray(out[f"aov_{name}"], dtype=np.float64) for name in s.aovs},
     )
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
+    "AOVS",
     "FILTERS",
     "INTEGRATORS",
     "LIGHT_SAMPLERS",
@@ -48,6 +49,8 @@ FILTERS = ("gaussian", "box", "tent", "mitchell", "blackman-harris")
 SAMPLERS = ("sobol", "independent")
 MAX_FILTER_RADIUS = 16.0  # pixels; the native filter tables stop there
 RENDERING_TYPES = ("progressive", "bucket")
+# Per-pixel buffers a render can add to the beauty (native aov.h says what each holds).
+AOVS = ("albedo", "normal", "depth", "position")
 
 
 def resolution_problem(width: int, height: int) -> str | None:
@@ -63,6 +66,28 @@ def resolution_problem(width: int, height: int) -> str | None:
             f"{MAX_IMAGE_PIXELS} (2^28)"
         )
     return None
+
+
+def _check_aovs(aovs: Any, integrator: str) -> tuple[str, ...]:
+    """AOV names as a tuple: a comma-separated string or a sequence of names, each known once."""
+    names = aovs.split(",") if isinstance(aovs, str) else aovs
+    try:
+        names = tuple(n.strip() if isinstance(n, str) else n for n in names)
+    except TypeError:
+        raise ValueError(f"aovs must be a list of names from: {', '.join(AOVS)}") from None
+    names = tuple(n for n in names if n != "")
+    for name in names:
+        if name not in AOVS:
+            raise ValueError(f"unknown AOV {name!r}; use one of: {', '.join(AOVS)}")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ValueError(f"AOV {repeated[0]!r} is asked for twice; name each AOV once")
+    if names and integrator == "pssmlt":
+        raise ValueError(
+            "AOVs are rendered from each pixel's camera samples, which pssmlt does not take; "
+            "use the path, simple, light or bidir integrator for AOVs"
+        )
+    return names
 
 
 @dataclass(frozen=True)
@@ -84,6 +109,7 @@ class RenderSettings:
     pssmlt_integrator: what Metropolis drives (one of PSSMLT_INTEGRATORS); pssmlt_large_step:
     the probability of a mutation that draws every random number afresh; pssmlt_chains:
     independent chains per chunk (each pass of progressive rendering, each farm chunk).
+    aovs: names from AOVS to render besides the beauty (ChunkBuffers.aovs), none by default.
     """
 
     width: int = 640
@@ -104,6 +130,7 @@ class RenderSettings:
     pssmlt_integrator: str = "path"
     pssmlt_large_step: float = 0.3
     pssmlt_chains: int = 16
+    aovs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         # Overrides arrive from command lines and JSON, so coerce integral numbers (numpy ints
@@ -163,6 +190,7 @@ class RenderSettings:
                 f"pssmlt_large_step must lie in (0, 1], not {self.pssmlt_large_step!r}"
             )
         object.__setattr__(self, "pssmlt_large_step", large_step)
+        object.__setattr__(self, "aovs", _check_aovs(self.aovs, self.integrator))
         if self.max_depth == 0:
             raise ValueError("max_depth must be -1 (unbounded) or at least 1, not 0")
         if self.filter_radius is not None:
@@ -190,6 +218,8 @@ class RenderSettings:
         if self.strategy is not None:
             settings["strategy_s"], settings["strategy_t"] = self.strategy
             settings["strategy_weighted"] = int(self.strategy_weighted)
+        if self.aovs:
+            settings["aovs"] = list(self.aovs)
         if self.integrator == "pssmlt":
             settings["pssmlt_integrator"] = self.pssmlt_integrator
             settings["pssmlt_large_step"] = self.pssmlt_large_step

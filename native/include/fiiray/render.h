@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "fiiray/aov.h"
 #include "fiiray/integrator.h"
 #include "fiiray/scene.h"
 
@@ -30,6 +31,7 @@ struct RenderSettings {
     float filter_radius = 0;  // 0: the filter's usual radius
     StrategyFilter strategies;  // bidir only: which strategies to render, weighted or not
     MetropolisSettings metropolis;  // pssmlt only
+    AovSet aovs;  // extra per-pixel buffers (aov.h); none by default
 };
 
 struct PixelRect {
@@ -49,6 +51,7 @@ struct ChunkBuffers {
     // frame (settings.width x settings.height x 3; empty otherwise). The frame's image is then
     // radiance / weight + splat / (samples per pixel): chunks' splats add like their other sums.
     std::vector<double> splat;
+    AovBuffers aovs;  // the requested AOVs' filter-weighted sums, like radiance
     uint64_t nonfinite_samples = 0;   // samples discarded because they were NaN or infinite
     // Metropolis only: the brightness of the uniform points its chains saw, summed, and their
     // count. Their mean (over all chunks) scales the splats: see metropolis.h.

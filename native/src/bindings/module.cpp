@@ -311,6 +311,18 @@ RenderSettings parse_render_settings(const py::dict& settings) {
         {"pssmlt_integrator", &rs.metropolis.integrator}};
     for (auto [key, value] : settings) {
         std::string name = py::str(key);
+        if (name == "aovs") {
+            if (py::isinstance<py::str>(value) || !py::isinstance<py::sequence>(value))
+                throw std::invalid_argument("render settings: 'aovs' must be a list of AOV names, e.g. ['albedo', 'normal']");
+            std::vector<std::string> aovs;
+            for (py::handle item : value) {
+                if (!py::isinstance<py::str>(item))
+                    throw std::invalid_argument("render settings: 'aovs' must hold AOV names (strings)");
+                aovs.push_back(item.cast<std::string>());
+            }
+            rs.aovs = parse_aovs(aovs);
+            continue;
+        }
         auto text = names.find(name);
         if (value.is_none()) {
             p.set(name, 0.0);  // "not given", but the name must still be known
@@ -392,6 +404,10 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     out["nonfinite_samples"] = b.nonfinite_samples;
     if (rs.integrator == "pssmlt") out["brightness"] = py::make_tuple(b.brightness_sum, b.brightness_samples);
     if (!b.splat.empty()) out["splat"] = to_array(b.splat, {rs.height, rs.width, 3});
+    if (rs.aovs.albedo) out["aov_albedo"] = to_array(b.aovs.albedo, {b.height, b.width, 3});
+    if (rs.aovs.normal) out["aov_normal"] = to_array(b.aovs.normal, {b.height, b.width, 3});
+    if (rs.aovs.depth) out["aov_depth"] = to_array(b.aovs.depth, {b.height, b.width, 1});
+    if (rs.aovs.position) out["aov_position"] = to_array(b.aovs.position, {b.height, b.width, 3});
     return out;
 }
 

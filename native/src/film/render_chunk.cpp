@@ -1,3 +1,4 @@
+#include "fiiray/aov.h"
 #include "fiiray/filter.h"
 #include "fiiray/frame_splats.h"
 #include "fiiray/integrator.h"
@@ -23,6 +24,10 @@ void validate(const RenderSettings& s, const PixelRect& r) {
                                     ") is empty or outside the frame");
     if (s.light_sampler != "bvh" && s.light_sampler != "power")
         throw std::invalid_argument("unknown light sampler '" + s.light_sampler + "'; use one of: bvh, power");
+    if (s.aovs.any() && s.integrator == "pssmlt")
+        throw std::invalid_argument(
+            "AOVs are computed from each pixel's camera samples, which pssmlt does not take (its chains wander "
+            "over the frame); render AOVs with the path, simple, light or bidir integrator");
 }
 
 }  // namespace
@@ -44,6 +49,8 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
         make_camera(scene.camera(), settings.width, settings.height, std::max(0.0f, filter.radius() - 0.5f));
     RenderContext ctx{scene, *camera, settings.width, settings.height, settings.max_depth,
                       settings.light_sampler == "bvh"};
+    const AovSet& aovs = settings.aovs;
+    const CameraBasis view(scene.camera(), settings.width, settings.height);
 
     ChunkBuffers out;
     out.width = rect.width();
@@ -52,6 +59,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     out.radiance.assign(pixels * 3, 0.0);
     out.weight.assign(pixels, 0.0);
     out.radiance_sq.assign(pixels * 3, 0.0);
+    out.aovs.allocate(aovs, pixels);
 
     int blocks_x = (out.width + kBlock - 1) / kBlock, blocks_y = (out.height + kBlock - 1) / kBlock;
     int blocks = blocks_x * blocks_y;
@@ -62,7 +70,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     auto stopped = [&] { return run.stopped(); };
     const double inv_w = 1.0 / settings.width, inv_h = 1.0 / settings.height;
 
-    auto work = [&](Sampler& sampler, SplatSink* splats) {
+    auto work = [&](Sampler& sampler, Sampler& aov_sampler, SplatSink* splats) {
         uint64_t local_nonfinite = 0;
         for (int b; (b = next_block.fetch_add(1)) < blocks && !stopped();) {
             int bx0 = rect.x0 + (b % blocks_x) * kBlock, by0 = rect.y0 + (b / blocks_x) * kBlock;
@@ -70,6 +78,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                 for (int px = bx0; px < std::min(bx0 + kBlock, rect.x1); ++px) {
                     size_t index = static_cast<size_t>(py - rect.y0) * out.width + (px - rect.x0);
                     double sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0}, wsum = 0;
+                    AovPixel aov_sums;
                     uint64_t s = first_sample;
                     for (; s < first_sample + sample_count; ++s) {
                         if (stopped()) break;
@@ -80,7 +89,12 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                         Vec2 ndc(static_cast<float>((px + 0.5 + fs.offset.x) * inv_w),
                                  static_cast<float>((py + 0.5 + fs.offset.y) * inv_h));
                         Vec2 lens = sampler.next_2d();
-                        Spectrum l = integrator->li(ctx, camera->generate_ray(ndc, lens), sampler, splats);
+                        Ray primary = camera->generate_ray(ndc, lens);
+                        Spectrum l = integrator->li(ctx, primary, sampler, splats);
+                        if (aovs.any()) {
+                            aov_sampler.start_sample(static_cast<uint32_t>(px), static_cast<uint32_t>(py), s);
+                            aov_sums.add(fs.weight, first_hit_aovs(ctx, primary, view.pos, view.forward, aov_sampler));
+                        }
                         if (!is_finite(l)) {
                             ++local_nonfinite;
                             l = Spectrum();
@@ -96,6 +110,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                         out.radiance_sq[index * 3 + c] = sum_sq[c];
                     }
                     out.weight[index] = wsum;
+                    if (aovs.any()) aov_sums.store(out.aovs, index);
                     done_samples.fetch_add(sample_count & 63, std::memory_order_relaxed);
                     if (s == first_sample + sample_count) done_pixels.fetch_add(1, std::memory_order_relaxed);
                 }
@@ -107,11 +122,14 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     threads = std::min(resolve_threads(threads), blocks);
     std::vector<std::unique_ptr<Sampler>> samplers;  // made here so a bad name fails before any thread starts
     for (int t = 0; t < threads; ++t) samplers.push_back(make_sampler(settings.sampler, seed));
+    // AOVs draw their own numbers (a stream apart from the integrator's), so asking for them
+    // leaves the radiance unchanged; they need no stratification, only determinism.
+    std::vector<IndependentSampler> aov_samplers(size_t(threads), IndependentSampler(mix64(seed) ^ 0xA0F5A0F5A0F5A0F5ULL));
     std::vector<std::unique_ptr<FrameSplats>> splats;
     if (integrator->splats())
         for (int t = 0; t < threads; ++t) splats.push_back(std::make_unique<FrameSplats>(settings.width, settings.height, filter));
     run_parallel(
-        run, threads, [&](int t) { work(*samplers[t], splats.empty() ? nullptr : splats[t].get()); },
+        run, threads, [&](int t) { work(*samplers[t], aov_samplers[t], splats.empty() ? nullptr : splats[t].get()); },
         [&] { return static_cast<double>(done_samples.load()) / (static_cast<double>(pixels) * sample_count); },
         progress);
     // A cancel that arrives after the last pixel finished cancels nothing.

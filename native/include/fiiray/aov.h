@@ -1,0 +1,61 @@
+// Arbitrary output variables (AOVs): per-pixel buffers besides radiance, chosen by name per
+// render, for compositing and for denoisers (Intel Open Image Denoise reads albedo and normal).
+//
+// They are computed from each sample's camera ray by one helper, whatever the integrator, with
+// random numbers of their own (so asking for them leaves the beauty unchanged), and summed with
+// the sample's filter weight like radiance: pixel value = sum / weight, and chunks add up.
+#pragma once
+#include <string>
+#include <vector>
+#include "fiiray/integrator.h"
+
+namespace fiiray {
+
+// Which AOVs a render computes; none by default, and then the render loop does no AOV work.
+struct AovSet {
+    bool albedo = false, normal = false, depth = false, position = false;
+    bool any() const { return albedo || normal || depth || position; }
+};
+
+// Throws std::invalid_argument naming an unknown or repeated name and the known ones.
+AovSet parse_aovs(const std::vector<std::string>& names);
+
+// One camera sample's AOVs.
+//  albedo:   at the first surface the path reaches through delta (mirror, glass) lobes, the
+//            BSDF's sampled weight f·cos/pdf (its directional albedo in expectation; exactly the
+//            colour for a diffuse surface), times the delta lobes' weights on the way; where
+//            that path hits an emitter or escapes, its radiance clamped to [0, 1] (OIDN's advice).
+//  normal:   the world-space shading normal at that surface, facing the ray (where the walk
+//            escapes after a mirror, the mirror's); 0 where the camera ray itself escapes.
+//  depth:    distance of the camera ray's first hit along the camera's view axis (Blender's Z);
+//            0 where the camera ray escapes. position: that hit's world position (0 if none).
+struct AovSample {
+    Spectrum albedo;
+    Vec3 normal;
+    float depth = 0;
+    Vec3 position;
+};
+
+// Follows `primary` through delta lobes (at most max_depth segments, 16 when unbounded).
+// `eye`/`forward`: the camera's position and unit view axis, for depth.
+AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec3& eye, const Vec3& forward,
+                         Sampler& sampler);
+
+// A render's AOV sums, each empty unless requested: albedo, normal, position width*height*3,
+// depth width*height.
+struct AovBuffers {
+    std::vector<double> albedo, normal, depth, position;
+    void allocate(const AovSet& set, size_t pixels);
+};
+
+// One pixel's running AOV sums, written to the buffers once its samples are done.
+class AovPixel {
+public:
+    void add(double weight, const AovSample& s);
+    void store(AovBuffers& buffers, size_t index) const;
+
+private:
+    double albedo_[3] = {0, 0, 0}, normal_[3] = {0, 0, 0}, position_[3] = {0, 0, 0}, depth_ = 0;
+};
+
+}  // namespace fiiray

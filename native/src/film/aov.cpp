@@ -1,0 +1,109 @@
+#include "fiiray/aov.h"
+#include <cmath>
+#include <stdexcept>
+
+namespace fiiray {
+namespace {
+
+// Segments followed through delta lobes when paths are unbounded: beyond this the few pixels
+// still bouncing between mirrors keep the albedo gathered so far.
+constexpr int kMaxAovSegments = 16;
+
+constexpr const char* kAovNames = "albedo, normal, depth, position";
+
+Spectrum clamp01(const Spectrum& s) { return vmin(vmax(s, Spectrum(0.0f)), Spectrum(1.0f)); }
+
+}  // namespace
+
+AovSet parse_aovs(const std::vector<std::string>& names) {
+    AovSet set;
+    for (const std::string& name : names) {
+        bool* flag = name == "albedo"     ? &set.albedo
+                     : name == "normal"   ? &set.normal
+                     : name == "depth"    ? &set.depth
+                     : name == "position" ? &set.position
+                                          : nullptr;
+        if (!flag) throw std::invalid_argument("unknown AOV '" + name + "'; use one of: " + kAovNames);
+        if (*flag) throw std::invalid_argument("AOV '" + name + "' is asked for twice; name each AOV once");
+        *flag = true;
+    }
+    return set;
+}
+
+AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec3& eye, const Vec3& forward,
+                         Sampler& sampler) {
+    const Scene& scene = ctx.scene;
+    AovSample out;
+    Spectrum beta(1.0f);
+    Ray ray = primary;
+    int segments = ctx.max_depth > 0 ? std::min(ctx.max_depth, kMaxAovSegments) : kMaxAovSegments;
+    for (int depth = 1; depth <= segments; ++depth) {
+        Hit hit;
+        if (!scene.intersect(ray, hit)) {
+            Spectrum le;
+            for (int i : scene.infinite_lights()) le += scene.light(i).le(ray.d);
+            out.albedo = beta * clamp01(le);
+            return out;
+        }
+        SurfaceInteraction si = scene.interaction(ray, hit);
+        Vec3 wo_world = -ray.d;
+        if (depth == 1) {
+            out.position = si.p;
+            out.depth = dot(si.p - eye, forward);
+        }
+        out.normal = dot(si.shading.n, wo_world) < 0 ? -si.shading.n : si.shading.n;
+        if (si.light >= 0) {
+            Spectrum le = scene.light(si.light).radiance(si.ng, wo_world);
+            if (!is_black(le)) {
+                out.albedo = beta * clamp01(le);
+                return out;
+            }
+        }
+        const BSDF& bsdf = *si.material->bsdf;
+        BSDFContext bctx = si.bsdf_context(TransportMode::Radiance);
+        Vec3 wo = si.shading.to_local(wo_world);
+        if (!consistent_side(si, wo_world, wo)) return out;
+        std::optional<Bounce> bounce = sample_bounce(si, bsdf, bctx, wo, sampler);
+        if (!bounce) return out;
+        // A sampled non-delta lobe ends the walk: this is the "diffuse-ish" surface OIDN means.
+        if (!bounce->sample.delta) {
+            out.albedo = beta * bounce->sample.weight;
+            return out;
+        }
+        beta *= bounce->sample.weight;
+        ray = spawn_ray(si.p, si.p_error, si.ng, bounce->wi_world);
+    }
+    out.albedo = beta;
+    return out;
+}
+
+void AovBuffers::allocate(const AovSet& set, size_t pixels) {
+    if (set.albedo) albedo.assign(pixels * 3, 0.0);
+    if (set.normal) normal.assign(pixels * 3, 0.0);
+    if (set.depth) depth.assign(pixels, 0.0);
+    if (set.position) position.assign(pixels * 3, 0.0);
+}
+
+void AovPixel::add(double weight, const AovSample& s) {
+    // A NaN from a degenerate BSDF sample would poison the pixel's sum for good.
+    auto finite = [](float v) { return std::isfinite(v) ? double(v) : 0.0; };
+    for (int c = 0; c < 3; ++c) {
+        albedo_[c] += weight * finite(s.albedo[c]);
+        normal_[c] += weight * finite(s.normal[c]);
+        position_[c] += weight * finite(s.position[c]);
+    }
+    depth_ += weight * finite(s.depth);
+}
+
+void AovPixel::store(AovBuffers& buffers, size_t index) const {
+    auto put = [&](std::vector<double>& buffer, const double* sums) {
+        if (!buffer.empty())
+            for (int c = 0; c < 3; ++c) buffer[index * 3 + c] = sums[c];
+    };
+    put(buffers.albedo, albedo_);
+    put(buffers.normal, normal_);
+    put(buffers.position, position_);
+    if (!buffers.depth.empty()) buffers.depth[index] = depth_;
+}
+
+}  // namespace fiiray

@@ -1,0 +1,198 @@
+"""AOVs: chunk sums that add up like radiance, leave the beauty unchanged, and hold the albedo,
+normal, depth and position of known geometry."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from analytic_scenes import lit_room
+
+from fiiray import _native
+from fiiray.render import render_chunk
+from fiiray.settings import AOVS, RenderSettings
+
+RES = 24
+ALL = list(AOVS)
+COLOUR = (0.2, 0.5, 0.8)
+DISTANCE = 3.0
+
+
+def _settings(**extra: object) -> dict[str, object]:
+    return {"width": RES, "height": RES, "max_depth": 6, "integrator": "path", **extra}
+
+
+def _quad(corners: list[tuple[float, float, float]]) -> tuple[np.ndarray, np.ndarray]:
+    """Two triangles, counter-clockwise as listed (the front side sees the corners that way)."""
+    return np.array(corners, np.float32), np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+
+
+def _facing_plane() -> _native.Scene:
+    """A diffuse plane at z = 0 facing +z, seen head-on from z = DISTANCE, filling the view."""
+    b = _native.SceneBuilder()
+    s = 50.0
+    plane = b.add_mesh(*_quad([(-s, -s, 0), (s, -s, 0), (s, s, 0), (-s, s, 0)]))
+    b.add_instance(plane, np.eye(4), b.add_material("diffuse", {"color": COLOUR}))
+    b.set_camera(
+        "pinhole", {"pos": (0, 0, DISTANCE), "lookAt": (0, 0, 0), "up": (0, 1, 0), "fov": 40}
+    )
+    b.set_environment((0.5, 0.5, 0.5))
+    return b.build(threads=1)
+
+
+def _mirror_onto_wall(mirror_colour: tuple[float, float, float]) -> _native.Scene:
+    """A mirror at 45 degrees under the camera turns its rays toward a diffuse wall."""
+    b = _native.SceneBuilder()
+    s = 50.0
+    # The mirror contains the x axis; its normal (0, 1, 1)/sqrt(2) sends -z rays to +y.
+    mirror = b.add_mesh(*_quad([(-s, s, -s), (-s, -s, s), (s, -s, s), (s, s, -s)]))
+    b.add_instance(mirror, np.eye(4), b.add_material("perfectSpecular", {"color": mirror_colour}))
+    wall = b.add_mesh(*_quad([(-s, 5, -s), (s, 5, -s), (s, 5, s), (-s, 5, s)]))
+    b.add_instance(wall, np.eye(4), b.add_material("diffuse", {"color": COLOUR}))
+    b.set_camera("pinhole", {"pos": (0, 0, 2), "lookAt": (0, 0, 0), "up": (0, 1, 0), "fov": 20})
+    b.set_environment((0.5, 0.5, 0.5))
+    return b.build(threads=1)
+
+
+def test_tiles_and_sample_ranges_give_the_same_aov_sums() -> None:
+    scene = lit_room(with_glass=True)
+    settings = _settings(aovs=ALL)
+    rect, samples = (0, 0, RES, RES), (0, 8)
+    whole = _native.render_chunk(scene, settings, rect, samples, seed=9, threads=2)
+    keys = [f"aov_{name}" for name in ALL]
+    assert whole["aov_depth"].shape == (RES, RES, 1)
+    for key in keys:
+        assert whole[key].dtype == np.float64 and np.abs(whole[key]).sum() > 0
+
+    tiled = {key: np.zeros_like(whole[key]) for key in keys}
+    for y0 in range(0, RES, 10):
+        for x0 in range(0, RES, 7):
+            r = (x0, y0, min(x0 + 7, RES), min(y0 + 10, RES))
+            tile = _native.render_chunk(scene, settings, r, samples, seed=9, threads=1)
+            for key in keys:
+                tiled[key][r[1] : r[3], r[0] : r[2]] = tile[key]
+    for key in keys:
+        np.testing.assert_array_equal(tiled[key], whole[key], err_msg=key)
+
+    parts = [
+        _native.render_chunk(scene, settings, rect, (first, count), seed=9)
+        for first, count in [(0, 3), (3, 1), (4, 4)]
+    ]
+    for key in keys:
+        total = sum(p[key] for p in parts)
+        np.testing.assert_allclose(total, whole[key], rtol=1e-12, atol=1e-12, err_msg=key)
+
+    other_seed = _native.render_chunk(scene, settings, rect, samples, seed=10)
+    assert not np.array_equal(other_seed["aov_albedo"], whole["aov_albedo"])
+
+
+def test_aovs_leave_the_beauty_unchanged() -> None:
+    scene = lit_room(with_glass=True)
+    rect, samples = (0, 0, RES, RES), (0, 4)
+    plain = _native.render_chunk(scene, _settings(), rect, samples, seed=3)
+    with_aovs = _native.render_chunk(scene, _settings(aovs=ALL), rect, samples, seed=3)
+    assert not any(key.startswith("aov_") for key in plain)
+    np.testing.assert_array_equal(plain["radiance"], with_aovs["radiance"])
+    np.testing.assert_array_equal(plain["weight"], with_aovs["weight"])
+
+
+def test_python_buffers_accumulate_aovs() -> None:
+    scene = lit_room()
+    settings = RenderSettings(width=RES, height=RES, spp=6, aovs=("albedo", "depth"))
+    whole = render_chunk(scene, settings, seed=4)
+    parts = render_chunk(scene, settings, samples=(0, 2), seed=4).accumulate(
+        render_chunk(scene, settings, samples=(2, 4), seed=4)
+    )
+    assert sorted(whole.aovs) == ["albedo", "depth"]
+    for name in whole.aovs:
+        np.testing.assert_allclose(parts.aovs[name], whole.aovs[name], rtol=1e-12, atol=1e-12)
+    assert whole.aov_image("depth").shape == (RES, RES, 1)
+    with pytest.raises(KeyError, match="'normal' was not rendered"):
+        whole.aov_image("normal")
+
+
+# Filters with negative lobes (mitchell) weigh samples by their sign, so a constant AOV is
+# constant only in expectation; the non-negative ones give it exactly.
+@pytest.mark.parametrize("filter_name", ["box", "gaussian", "tent"])
+def test_albedo_normal_depth_of_a_facing_plane(filter_name: str) -> None:
+    scene = _facing_plane()
+    settings = RenderSettings(width=16, height=12, spp=8, filter=filter_name, aovs=tuple(ALL))
+    buffers = render_chunk(scene, settings, seed=1)
+    albedo = buffers.aov_image("albedo")
+    np.testing.assert_allclose(albedo, np.broadcast_to(COLOUR, albedo.shape), rtol=1e-5)
+    normal = buffers.aov_image("normal")
+    np.testing.assert_allclose(normal, np.broadcast_to((0, 0, 1), normal.shape), atol=1e-6)
+    # Depth is along the view axis (Blender's Z), so a plane facing the camera is flat in it.
+    np.testing.assert_allclose(buffers.aov_image("depth"), DISTANCE, rtol=1e-5)
+    position = buffers.aov_image("position")
+    np.testing.assert_allclose(position[..., 2], 0.0, atol=1e-5)
+    # Image rows go down, the camera's up is +y: the top rows lie at positive y.
+    assert position[0, :, 1].min() > 0 > position[-1, :, 1].max()
+    assert position[:, 0, 0].max() < 0 < position[:, -1, 0].min()
+
+
+def test_albedo_and_normal_follow_a_mirror_to_the_surface_behind_it() -> None:
+    tint = (0.9, 0.8, 0.7)
+    buffers = render_chunk(
+        _mirror_onto_wall(tint),
+        RenderSettings(width=8, height=8, spp=4, aovs=("albedo", "normal", "depth")),
+        seed=2,
+    )
+    expected = np.multiply(tint, COLOUR)
+    albedo = buffers.aov_image("albedo")
+    np.testing.assert_allclose(albedo, np.broadcast_to(expected, albedo.shape), rtol=1e-5)
+    # The wall's normal (it faces -y, toward the mirror), not the mirror's.
+    normal = buffers.aov_image("normal")
+    np.testing.assert_allclose(normal, np.broadcast_to((0, -1, 0), normal.shape), atol=1e-6)
+    # Depth stays that of the camera ray's own hit, the mirror (at z = 0 on the axis).
+    assert abs(float(buffers.aov_image("depth")[4, 4, 0]) - 2.0) < 0.1
+
+
+def test_escaped_rays_give_the_clamped_environment_and_no_normal() -> None:
+    b = _native.SceneBuilder()
+    behind = b.add_mesh(*_quad([(-1, -1, 5), (1, -1, 5), (1, 1, 5), (-1, 1, 5)]))
+    b.add_instance(behind, np.eye(4), b.add_material("diffuse", {"color": COLOUR}))
+    b.set_camera("pinhole", {"pos": (0, 0, 1), "lookAt": (0, 0, 0), "up": (0, 1, 0)})
+    b.set_environment((0.25, 3.0, 0.5))
+    scene = b.build(threads=1)
+    buffers = render_chunk(
+        scene, {"width": 4, "height": 4, "spp": 2, "aovs": ["albedo", "normal", "depth"]}
+    )
+    np.testing.assert_allclose(
+        buffers.aov_image("albedo"), np.broadcast_to((0.25, 1, 0.5), (4, 4, 3))
+    )
+    assert not buffers.aov_image("normal").any() and not buffers.aov_image("depth").any()
+
+
+@pytest.mark.parametrize("integrator", ["simple", "light", "bidir"])
+def test_every_pixel_sampling_integrator_renders_the_same_aovs(integrator: str) -> None:
+    scene = lit_room(with_glass=True)
+    rect, samples = (0, 0, 8, 8), (0, 2)
+    path = _native.render_chunk(scene, _settings(width=8, height=8, aovs=ALL), rect, samples)
+    other = _native.render_chunk(
+        scene, _settings(width=8, height=8, integrator=integrator, aovs=ALL), rect, samples
+    )
+    for name in ALL:
+        np.testing.assert_array_equal(other[f"aov_{name}"], path[f"aov_{name}"])
+
+
+def test_unknown_or_repeated_aov_names_are_clear_errors() -> None:
+    scene = lit_room()
+    rect, samples = (0, 0, 4, 4), (0, 1)
+    with pytest.raises(ValueError, match="unknown AOV 'albdo'; use one of: albedo, normal"):
+        _native.render_chunk(scene, _settings(aovs=["albdo"]), rect, samples)
+    with pytest.raises(ValueError, match="'normal' is asked for twice"):
+        _native.render_chunk(scene, _settings(aovs=["normal", "normal"]), rect, samples)
+    with pytest.raises(ValueError, match="'aovs' must be a list"):
+        _native.render_chunk(scene, _settings(aovs="albedo"), rect, samples)
+    with pytest.raises(ValueError, match="unknown AOV 'depht'; use one of"):
+        RenderSettings(aovs=("albedo", "depht"))
+    assert RenderSettings(aovs="albedo, normal").aovs == ("albedo", "normal")
+
+
+def test_pssmlt_refuses_aovs_naming_the_integrators_that_render_them() -> None:
+    with pytest.raises(ValueError, match="pssmlt.*path, simple, light or bidir"):
+        RenderSettings(integrator="pssmlt", aovs=("albedo",))
+    with pytest.raises(ValueError, match="pssmlt.*path, simple, light or bidir"):
+        _native.render_chunk(
+            lit_room(), _settings(integrator="pssmlt", aovs=["albedo"]), (0, 0, RES, RES), (0, 1)
+        )
