@@ -130,3 +130,22 @@ def lit_room(
 
 def smooth_room() -> _native.Scene:
     return lit_room(smooth_sphere=True)
+
+
+def quad(corners: list[tuple[float, float, float]]) -> tuple[np.ndarray, np.ndarray]:
+    """Two triangles, counter-clockwise as listed (the front side sees the corners that way)."""
+    return np.array(corners, np.float32), np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+
+
+def facing_plane(colour: tuple[float, float, float], distance: float) -> _native.Scene:
+    """A diffuse plane at z = 0 facing +z, seen head-on from z = distance, filling the view,
+    under a grey environment."""
+    b = _native.SceneBuilder()
+    s = 50.0
+    plane = b.add_mesh(*quad([(-s, -s, 0), (s, -s, 0), (s, s, 0), (-s, s, 0)]))
+    b.add_instance(plane, np.eye(4), b.add_material("diffuse", {"color": colour}))
+    b.set_camera(
+        "pinhole", {"pos": (0, 0, distance), "lookAt": (0, 0, 0), "up": (0, 1, 0), "fov": 40}
+    )
+    b.set_environment((0.5, 0.5, 0.5))
+    return b.build(threads=1)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from analytic_scenes import lit_room
+from analytic_scenes import facing_plane, lit_room, quad
 
 from fiiray import _native
 from fiiray.render import render_chunk
@@ -21,32 +21,14 @@ def _settings(**extra: object) -> dict[str, object]:
     return {"width": RES, "height": RES, "max_depth": 6, "integrator": "path", **extra}
 
 
-def _quad(corners: list[tuple[float, float, float]]) -> tuple[np.ndarray, np.ndarray]:
-    """Two triangles, counter-clockwise as listed (the front side sees the corners that way)."""
-    return np.array(corners, np.float32), np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
-
-
-def _facing_plane() -> _native.Scene:
-    """A diffuse plane at z = 0 facing +z, seen head-on from z = DISTANCE, filling the view."""
-    b = _native.SceneBuilder()
-    s = 50.0
-    plane = b.add_mesh(*_quad([(-s, -s, 0), (s, -s, 0), (s, s, 0), (-s, s, 0)]))
-    b.add_instance(plane, np.eye(4), b.add_material("diffuse", {"color": COLOUR}))
-    b.set_camera(
-        "pinhole", {"pos": (0, 0, DISTANCE), "lookAt": (0, 0, 0), "up": (0, 1, 0), "fov": 40}
-    )
-    b.set_environment((0.5, 0.5, 0.5))
-    return b.build(threads=1)
-
-
 def _mirror_onto_wall(mirror_colour: tuple[float, float, float]) -> _native.Scene:
     """A mirror at 45 degrees under the camera turns its rays toward a diffuse wall."""
     b = _native.SceneBuilder()
     s = 50.0
     # The mirror contains the x axis; its normal (0, 1, 1)/sqrt(2) sends -z rays to +y.
-    mirror = b.add_mesh(*_quad([(-s, s, -s), (-s, -s, s), (s, -s, s), (s, s, -s)]))
+    mirror = b.add_mesh(*quad([(-s, s, -s), (-s, -s, s), (s, -s, s), (s, s, -s)]))
     b.add_instance(mirror, np.eye(4), b.add_material("perfectSpecular", {"color": mirror_colour}))
-    wall = b.add_mesh(*_quad([(-s, 5, -s), (s, 5, -s), (s, 5, s), (-s, 5, s)]))
+    wall = b.add_mesh(*quad([(-s, 5, -s), (s, 5, -s), (s, 5, s), (-s, 5, s)]))
     b.add_instance(wall, np.eye(4), b.add_material("diffuse", {"color": COLOUR}))
     b.set_camera("pinhole", {"pos": (0, 0, 2), "lookAt": (0, 0, 0), "up": (0, 1, 0), "fov": 20})
     b.set_environment((0.5, 0.5, 0.5))
@@ -114,7 +96,7 @@ def test_python_buffers_accumulate_aovs() -> None:
 # constant only in expectation; the non-negative ones give it exactly.
 @pytest.mark.parametrize("filter_name", ["box", "gaussian", "tent"])
 def test_albedo_normal_depth_of_a_facing_plane(filter_name: str) -> None:
-    scene = _facing_plane()
+    scene = facing_plane(COLOUR, DISTANCE)
     settings = RenderSettings(width=16, height=12, spp=8, filter=filter_name, aovs=tuple(ALL))
     buffers = render_chunk(scene, settings, seed=1)
     albedo = buffers.aov_image("albedo")
@@ -149,7 +131,7 @@ def test_albedo_and_normal_follow_a_mirror_to_the_surface_behind_it() -> None:
 
 def test_escaped_rays_give_the_clamped_environment_and_no_normal() -> None:
     b = _native.SceneBuilder()
-    behind = b.add_mesh(*_quad([(-1, -1, 5), (1, -1, 5), (1, 1, 5), (-1, 1, 5)]))
+    behind = b.add_mesh(*quad([(-1, -1, 5), (1, -1, 5), (1, 1, 5), (-1, 1, 5)]))
     b.add_instance(behind, np.eye(4), b.add_material("diffuse", {"color": COLOUR}))
     b.set_camera("pinhole", {"pos": (0, 0, 1), "lookAt": (0, 0, 0), "up": (0, 1, 0)})
     b.set_environment((0.25, 3.0, 0.5))

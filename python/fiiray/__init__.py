@@ -11,6 +11,7 @@ from fiiray._native import CancelToken, RenderCancelled
 from fiiray.errors import SceneError
 from fiiray.imageio import read_image, write_image
 from fiiray.render import ChunkBuffers, render, render_chunk
+from fiiray.render_output import write_render
 from fiiray.scene_loader import Scene, load_scene
 from fiiray.settings import RenderSettings
 
@@ -28,5 +29,6 @@ __all__ = [
     "render",
     "render_chunk",
     "write_image",
+    "write_render",
     "__version__",
 ]

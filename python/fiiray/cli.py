@@ -19,7 +19,7 @@ from types import FrameType
 from typing import Any
 
 from fiiray.scene_info import scene_info
-from fiiray.settings import INTEGRATORS, LIGHT_SAMPLERS, PSSMLT_INTEGRATORS
+from fiiray.settings import AOVS, INTEGRATORS, LIGHT_SAMPLERS, PSSMLT_INTEGRATORS
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -127,6 +127,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=_non_negative_int, help="random seed")
     r.add_argument(
         "--exposure", type=float, default=0.0, help="exposure in stops applied when writing"
+    )
+    r.add_argument(
+        "--aov",
+        metavar="NAMES",
+        help=f"also render these AOVs, comma-separated ({', '.join(AOVS)}), as layers of the "
+        ".exr outputs (Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z)",
     )
     r.add_argument(
         "--strategy-images",
@@ -267,9 +273,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     for output in args.output:
         _check_output(output)
     scene = _load(args.scene)
-    from fiiray.imageio import write_image
     from fiiray.progressive import render_progressive
     from fiiray.render import resolve_settings
+    from fiiray.render_output import write_render
 
     overrides: dict[str, Any] = {}
     if args.spp is not None:
@@ -285,10 +291,14 @@ def cmd_render(args: argparse.Namespace) -> int:
         overrides["threads"] = args.threads
     if args.seed is not None:
         overrides["seed"] = args.seed
+    if args.aov is not None:
+        overrides["aovs"] = args.aov
     try:
         settings = resolve_settings(scene, overrides)
     except ValueError as e:
         raise CliError(_one_line(e)) from e
+    if args.aov and not any(o.suffix.lower() == ".exr" for o in args.output):
+        raise CliError("--aov needs an .exr output (-o NAME.exr): only EXR files hold layers")
     if args.strategy_images is not None and settings.integrator != "bidir":
         raise CliError("--strategy-images needs --integrator bidir")
     # With --time alone the budget decides; --spp (or the scene's spp without --time) caps it.
@@ -315,16 +325,16 @@ def cmd_render(args: argparse.Namespace) -> int:
         print("fiiray: stopped before the first pass finished; no image written", file=sys.stderr)
         return EXIT_INTERRUPTED if interrupted else EXIT_FAILURE
     done = result.buffers.samples[1]
-    image = result.buffers.image()
+    files = []
     try:
         for output in args.output:
-            write_image(output, image, exposure=args.exposure)
+            files += write_render(output, result.buffers, exposure=args.exposure)
     except (OSError, ValueError) as e:
         raise CliError(_one_line(e), EXIT_FAILURE) from e
+    written = ", ".join(str(f) for f in files)
     if args.strategy_images is not None and not interrupted:
         _write_strategy_images(scene, settings, done, args.strategy_images, args.exposure)
     status = "interrupted, wrote" if interrupted else "wrote"
-    written = ", ".join(str(o) for o in args.output)
     print(
         f"fiiray: {status} {written} ({settings.width}x{settings.height}, {done} spp, "
         f"{result.passes} passes, {result.elapsed:.2f} s)",

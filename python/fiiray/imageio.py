@@ -7,6 +7,8 @@ module only decides the pixel encoding per extension.
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 
@@ -15,6 +17,15 @@ import OpenImageIO as oiio
 
 # Extension -> whether the format stores linear floats (True) or display-referred 8-bit (False).
 _FORMATS: dict[str, bool] = {".exr": True, ".hdr": True, ".png": False}
+
+
+@dataclass(frozen=True)
+class ImageLayer:
+    """Channels stored beside the beauty in an EXR, named `name.channel` (e.g. Albedo.R)."""
+
+    name: str
+    channels: tuple[str, ...]  # e.g. ("R", "G", "B") or ("X", "Y", "Z")
+    pixels: np.ndarray  # (H, W, len(channels)), linear, written as float32
 
 
 def supported_extensions() -> list[str]:
@@ -75,27 +86,61 @@ def _as_image_array(rgb: np.ndarray) -> np.ndarray:
     return a
 
 
+def _with_layers(
+    beauty: np.ndarray, layers: Sequence[ImageLayer], path: Path
+) -> tuple[np.ndarray, list[str]]:
+    """The beauty's channels (R, G, B[, A]) followed by every layer's, and their names."""
+    h, w, c = beauty.shape
+    names = list(oiio.ImageSpec(w, h, c, oiio.FLOAT).channelnames)  # OIIO's: R, G, B, A
+    planes = [beauty]
+    for layer in layers:
+        pixels = _as_image_array(layer.pixels).astype(np.float32)
+        if pixels.shape != (*beauty.shape[:2], len(layer.channels)):
+            raise ValueError(
+                f"image '{path}': layer {layer.name} has shape {pixels.shape}, expected "
+                f"{(*beauty.shape[:2], len(layer.channels))}"
+            )
+        names += [f"{layer.name}.{c}" for c in layer.channels]
+        planes.append(pixels)
+    if len(set(names)) != len(names):
+        raise ValueError(f"image '{path}': channel names repeat: {', '.join(names)}")
+    return np.concatenate(planes, axis=2), names
+
+
 def write_image(
-    path: str | PathLike[str], rgb: np.ndarray, exposure: float = 0.0, gamma: float | None = None
+    path: str | PathLike[str],
+    rgb: np.ndarray,
+    exposure: float = 0.0,
+    gamma: float | None = None,
+    layers: Sequence[ImageLayer] = (),
 ) -> None:
     """Write linear radiance `rgb` (H, W, 3) to `path`; the extension picks the encoding.
 
     .exr and .hdr store linear float32 (exposure is applied as a 2**exposure scale so that the same
     flag means the same thing for every format; the default 0 leaves values untouched).
     .png stores 8-bit sRGB (or the given gamma) after `tone_map`.
+    `layers` (EXR only) are stored as they are, beside the beauty, as `layer.channel` channels.
     """
     p = check_image_path(path)
     a = _as_image_array(rgb)
-    h, w, c = a.shape
+    if layers and p.suffix.lower() != ".exr":
+        raise ValueError(f"image '{p}': only .exr files hold layers besides the image")
+    names: list[str] | None = None
     if _FORMATS[p.suffix.lower()]:
         pixels = a.astype(np.float32)
         if exposure != 0.0:
             pixels = (pixels * np.float32(2.0**exposure)).astype(np.float32)
+        if layers:
+            pixels, names = _with_layers(pixels, layers, p)
+        h, w, c = pixels.shape
         spec = oiio.ImageSpec(w, h, c, oiio.FLOAT)
+        if names is not None:
+            spec.channelnames = tuple(names)
         if p.suffix.lower() == ".exr":
             # Lossless and well supported; the default would also be lossless but say it explicitly.
             spec.attribute("compression", "zip")
     else:
+        h, w, c = a.shape
         pixels = tone_map(a, exposure, gamma)
         spec = oiio.ImageSpec(w, h, c, oiio.UINT8)
     out = oiio.ImageOutput.create(str(p))

@@ -1,0 +1,50 @@
+"""What a finished render writes to one output path: the beauty, the AOVs as EXR layers and,
+when it was denoised, the raw image kept beside the denoised one.
+
+An .exr holds everything in one file: the beauty as R, G, B, the raw image as Raw.R/G/B and
+each AOV as its layer (aov_layers). Formats of one image (.png, .hdr) hold the beauty alone;
+the raw image of a denoised render goes to NAME.raw.EXT beside it.
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+from pathlib import Path
+
+import numpy as np
+
+from fiiray.aov_layers import aov_layers, raw_layer
+from fiiray.imageio import check_image_path, write_image
+from fiiray.render import ChunkBuffers
+
+
+def raw_path(path: str | PathLike[str]) -> Path:
+    """Where a denoised render's raw image goes beside a single-image output."""
+    p = Path(path)
+    return p.with_name(f"{p.stem}.raw{p.suffix}")
+
+
+def write_render(
+    path: str | PathLike[str],
+    buffers: ChunkBuffers,
+    *,
+    denoised: np.ndarray | None = None,
+    exposure: float = 0.0,
+) -> list[Path]:
+    """Write the render of `buffers` (its denoised image in `denoised`, if any) to `path`;
+    returns the files written. Exposure scales the beauty and the raw image, not the AOVs."""
+    p = check_image_path(path)
+    raw = buffers.image()
+    if p.suffix.lower() == ".exr":
+        layers = aov_layers(buffers)
+        if denoised is not None:
+            scaled = (raw * np.float32(2.0**exposure)).astype(np.float32)
+            layers.insert(0, raw_layer(scaled))
+        write_image(p, raw if denoised is None else denoised, exposure=exposure, layers=layers)
+        return [p]
+    if denoised is None:
+        write_image(p, raw, exposure=exposure)
+        return [p]
+    write_image(p, denoised, exposure=exposure)
+    write_image(raw_path(p), raw, exposure=exposure)
+    return [p, raw_path(p)]
