@@ -17,15 +17,11 @@ from typing import Any
 import numpy as np
 
 from bench.config import BenchConfig, Section
+from bench.metrics import relative_mse
 from bench.report import new_figure, save_figure, table
 
 INTEGRATORS = ("simple", "path")
 REFERENCE_SEED = 1_000_003
-EPSILON = 0.01
-
-
-def relative_mse(image: np.ndarray, reference: np.ndarray) -> float:
-    return float(np.mean((image - reference) ** 2 / (reference**2 + EPSILON)))
 
 
 def _scene_path(cfg: BenchConfig) -> Path:

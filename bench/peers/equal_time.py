@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 import fiiray
-from bench.convergence import relative_mse
+from bench.metrics import relative_mse
 from bench.peers.luxcore_render import render_in_subprocess
 from bench.peers.luxcore_scene import write_luxcore_scene
 from bench.peers.mitsuba_scene import UnsupportedFeature, import_mitsuba, to_mitsuba

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 import fiiray
-from bench.convergence import EPSILON
+from bench.metrics import EPSILON
 from bench.peers.equal_time import THREADS, Curve, render_fiiray, render_mitsuba
 from bench.peers.mitsuba_scene import import_mitsuba, to_mitsuba
 from bench.report import table

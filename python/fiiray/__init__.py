@@ -8,6 +8,7 @@ fiiray.write_image("cornell.png", image)
 from importlib.metadata import version
 
 from fiiray._native import CancelToken, RenderCancelled
+from fiiray.denoise import DenoiseError, denoise, denoise_buffers
 from fiiray.errors import SceneError
 from fiiray.imageio import read_image, write_image
 from fiiray.render import ChunkBuffers, render, render_chunk
@@ -20,10 +21,13 @@ __version__ = version("fiiray")
 __all__ = [
     "CancelToken",
     "ChunkBuffers",
+    "DenoiseError",
     "RenderCancelled",
     "RenderSettings",
     "Scene",
     "SceneError",
+    "denoise",
+    "denoise_buffers",
     "load_scene",
     "read_image",
     "render",

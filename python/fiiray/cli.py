@@ -135,6 +135,12 @@ def build_parser() -> argparse.ArgumentParser:
         ".exr outputs (Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z)",
     )
     r.add_argument(
+        "--denoise",
+        action="store_true",
+        help="denoise with Open Image Denoise (renders the albedo and normal AOVs for it); the "
+        "raw image is kept as the Raw layer of .exr outputs, as NAME.raw.EXT beside others",
+    )
+    r.add_argument(
         "--strategy-images",
         type=Path,
         metavar="DIR",
@@ -273,9 +279,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     for output in args.output:
         _check_output(output)
     scene = _load(args.scene)
+    from fiiray.imageio import write_image
     from fiiray.progressive import render_progressive
     from fiiray.render import resolve_settings
-    from fiiray.render_output import write_render
+    from fiiray.render_output import raw_path, write_render
 
     overrides: dict[str, Any] = {}
     if args.spp is not None:
@@ -295,7 +302,14 @@ def cmd_render(args: argparse.Namespace) -> int:
         overrides["aovs"] = args.aov
     try:
         settings = resolve_settings(scene, overrides)
+        if args.denoise:
+            from fiiray.denoise import DenoiseError, check_available, guided
+
+            check_available()
+            settings = guided(settings)
     except ValueError as e:
+        raise CliError(_one_line(e)) from e
+    except DenoiseError as e:
         raise CliError(_one_line(e)) from e
     if args.aov and not any(o.suffix.lower() == ".exr" for o in args.output):
         raise CliError("--aov needs an .exr output (-o NAME.exr): only EXR files hold layers")
@@ -325,13 +339,30 @@ def cmd_render(args: argparse.Namespace) -> int:
         print("fiiray: stopped before the first pass finished; no image written", file=sys.stderr)
         return EXIT_INTERRUPTED if interrupted else EXIT_FAILURE
     done = result.buffers.samples[1]
+    denoised, denoise_error = None, None
+    if args.denoise:
+        from fiiray.denoise import DenoiseError, denoise_buffers
+
+        try:
+            denoised = denoise_buffers(result.buffers)
+        except DenoiseError as e:
+            denoise_error = e  # the raw image is still written, then the error reported
     files = []
     try:
         for output in args.output:
-            files += write_render(output, result.buffers, exposure=args.exposure)
+            if denoise_error is not None:
+                write_image(raw_path(output), result.buffers.image(), exposure=args.exposure)
+                files.append(raw_path(output))
+            else:
+                exposure = args.exposure
+                files += write_render(output, result.buffers, denoised=denoised, exposure=exposure)
     except (OSError, ValueError) as e:
         raise CliError(_one_line(e), EXIT_FAILURE) from e
     written = ", ".join(str(f) for f in files)
+    if denoise_error is not None:
+        raise CliError(
+            f"{_one_line(denoise_error)}; wrote the raw image to {written}", EXIT_FAILURE
+        )
     if args.strategy_images is not None and not interrupted:
         _write_strategy_images(scene, settings, done, args.strategy_images, args.exposure)
     status = "interrupted, wrote" if interrupted else "wrote"

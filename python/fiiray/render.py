@@ -252,6 +252,7 @@ def render(
     scene: Any,
     spp: int | None = None,
     *,
+    denoise: bool = False,
     cancel: _native.CancelToken | None = None,
     progress: ProgressCallback | None = None,
     **overrides: Any,
@@ -259,9 +260,15 @@ def render(
     """Render the whole frame; returns linear radiance float32 (H, W, 3), row 0 at the top.
 
     `spp` and the keyword overrides (any RenderSettings field, e.g. width=64, integrator="simple")
-    replace the scene's settings for this call.
+    replace the scene's settings for this call. denoise: return the image denoised by Open Image
+    Denoise, guided by the albedo and normal AOVs (rendered for it); fiiray.denoise.DenoiseError
+    when the denoiser is missing or fails.
     """
     if spp is not None:
         overrides["spp"] = spp
     s = resolve_settings(scene, overrides)
-    return render_chunk(scene, s, cancel=cancel, progress=progress).image()
+    if not denoise:
+        return render_chunk(scene, s, cancel=cancel, progress=progress).image()
+    from fiiray.denoise import denoise_buffers, guided  # fiiray.denoise imports this module
+
+    return denoise_buffers(render_chunk(scene, guided(s), cancel=cancel, progress=progress))

@@ -1,0 +1,150 @@
+"""Denoising with Open Image Denoise: closer to the converged image than the raw render, the
+raw image always kept, and a missing or failing denoiser a clear error, never a crash."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_aov_output import read_channels
+
+import fiiray
+from bench.metrics import relative_mse
+from fiiray.denoise import DenoiseError, denoise, denoise_buffers, guided
+
+REPO = Path(__file__).resolve().parents[1]
+CORNELL = REPO / "scenes" / "cornell-box" / "cornell-box.xml"
+
+
+@pytest.fixture(scope="module")
+def cornell() -> fiiray.Scene:
+    return fiiray.load_scene(CORNELL)
+
+
+def _small(scene: fiiray.Scene, **changes: object) -> fiiray.RenderSettings:
+    return scene.settings.replace(width=48, height=48, max_depth=8, **changes)
+
+
+def test_denoised_image_is_closer_to_the_reference_than_the_raw_one(cornell: fiiray.Scene) -> None:
+    # Seeds fixed: the reference's noise (1/32 of the raw image's variance) is independent.
+    reference = fiiray.render_chunk(cornell, _small(cornell, spp=256, seed=99)).image()
+    raw = fiiray.render_chunk(cornell, guided(_small(cornell, spp=8, seed=1)))
+    denoised = denoise_buffers(raw)
+    assert denoised.shape == raw.image().shape and denoised.dtype == np.float32
+    raw_error, denoised_error = (
+        relative_mse(raw.image(), reference),
+        relative_mse(denoised, reference),
+    )
+    assert denoised_error <= 0.5 * raw_error, (raw_error, denoised_error)
+    # The denoiser keeps the picture's brightness (at 4 spp it loses a few percent with the
+    # fireflies it cannot resolve; measured 8 spp: 0.9998 of the reference's mean).
+    assert abs(float(denoised.mean()) / float(reference.mean()) - 1) < 0.03
+
+
+def test_render_api_denoises_on_request(cornell: fiiray.Scene) -> None:
+    raw = fiiray.render(cornell, spp=2, width=24, height=24)
+    denoised = fiiray.render(cornell, spp=2, width=24, height=24, denoise=True)
+    assert denoised.shape == raw.shape == (24, 24, 3)
+    assert np.all(np.isfinite(denoised)) and not np.array_equal(denoised, raw)
+
+
+def test_denoising_needs_the_guide_aovs(cornell: fiiray.Scene) -> None:
+    buffers = fiiray.render_chunk(cornell, _small(cornell, spp=1, aovs=("albedo",)))
+    with pytest.raises(DenoiseError, match="no normal AOV; render with aovs including albedo"):
+        denoise_buffers(buffers)
+    assert guided(_small(cornell, aovs=("depth", "albedo"))).aovs == ("depth", "albedo", "normal")
+
+
+def test_bad_inputs_are_denoise_errors() -> None:
+    image = np.ones((4, 4, 3), np.float32)
+    with pytest.raises(DenoiseError, match=r"shape \(4, 4\), expected \(H, W, 3\)"):
+        denoise(image[..., 0])
+    with pytest.raises(DenoiseError, match="the albedo has shape"):
+        denoise(image, np.ones((4, 5, 3), np.float32))
+    with pytest.raises(DenoiseError, match="a normal but no albedo"):
+        denoise(image, normal=image)
+
+
+def test_a_missing_denoiser_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "pyoidn", None)  # what `import` sees when it is absent
+    with pytest.raises(DenoiseError, match=r"'pyoidn' package.*pip install 'fiiray\[denoise\]'"):
+        denoise(np.ones((4, 4, 3), np.float32))
+
+
+def test_a_failing_denoiser_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    import pyoidn
+
+    def broken(*args: object, **kwargs: object) -> None:
+        raise RuntimeError("OIDN filter execution failed (error 1): out of memory")
+
+    monkeypatch.setattr(pyoidn, "denoise", broken)
+    with pytest.raises(DenoiseError, match="denoiser .* failed: OIDN filter execution failed"):
+        denoise(np.ones((4, 4, 3), np.float32))
+
+
+def _cli(
+    *args: str, fake_pyoidn: str | None = None, tmp: Path | None = None
+) -> subprocess.CompletedProcess[str]:
+    env = None
+    if fake_pyoidn is not None:
+        assert tmp is not None
+        (tmp / "fake").mkdir()
+        (tmp / "fake" / "pyoidn.py").write_text(fake_pyoidn)
+        env = {**os.environ, "PYTHONPATH": str(tmp / "fake")}
+    return subprocess.run(
+        [sys.executable, "-m", "fiiray.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=REPO,
+        env=env,
+    )
+
+
+def test_cli_denoises_and_keeps_the_raw_image(tmp_path: Path, cornell: fiiray.Scene) -> None:
+    exr, png = tmp_path / "out.exr", tmp_path / "out.png"
+    common = ("--resolution", "24x24", "--spp", "2", "--seed", "7")
+    proc = _cli("render", str(CORNELL), "-o", str(exr), "-o", str(png), *common, "--denoise")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "out.raw.png").is_file()
+    channels = read_channels(exr)
+    assert {"Raw.R", "Albedo.G", "Normal.Z"} <= set(channels)
+    raw = np.stack([channels[f"Raw.{c}"] for c in "RGB"], axis=-1)
+    beauty = np.stack([channels[c] for c in "RGB"], axis=-1)
+    expected = fiiray.render_chunk(
+        cornell, guided(cornell.settings.replace(width=24, height=24, spp=2, seed=7))
+    )
+    np.testing.assert_allclose(raw, expected.image(), rtol=1e-6)
+    np.testing.assert_allclose(beauty, denoise_buffers(expected), rtol=1e-4, atol=1e-5)
+
+
+def test_cli_without_the_denoiser_fails_before_rendering(tmp_path: Path) -> None:
+    out = tmp_path / "out.png"
+    proc = _cli(
+        "render", str(CORNELL), "-o", str(out), "--spp", "1", "--denoise",
+        fake_pyoidn="raise ImportError('libOpenImageDenoise.so.2: cannot open shared object')",
+        tmp=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "fiiray: error: denoising needs the 'pyoidn' package" in proc.stderr
+    assert "pip install 'fiiray[denoise]'" in proc.stderr
+    assert not out.exists()
+
+
+def test_cli_with_a_failing_denoiser_writes_the_raw_image_and_fails(tmp_path: Path) -> None:
+    out = tmp_path / "out.exr"
+    proc = _cli(
+        "render", str(CORNELL), "-o", str(out), "--spp", "1", "--resolution", "8x8", "--denoise",
+        fake_pyoidn="def denoise(*args, **kwargs):\n    raise RuntimeError('device lost')\n",
+        tmp=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "the denoiser (Open Image Denoise) failed: device lost" in proc.stderr
+    assert "wrote the raw image to" in proc.stderr
+    assert (tmp_path / "out.raw.exr").is_file() and not out.exists()
