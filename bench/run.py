@@ -17,6 +17,7 @@ from bench import (
     blender,
     build,
     convergence,
+    denoise,
     farm,
     lights,
     load,
@@ -41,6 +42,7 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "lights": ("(i) Lights: light BVH vs power selection", lights.run),
     "textures": ("(j) Textures: memory, load time, cost of a lookup", textures.run),
     "blender": ("(k) Blender add-on: export, and fiiRay vs Cycles at equal error", blender.run),
+    "denoise": ("(l) Denoising: raw vs Open Image Denoise", denoise.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
