@@ -19,7 +19,8 @@ import numpy as np
 import redis
 
 from fiiray import farm_protocol as fp
-from fiiray.imageio import read_image, write_image
+from fiiray.aov_layers import aov_layers
+from fiiray.imageio import ImageLayer, encode_image, read_image, write_image
 from fiiray.service import store
 from fiiray.service.chunk_plan import MIN_ROUNDS_BEFORE_CONVERGED
 from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
@@ -35,6 +36,16 @@ SERVICE_CONSUMER = "service"
 REPORTS_PER_READ = 256
 # Timeouts are judged in seconds to minutes; checking more often than this only costs.
 TIMEOUT_CHECK_INTERVAL = 0.5
+
+
+def _empty_image(spec: JobSpec) -> JobImage:
+    """A job's frame before any chunk merged: its size, splats and AOVs as its settings say."""
+    s = spec.settings
+    return JobImage(s["width"], s["height"], spec.splatting, s.get("aovs", ()))
+
+
+def _layers(image: JobImage) -> list[ImageLayer]:
+    return aov_layers({name: image.aov_image(name) for name in image.aovs})
 
 
 def _acknowledge(pipe: Any, stream: str, group: str, entry_ids: list[str]) -> None:
@@ -228,8 +239,7 @@ class Farm:
         path = self._checkpoint_path(job.job_id)
         if path.exists():
             return JobImage.load(path)
-        s = job.spec.settings
-        return JobImage(s["width"], s["height"], job.spec.splatting)
+        return _empty_image(job.spec)
 
     def _chunk_entries(self) -> dict[str, tuple[str, int]]:
         """chunk id -> (entry id, attempt) of the newest entry per chunk on the chunk stream."""
@@ -531,7 +541,7 @@ class Farm:
         self.images.pop(job.job_id, None)
         if image is not None and image.pixel_samples > 0:
             rgb = image.image()
-            write_image(self.final_image_path(job.job_id, "exr"), rgb)
+            write_image(self.final_image_path(job.job_id, "exr"), rgb, layers=_layers(image))
             write_image(self.final_image_path(job.job_id, "png"), rgb)
         # The job is over: its final images replace the sums (which only a running job needs).
         self._checkpoint_path(job.job_id).unlink(missing_ok=True)
@@ -541,9 +551,8 @@ class Farm:
     def submit(self, spec: JobSpec) -> Job:
         with self.lock:
             job = Job(spec)
-            s = spec.settings
             self.jobs[spec.job_id] = job
-            self.images[spec.job_id] = JobImage(s["width"], s["height"], spec.splatting)
+            self.images[spec.job_id] = _empty_image(spec)
             pipe = self.redis.pipeline(transaction=True)
             store.save_job(pipe, job, with_spec=True)
             pipe.execute()
@@ -601,6 +610,20 @@ class Farm:
         if not path.exists():
             return None
         return read_image(path)[..., :3]
+
+    def exr(self, job_id: str) -> bytes | None:
+        """The job's image so far as an EXR with its AOV layers (once it ended, the final file),
+        or None before anything merged."""
+        with self.lock:
+            image = self.images.get(job_id)
+            if image is not None:
+                if image.pixel_samples == 0:
+                    return None
+                rgb, layers = image.image(), _layers(image)
+        if image is not None:  # encoded outside the lock: the merger must not wait for it
+            return encode_image(rgb, ".exr", layers=layers)
+        path = self.final_image_path(job_id, "exr")
+        return path.read_bytes() if path.exists() else None
 
     def status(self, job: Job) -> dict[str, Any]:
         now = self.clock()

@@ -9,21 +9,26 @@ The frame's image is radiance / weight plus the splats scaled by pixels / pixel-
 every pixel at n samples that is splat / n, exactly what one `render_chunk` call returns.
 Metropolis chunks also carry the brightness sums of their uniform points; the splats are then
 scaled by the mean brightness over every chunk merged so far (see fiiray.render.ChunkBuffers).
+The AOVs a job asks for are summed like radiance, over the frame, and divided by the weight.
 """
 
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from fiiray.render import ChunkBuffers, Rect, add_brightness
 
+# Channels per AOV (fiiray.settings.AOVS).
+AOV_CHANNELS = {"albedo": 3, "normal": 3, "position": 3, "depth": 1}
+
 
 class JobImage:
-    def __init__(self, width: int, height: int, splatting: bool) -> None:
+    def __init__(self, width: int, height: int, splatting: bool, aovs: Sequence[str] = ()) -> None:
         self.width = width
         self.height = height
         self.radiance = np.zeros((height, width, 3))
@@ -34,6 +39,7 @@ class JobImage:
         self.pixel_samples = 0
         self.nonfinite_samples = 0
         self.brightness: tuple[float, int] | None = None
+        self.aovs = {name: np.zeros((height, width, AOV_CHANNELS[name])) for name in aovs}
         self.merged: set[str] = set()
 
     def add(self, chunk_id: str, buffers: ChunkBuffers) -> bool:
@@ -45,12 +51,17 @@ class JobImage:
             raise ValueError(f"chunk {chunk_id}: rect {buffers.rect} is outside the frame")
         if (self.splat is None) != (buffers.splat is None):
             raise ValueError(f"chunk {chunk_id}: splat buffer does not match the job's integrator")
+        if set(buffers.aovs) != set(self.aovs):
+            got, want = sorted(buffers.aovs), sorted(self.aovs)
+            raise ValueError(f"chunk {chunk_id}: AOVs {got} are not the job's {want}")
         self.radiance[y0:y1, x0:x1] += buffers.radiance
         self.weight[y0:y1, x0:x1] += buffers.weight
         self.radiance_sq[y0:y1, x0:x1] += buffers.radiance_sq
         self.samples[y0:y1, x0:x1] += buffers.samples[1]
         if self.splat is not None and buffers.splat is not None:
             self.splat += buffers.splat
+        for name, sums in self.aovs.items():
+            sums[y0:y1, x0:x1] += buffers.aovs[name]
         self.pixel_samples += (x1 - x0) * (y1 - y0) * buffers.samples[1]
         self.nonfinite_samples += buffers.nonfinite_samples
         self.brightness = add_brightness(self.brightness, buffers.brightness)
@@ -70,6 +81,12 @@ class JobImage:
             scale = ChunkBuffers.brightness_scale(self.brightness)
             rgb = rgb + self.splat * (scale * self.width * self.height / self.pixel_samples)
         return rgb.astype(np.float32)
+
+    def aov_image(self, name: str) -> np.ndarray:
+        """An AOV's pixel values, float32 (H, W, channels): its sum / weight."""
+        w = self.weight[..., None]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(w > 0.0, self.aovs[name] / w, 0.0).astype(np.float32)
 
     def relative_error(self, rect: Rect | None = None) -> float | None:
         """RMS standard error of the pixel estimates over their mean, in `rect` (default: the
@@ -115,11 +132,13 @@ class JobImage:
         }
         if self.splat is not None:
             arrays["splat"] = self.splat
+        arrays.update({f"aov_{name}": sums for name, sums in self.aovs.items()})
         meta = {
             "merged": sorted(self.merged),
             "pixel_samples": self.pixel_samples,
             "nonfinite_samples": self.nonfinite_samples,
             "brightness": self.brightness,
+            "aovs": list(self.aovs),
         }
         with open(tmp, "wb") as f:
             np.savez(f, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
@@ -137,13 +156,15 @@ class JobImage:
         with np.load(path) as data:
             meta = json.loads(bytes(data["meta"]).decode())
             height, width = data["weight"].shape
-            image = cls(width, height, "splat" in data)
+            image = cls(width, height, "splat" in data, meta.get("aovs", []))
             image.radiance = data["radiance"].copy()
             image.weight = data["weight"].copy()
             image.radiance_sq = data["radiance_sq"].copy()
             image.samples = data["samples"].copy()
             if image.splat is not None:
                 image.splat = data["splat"].copy()
+            for name in image.aovs:
+                image.aovs[name] = data[f"aov_{name}"].copy()
         image.merged = set(meta["merged"])
         image.pixel_samples = int(meta["pixel_samples"])
         image.nonfinite_samples = int(meta["nonfinite_samples"])

@@ -8,8 +8,9 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from fiiray.service.names import control_character_problem
-from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
+from fiiray.settings import AOVS, INTEGRATORS, PSSMLT_INTEGRATORS
 
+Aov = Literal[AOVS]  # type: ignore[valid-type]
 Integrator = Literal[INTEGRATORS]  # type: ignore[valid-type]
 PssmltIntegrator = Literal[PSSMLT_INTEGRATORS]  # type: ignore[valid-type]
 JobState = Literal["queued", "running", "paused", "finished", "failed", "cancelled"]
@@ -76,6 +77,12 @@ class JobCreate(RequestBody):
     )
     seed: int | None = Field(None, ge=0, lt=2**64)
     pssmlt: PssmltOptions | None = Field(None, description="Options of integrator pssmlt")
+    aovs: list[Aov] | None = Field(
+        None,
+        max_length=len(AOVS),
+        description="AOVs to render besides the image, served as layers of image.exr "
+        "(Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z); not with pssmlt",
+    )
     mode: Literal["tiles", "progressive"] | None = Field(
         None,
         description="Default tiles; pssmlt renders whole frames, so progressive (its only mode)",
@@ -96,6 +103,15 @@ class JobCreate(RequestBody):
         if problem:
             raise ValueError(problem)
         return name
+
+    @field_validator("aovs")
+    @classmethod
+    def _aovs_once(cls, aovs: list[str] | None) -> list[str] | None:
+        names = aovs or []
+        repeated = sorted({a for a in names if names.count(a) > 1})
+        if repeated:
+            raise ValueError(f"AOV {repeated[0]!r} is asked for twice; name each AOV once")
+        return aovs
 
     @field_validator("max_depth")
     @classmethod

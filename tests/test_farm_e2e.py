@@ -28,7 +28,9 @@ from farm_harness import (
     reference_image,
     zip_folder,
 )
+from test_aov_output import read_channels
 
+import fiiray
 from fiiray import farm_protocol as fp
 from fiiray.service.redis_server import RedisServer
 
@@ -83,6 +85,25 @@ def test_merged_image_equals_the_native_render(shared, cornell_id, body):
     assert_same_image(shared.image(job["id"]), reference_image(CORNELL_FILE, done))
     png = shared.client.get(f"/api/v1/jobs/{job['id']}/image.png")
     assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_aovs_come_back_from_the_workers_as_exr_layers(shared, cornell_id, tmp_path):
+    job = shared.submit(
+        cornell_id, width=40, height=24, seed=5, tile_size=16, samples_per_chunk=3,
+        stop={"spp": 6}, aovs=["albedo", "normal", "depth"],
+    )  # fmt: skip
+    done = shared.wait(job["id"])
+    r = shared.client.get(f"/api/v1/jobs/{job['id']}/image.exr")
+    assert r.status_code == 200, r.text
+    (tmp_path / "farm.exr").write_bytes(r.content)
+    channels = read_channels(tmp_path / "farm.exr")
+    settings = {k: v for k, v in done["settings"].items() if k != "threads"}
+    local = fiiray.render_chunk(fiiray.load_scene(CORNELL_FILE), settings)
+    for layer, name, axes in [("Albedo", "albedo", "RGB"), ("Normal", "normal", "XYZ")]:
+        got = np.stack([channels[f"{layer}.{a}"] for a in axes], axis=-1)
+        np.testing.assert_allclose(got, local.aov_image(name), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(channels["Depth.Z"], local.aov_image("depth")[..., 0], rtol=1e-5)
+    assert float(channels["Depth.Z"].max()) > 0
 
 
 def test_both_workers_render_and_are_listed(shared, cornell_id):

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import redis
+from test_aov_output import read_channels
 
 from fiiray import farm_protocol as fp
 from fiiray.render import ChunkBuffers
@@ -19,6 +20,8 @@ from fiiray.service.farm import Farm
 from fiiray.service.job import JobSpec
 from fiiray.service.settings import ServiceSettings
 from fiiray.settings import RenderSettings
+
+AOV_VALUE = 0.25
 
 
 class FakeClock:
@@ -83,6 +86,7 @@ def claim(client: redis.Redis, worker: str, count: int = 1) -> list[tuple[str, f
 
 
 def buffers_for(task: fp.ChunkTask, value: float = 1.0) -> ChunkBuffers:
+    """Sums of `value` per sample, and of AOV_VALUE for each AOV the task's settings ask for."""
     x0, y0, x1, y1 = task.rect
     h, w, n = y1 - y0, x1 - x0, task.samples[1]
     return ChunkBuffers(
@@ -91,6 +95,10 @@ def buffers_for(task: fp.ChunkTask, value: float = 1.0) -> ChunkBuffers:
         radiance_sq=np.full((h, w, 3), value * value * n),
         rect=task.rect,
         samples=task.samples,
+        aovs={
+            name: np.full((h, w, 1 if name == "depth" else 3), AOV_VALUE * n)
+            for name in task.settings.get("aovs", ())
+        },
     )
 
 
@@ -360,3 +368,27 @@ def test_target_error_stops_sampling_converged_tiles(client, tmp_path):
     assert rounds[0] == 2
     # sqrt(3 / n) <= 0.05 needs n >= 1200 samples: the cap (1024 = 256 rounds) ends it first.
     assert rounds[1] == 256
+
+
+def test_a_jobs_aovs_are_merged_and_served_as_exr_layers(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    render = RenderSettings(width=8, height=4, spp=8, aovs=("albedo", "depth"))
+    settings = dataclasses.asdict(render)
+    submit_and_start(client, farm, spec(settings=settings), "w1")
+    assert farm.jobs["job1"].state == "running"
+    running = read_exr_channels(tmp_path / "running.exr", farm.exr("job1"))
+    np.testing.assert_allclose(running["Albedo.G"][:, :4], AOV_VALUE)
+    run_all(client, farm)
+    assert farm.jobs["job1"].state == "finished"
+    final = read_exr_channels(tmp_path / "final.exr", farm.exr("job1"))
+    assert sorted(final) == ["Albedo.B", "Albedo.G", "Albedo.R", "B", "Depth.Z", "G", "R"]
+    np.testing.assert_allclose(final["Depth.Z"], AOV_VALUE)
+    np.testing.assert_allclose(final["R"], 1.0)
+
+
+def read_exr_channels(path: Path, data: bytes | None) -> dict[str, np.ndarray]:
+    assert data is not None
+    path.write_bytes(data)
+    return read_channels(path)

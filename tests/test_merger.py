@@ -109,3 +109,27 @@ def test_no_error_estimate_for_splats_or_single_samples(scene):
     single = JobImage(8, 8, splatting=False)
     single.add("c", fiiray.render_chunk(scene, {"width": 8, "height": 8, "spp": 1}))
     assert single.relative_error() is None
+
+
+def test_aovs_merge_like_radiance_and_survive_a_checkpoint(scene, tmp_path):
+    settings = {"width": 24, "height": 16, "spp": 8, "seed": 3, "aovs": ["albedo", "depth"]}
+    plan = ChunkPlan(24, 16, "tiles", tile_size=10, samples_per_chunk=3, spp_cap=8)
+    image = JobImage(24, 16, splatting=False, aovs=("albedo", "depth"))
+    for r in range(plan.rounds):
+        for g, rect in enumerate(plan.regions):
+            b = fiiray.render_chunk(scene, settings, rect=rect, samples=plan.samples_of_round(r))
+            assert image.add(f"c.{r}.{g}", fp.decode_buffers(fp.encode_buffers(b)))
+    whole = fiiray.render_chunk(scene, settings, threads=1)
+    for name in ("albedo", "depth"):
+        np.testing.assert_allclose(image.aovs[name], whole.aovs[name], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(image.aov_image(name), whole.aov_image(name), rtol=1e-6)
+    assert float(image.aov_image("depth").max()) > 0
+    image.save(tmp_path / "checkpoint.npz")
+    loaded = JobImage.load(tmp_path / "checkpoint.npz")
+    assert list(loaded.aovs) == ["albedo", "depth"]
+    np.testing.assert_array_equal(loaded.aovs["albedo"], image.aovs["albedo"])
+    # A chunk without the job's AOVs (or with others) is refused, not half-merged.
+    plain = fiiray.render_chunk(scene, {"width": 24, "height": 16, "spp": 1}, rect=(0, 0, 4, 4))
+    with pytest.raises(ValueError, match=r"AOVs \[\] are not the job's \['albedo', 'depth'\]"):
+        loaded.add("plain", plain)
+    assert "plain" not in loaded.merged

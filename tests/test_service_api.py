@@ -236,6 +236,9 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
                 ["body", "mode"],
                 "progressive",
             ),
+            ({**small, "aovs": ["albedo", "nromal"]}, ["body", "aovs", 1], "'normal'"),
+            ({**small, "integrator": "pssmlt", "aovs": ["albedo"]}, ["body", "aovs"], "path"),
+            ({**small, "aovs": ["depth", "depth"]}, ["body", "aovs"], "asked for twice"),
         ]
         for body, loc, mentioned in cases:
             r = client.post("/api/v1/jobs", json=body, headers=AUTH)

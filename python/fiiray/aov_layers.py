@@ -3,12 +3,11 @@ Depth.Z, Position.X/Y/Z; and the raw image kept beside a denoised one as Raw.R/G
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Mapping
 
 import numpy as np
 
 from fiiray.imageio import ImageLayer
-from fiiray.render import ChunkBuffers
 
 # AOV name -> (layer name, channel names), in the order the layers are written.
 AOV_LAYERS: dict[str, tuple[str, tuple[str, ...]]] = {
@@ -20,13 +19,12 @@ AOV_LAYERS: dict[str, tuple[str, tuple[str, ...]]] = {
 RAW_LAYER = "Raw"
 
 
-def aov_layers(buffers: ChunkBuffers, names: Iterable[str] | None = None) -> list[ImageLayer]:
-    """The AOVs of `buffers` (those in `names`, default all rendered) as image layers."""
-    wanted = set(buffers.aovs if names is None else names)
+def aov_layers(images: Mapping[str, np.ndarray]) -> list[ImageLayer]:
+    """AOV pixel values by name (e.g. ChunkBuffers.aov_image of each) as image layers."""
     return [
-        ImageLayer(layer, channels, buffers.aov_image(name))
+        ImageLayer(layer, channels, images[name])
         for name, (layer, channels) in AOV_LAYERS.items()
-        if name in wanted
+        if name in images
     ]
 
 

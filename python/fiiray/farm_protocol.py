@@ -140,16 +140,19 @@ _HEADER_SIZE = struct.Struct("<I")
 
 
 def encode_buffers(buffers: ChunkBuffers) -> bytes:
-    """The chunk's float64 sums as bytes: a length-prefixed JSON header, then the raw arrays."""
+    """The chunk's float64 sums as bytes: a length-prefixed JSON header, then the raw arrays
+    (radiance, weight, radiance², the splats if any, then the AOVs in the header's order)."""
     arrays = [buffers.radiance, buffers.weight, buffers.radiance_sq]
     if buffers.splat is not None:
         arrays.append(buffers.splat)
+    arrays += list(buffers.aovs.values())
     header = json.dumps(
         {
             "rect": list(buffers.rect),
             "samples": list(buffers.samples),
             "nonfinite": buffers.nonfinite_samples,
             "brightness": buffers.brightness,
+            "aovs": list(buffers.aovs),
             "shapes": [list(a.shape) for a in arrays],
         }
     ).encode()
@@ -168,12 +171,19 @@ def decode_buffers(data: bytes) -> ChunkBuffers:
             n = int(np.prod(shape))
             arrays.append(np.frombuffer(data, "<f8", n, offset).reshape(shape).copy())
             offset += 8 * n
-        if offset != len(data) or len(arrays) not in (3, 4):
+        names = [str(n) for n in header.get("aovs", [])]
+        if len(set(names)) != len(names):
+            raise ValueError("AOV names repeat")
+        sums = len(arrays) - len(names)
+        if offset != len(data) or sums not in (3, 4):
             raise ValueError("payload size does not match its header")
         x0, y0, x1, y1 = header["rect"]
         h, w = y1 - y0, x1 - x0
         if arrays[0].shape != (h, w, 3) or arrays[1].shape != (h, w):
             raise ValueError("buffer shapes do not match the rectangle")
+        aovs = dict(zip(names, arrays[sums:], strict=True))
+        if any(a.shape[:2] != (h, w) for a in aovs.values()):
+            raise ValueError("AOV shapes do not match the rectangle")
         raw = header.get("brightness")
         brightness = None if raw is None else (float(raw[0]), int(raw[1]))
     except (struct.error, KeyError, TypeError, IndexError, json.JSONDecodeError) as e:
@@ -185,6 +195,7 @@ def decode_buffers(data: bytes) -> ChunkBuffers:
         rect=(x0, y0, x1, y1),
         samples=(int(header["samples"][0]), int(header["samples"][1])),
         nonfinite_samples=int(header["nonfinite"]),
-        splat=arrays[3] if len(arrays) == 4 else None,
+        splat=arrays[3] if sums == 4 else None,
         brightness=brightness,
+        aovs=aovs,
     )

@@ -156,12 +156,16 @@ def write_image(
 
 
 def encode_image(
-    rgb: np.ndarray, extension: str, exposure: float = 0.0, gamma: float | None = None
+    rgb: np.ndarray,
+    extension: str,
+    exposure: float = 0.0,
+    gamma: float | None = None,
+    layers: Sequence[ImageLayer] = (),
 ) -> bytes:
     """The bytes of the file `write_image` would write for this extension (e.g. ".png")."""
     with tempfile.TemporaryDirectory(prefix="fiiray-image-") as folder:
         path = Path(folder) / f"image{extension}"
-        write_image(path, rgb, exposure, gamma)
+        write_image(path, rgb, exposure, gamma, layers)
         return path.read_bytes()
 
 

@@ -36,7 +36,7 @@ def write_render(
     p = check_image_path(path)
     raw = buffers.image()
     if p.suffix.lower() == ".exr":
-        layers = aov_layers(buffers)
+        layers = aov_layers({name: buffers.aov_image(name) for name in buffers.aovs})
         if denoised is not None:
             scaled = (raw * np.float32(2.0**exposure)).astype(np.float32)
             layers.insert(0, raw_layer(scaled))

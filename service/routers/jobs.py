@@ -5,10 +5,9 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import secrets
-from collections.abc import AsyncIterator
-from typing import Annotated, Any
+from collections.abc import AsyncIterator, Callable
+from typing import Annotated, Any, TypeVar
 
-import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response, status
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
@@ -22,6 +21,7 @@ from fiiray.service.validation_errors import unprocessable
 from fiiray.settings import SPLATTING_INTEGRATORS, RenderSettings
 
 router = APIRouter(prefix="/api/v1/jobs", tags=["jobs"])
+T = TypeVar("T")
 
 DEFAULT_SAMPLES_PER_CHUNK = {"tiles": 16, "progressive": 4}
 # Server-sent event streams repeat the status this often so proxies keep them open.
@@ -49,12 +49,19 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
         "max_depth": body.max_depth,
         "seed": body.seed,
         "spp": stop.spp or spp_default,
+        "aovs": body.aovs,
     }
     if body.pssmlt is not None:
         overrides.update(
             pssmlt_integrator=body.pssmlt.integrator,
             pssmlt_large_step=body.pssmlt.large_step,
             pssmlt_chains=body.pssmlt.chains,
+        )
+    if body.aovs and (body.integrator or scene_settings.get("integrator")) == "pssmlt":
+        raise unprocessable(
+            ("aovs",),
+            "aovs are rendered from each pixel's camera samples, which pssmlt does not take: "
+            "use the path, simple, light or bidir integrator for AOVs",
         )
     try:
         render = RenderSettings(**scene_settings).merge(overrides)
@@ -215,13 +222,14 @@ def delete_job(request: Request, job_id: str) -> Response:
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
-def _image(request: Request, job_id: str) -> np.ndarray:
+def _merged(request: Request, job_id: str, view: Callable[[Farm, str], T | None]) -> T:
+    """What `view` shows of a job's merged samples; 404 for an unknown job or none merged yet."""
     farm = _farm(request)
     _job_status(farm, job_id)
-    rgb = farm.image(job_id)
-    if rgb is None:
+    value = view(farm, job_id)
+    if value is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"job {job_id} has no merged samples yet")
-    return rgb
+    return value
 
 
 @router.get(
@@ -239,7 +247,7 @@ def image_png(
     ] = None,
 ) -> Response:
     """The image so far, tone-mapped to 8 bits."""
-    data = encode_image(_image(request, job_id), ".png", exposure, gamma)
+    data = encode_image(_merged(request, job_id, Farm.image), ".png", exposure, gamma)
     return Response(data, media_type="image/png", headers={"Cache-Control": "no-store"})
 
 
@@ -250,8 +258,9 @@ def image_png(
     responses={**binary("image/x-exr", "Linear float32 OpenEXR"), **errors(404)},
 )
 def image_exr(request: Request, job_id: str) -> Response:
-    """The image so far as linear float32 OpenEXR."""
-    data = encode_image(_image(request, job_id), ".exr")
+    """The image so far as linear float32 OpenEXR, with the job's AOVs as layers (Albedo.R/G/B,
+    Normal.X/Y/Z, Depth.Z, Position.X/Y/Z)."""
+    data = _merged(request, job_id, Farm.exr)
     return Response(
         data,
         media_type="image/x-exr",
