@@ -34,6 +34,7 @@ ERROR_DESCRIPTIONS = {
     413: "The body is larger than this farm's limit (the message names the setting)",
     415: "Not a scene bundle (.zip, .tar.gz or a scene .xml)",
     429: "This farm's limit of active jobs is reached (FIIRAY_MAX_ACTIVE_JOBS)",
+    503: "The denoiser failed (the message says why); the raw image is still served",
 }
 BEARER = "HTTPBearer"  # the scheme FastAPI names after fastapi.security.HTTPBearer
 ERROR_REF = {"$ref": f"#/components/schemas/{ErrorMessage.__name__}"}

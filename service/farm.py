@@ -24,6 +24,7 @@ from fiiray.imageio import ImageLayer, encode_image, read_image, write_image
 from fiiray.service import store
 from fiiray.service.chunk_plan import MIN_ROUNDS_BEFORE_CONVERGED
 from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
+from fiiray.service.denoiser import DenoiseInput, FarmDenoiser, denoised_path
 from fiiray.service.eventbus import Event, EventBus
 from fiiray.service.job import FINAL_STATES, Job, JobSpec
 from fiiray.service.merger import JobImage
@@ -86,6 +87,7 @@ class Farm:
         self._thread: threading.Thread | None = None
         self._needs_restore = True
         self._error_cache: dict[str, tuple[int, float | None]] = {}
+        self.denoiser = FarmDenoiser(self)
 
     # --- paths --------------------------------------------------------------------------------
     def job_dir(self, job_id: str) -> Path:
@@ -101,9 +103,11 @@ class Farm:
     def start(self) -> None:
         self._thread = threading.Thread(target=self.run, name="fiiray-farm", daemon=True)
         self._thread.start()
+        self.denoiser.start()
 
     def stop(self) -> None:
         self._stop.set()
+        self.denoiser.stop()
         if self._thread is not None:
             self._thread.join(timeout=30)
         with self.lock:
@@ -185,6 +189,9 @@ class Farm:
             if record["state"] in FINAL_STATES:
                 job.restore_state(record, chunks, now)
                 self.jobs[spec.job_id] = job
+                final_png = self.final_image_path(spec.job_id, "png")
+                if spec.denoise and not denoised_path(final_png).exists():
+                    self.denoiser.job_ended(spec.job_id)  # ended before its final denoise
                 continue
             image = self._load_image(job)
             known = {c.chunk_id for c in chunks}
@@ -543,6 +550,8 @@ class Farm:
             rgb = image.image()
             write_image(self.final_image_path(job.job_id, "exr"), rgb, layers=_layers(image))
             write_image(self.final_image_path(job.job_id, "png"), rgb)
+        if job.spec.denoise:
+            self.denoiser.job_ended(job.job_id)
         # The job is over: its final images replace the sums (which only a running job needs).
         self._checkpoint_path(job.job_id).unlink(missing_ok=True)
         self.events.publish(Event(job.job_id, job.state, self.status(job)))
@@ -591,6 +600,7 @@ class Farm:
             pipe.execute()
             del self.jobs[job_id]
             self.images.pop(job_id, None)
+            self.denoiser.forget(job_id)
             shutil.rmtree(self.job_dir(job_id), ignore_errors=True)
 
     def _save_state(self, job: Job) -> None:
@@ -624,6 +634,48 @@ class Farm:
             return encode_image(rgb, ".exr", layers=layers)
         path = self.final_image_path(job_id, "exr")
         return path.read_bytes() if path.exists() else None
+
+    def denoised_image(self, job_id: str) -> np.ndarray | None:
+        """The job's latest denoised image (linear float32), or None if there is none yet."""
+        preview = self.denoiser.preview(job_id)
+        if preview is not None:
+            return preview.image
+        path = self._final_denoised(job_id)
+        return None if path is None else read_image(path)[..., :3]
+
+    def denoised_exr(self, job_id: str) -> bytes | None:
+        """The latest denoised image as an EXR: the raw image as the Raw layer, the AOVs."""
+        preview = self.denoiser.preview(job_id)
+        if preview is not None:
+            return encode_image(preview.image, ".exr", layers=preview.layers)
+        path = self._final_denoised(job_id)
+        return None if path is None else path.read_bytes()
+
+    def _final_denoised(self, job_id: str) -> Path | None:
+        """The ended job's denoised EXR, once the denoiser wrote it (its PNG comes last)."""
+        png = denoised_path(self.final_image_path(job_id, "png"))
+        with self.lock:
+            ended = job_id not in self.images
+        exr = denoised_path(self.final_image_path(job_id, "exr"))
+        return exr if ended and png.exists() else None
+
+    # --- what the denoiser reads (from its own thread) ----------------------------------------
+    def denoise_versions(self) -> dict[str, int]:
+        """Image versions of the running jobs that want denoising and have samples."""
+        with self.lock:
+            return {
+                job_id: self.jobs[job_id].image_version
+                for job_id, image in self.images.items()
+                if self.jobs[job_id].spec.denoise and image.pixel_samples > 0
+            }
+
+    def denoise_input(self, job_id: str) -> DenoiseInput | None:
+        with self.lock:
+            image, job = self.images.get(job_id), self.jobs.get(job_id)
+            if image is None or job is None or image.pixel_samples == 0:
+                return None
+            aovs = {name: image.aov_image(name) for name in image.aovs}
+            return DenoiseInput(job.image_version, image.image(), aovs)
 
     def status(self, job: Job) -> dict[str, Any]:
         now = self.clock()
@@ -681,7 +733,19 @@ class Farm:
             "error": job.error,
             "chunk_errors": job.chunk_errors(),
             "image_version": job.image_version,
+            "denoise": spec.denoise,
+            "denoised_version": self._denoised_version(job),
+            "denoise_error": self.denoiser.error(job.job_id) if spec.denoise else None,
         }
+
+    def _denoised_version(self, job: Job) -> int | None:
+        """The image version the denoised image shows (the final one's once it is written)."""
+        if not job.spec.denoise:
+            return None
+        preview = self.denoiser.preview(job.job_id)
+        if preview is not None:
+            return preview.version
+        return job.image_version if self._final_denoised(job.job_id) is not None else None
 
     def _error_estimate(self, job: Job, image: JobImage) -> float | None:
         """The largest relative error of the job's regions: what a target error applies to."""

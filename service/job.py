@@ -45,6 +45,8 @@ class JobSpec:
     # Light tracing splats onto the whole frame, so every pixel must get the same samples for
     # the splats to be normalised: such jobs stop only at round boundaries.
     splatting: bool
+    # Denoise previews and the final image (service/denoiser.py); the raw ones stay.
+    denoise: bool = False
 
     def to_record(self) -> dict[str, Any]:
         return asdict(self)

@@ -83,6 +83,12 @@ class JobCreate(RequestBody):
         description="AOVs to render besides the image, served as layers of image.exr "
         "(Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z); not with pssmlt",
     )
+    denoise: bool = Field(
+        False,
+        description="Also denoise the previews and the final image with Open Image Denoise "
+        "(renders the albedo and normal AOVs for it; the raw image is kept and served too); "
+        "not with pssmlt",
+    )
     mode: Literal["tiles", "progressive"] | None = Field(
         None,
         description="Default tiles; pssmlt renders whole frames, so progressive (its only mode)",
@@ -161,6 +167,11 @@ class JobStatus(BaseModel):
     error: str | None = Field(description="Why the job failed")
     chunk_errors: list[ChunkError] = Field(description="The latest errors of its chunks")
     image_version: int = Field(description="Grows each time the preview changes")
+    denoise: bool = Field(False, description="Whether the job was submitted with denoise: true")
+    denoised_version: int | None = Field(
+        None, description="The image_version the denoised image shows; none yet: null"
+    )
+    denoise_error: str | None = Field(None, description="Why the last denoising failed")
 
 
 class ImageEvent(BaseModel):

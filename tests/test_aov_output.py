@@ -8,30 +8,17 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import OpenImageIO as oiio
 import pytest
 from analytic_scenes import facing_plane
 
 import fiiray
-from fiiray.imageio import ImageLayer, read_image, write_image
+from fiiray.imageio import ImageLayer, read_channels, read_image, write_image
 from fiiray.render_output import raw_path
 
 REPO = Path(__file__).resolve().parents[1]
 CORNELL = REPO / "scenes" / "cornell-box" / "cornell-box.xml"
 COLOUR = (0.2, 0.5, 0.8)
 DISTANCE = 3.0
-
-
-def read_channels(path: Path) -> dict[str, np.ndarray]:
-    """Every channel of an image file by name, as (H, W) float32."""
-    inp = oiio.ImageInput.open(str(path))
-    assert inp is not None, oiio.geterror()
-    try:
-        names = list(inp.spec().channelnames)
-        pixels = inp.read_image(oiio.FLOAT)
-    finally:
-        inp.close()
-    return {name: pixels[..., i] for i, name in enumerate(names)}
 
 
 def fiiray_cli(*args: str) -> subprocess.CompletedProcess[str]:

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_aov_output import read_channels
 
 import fiiray
 from bench.metrics import relative_mse
 from fiiray.denoise import DenoiseError, denoise, denoise_buffers, guided
+from fiiray.imageio import read_channels
 
 REPO = Path(__file__).resolve().parents[1]
 CORNELL = REPO / "scenes" / "cornell-box" / "cornell-box.xml"

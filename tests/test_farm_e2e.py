@@ -28,10 +28,11 @@ from farm_harness import (
     reference_image,
     zip_folder,
 )
-from test_aov_output import read_channels
 
 import fiiray
+from bench.metrics import relative_mse
 from fiiray import farm_protocol as fp
+from fiiray.imageio import read_channels
 from fiiray.service.redis_server import RedisServer
 
 CORNELL = SCENES / "cornell-box"
@@ -104,6 +105,37 @@ def test_aovs_come_back_from_the_workers_as_exr_layers(shared, cornell_id, tmp_p
         np.testing.assert_allclose(got, local.aov_image(name), rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(channels["Depth.Z"], local.aov_image("depth")[..., 0], rtol=1e-5)
     assert float(channels["Depth.Z"].max()) > 0
+
+
+def test_a_denoised_job_serves_the_denoised_and_the_raw_image(shared, cornell_id, tmp_path):
+    job = shared.submit(
+        cornell_id, width=48, height=32, seed=3, tile_size=16, samples_per_chunk=2,
+        stop={"spp": 4}, denoise=True,
+    )  # fmt: skip
+    assert set(job["settings"]["aovs"]) == {"albedo", "normal"}
+    shared.wait(job["id"])
+    done = shared.wait_for(
+        lambda: (j := shared.job(job["id"]))["denoised_version"] == j["image_version"] and j,
+        what="the final denoised image",
+    )
+    assert done["denoise"] and done["denoise_error"] is None
+    r = shared.client.get(f"/api/v1/jobs/{job['id']}/image.exr?denoised=true")
+    assert r.status_code == 200, r.text
+    (tmp_path / "denoised.exr").write_bytes(r.content)
+    channels = read_channels(tmp_path / "denoised.exr")
+    raw = np.stack([channels[f"Raw.{c}"] for c in "RGB"], axis=-1)
+    denoised = np.stack([channels[c] for c in "RGB"], axis=-1)
+    assert_same_image(raw, reference_image(CORNELL_FILE, done))
+    np.testing.assert_array_equal(shared.image(job["id"])[..., :3], raw)
+    # Denoised: closer than the raw image to a converged one (128 spp, another seed).
+    settings = {k: v for k, v in done["settings"].items() if k != "threads"}
+    converged = fiiray.render(
+        fiiray.load_scene(CORNELL_FILE), **{**settings, "spp": 128, "seed": 99}
+    )
+    errors = [relative_mse(a, converged) for a in (denoised, raw)]
+    assert errors[0] < 0.5 * errors[1], errors
+    png = shared.client.get(f"/api/v1/jobs/{job['id']}/image.png?denoised=true")
+    assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_both_workers_render_and_are_listed(shared, cornell_id):

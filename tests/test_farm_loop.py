@@ -12,10 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import redis
-from test_aov_output import read_channels
 
 from fiiray import farm_protocol as fp
+from fiiray.denoise import DenoiseError, guided
+from fiiray.imageio import read_channels
 from fiiray.render import ChunkBuffers
+from fiiray.service import denoiser as denoiser_module
 from fiiray.service.farm import Farm
 from fiiray.service.job import JobSpec
 from fiiray.service.settings import ServiceSettings
@@ -392,3 +394,58 @@ def read_exr_channels(path: Path, data: bytes | None) -> dict[str, np.ndarray]:
     assert data is not None
     path.write_bytes(data)
     return read_channels(path)
+
+
+def _denoise_job(spp: int = 8) -> JobSpec:
+    render = guided(RenderSettings(width=8, height=4, spp=spp))
+    return spec(settings=dataclasses.asdict(render), denoise=True)
+
+
+def test_denoising_follows_the_latest_merge_and_denoises_the_final_image(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    submit_and_start(client, farm, _denoise_job(), "w1")
+    job = farm.jobs["job1"]
+    assert farm.denoised_image("job1") is None  # the denoiser runs in its own thread, later
+    farm.denoiser.step()
+    assert farm.status(job)["denoised_version"] == job.image_version > 0
+    preview = farm.denoised_image("job1")
+    assert preview is not None and preview.shape == (4, 8, 3)
+    # One tile of two merged: the denoised preview shows it bright and the other dark.
+    assert preview[:, :4].mean() > 0.8 and preview[:, 4:].mean() < 0.2
+    run_all(client, farm)
+    assert job.state == "finished"
+    farm.denoiser.step()  # the final image, from the final EXR
+    status = farm.status(job)
+    assert status["denoised_version"] == job.image_version and status["denoise_error"] is None
+    assert (tmp_path / "jobs" / "job1" / "image.denoised.png").is_file()
+    channels = read_exr_channels(tmp_path / "denoised.exr", farm.denoised_exr("job1"))
+    assert {"R", "Raw.R", "Raw.B", "Albedo.G", "Normal.Z"} <= set(channels)
+    np.testing.assert_allclose(channels["Raw.G"], 1.0)
+    assert abs(float(channels["G"].mean()) - 1.0) < 0.05  # a flat image stays about flat
+
+
+def test_a_failing_denoiser_is_reported_and_the_farm_goes_on(client, tmp_path, monkeypatch):
+    def broken(*args: object) -> None:
+        raise DenoiseError("the denoiser (Open Image Denoise) failed: device lost")
+
+    monkeypatch.setattr(denoiser_module, "denoise", broken)
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    submit_and_start(client, farm, _denoise_job(), "w1")
+    farm.denoiser.step()
+    job = farm.jobs["job1"]
+    assert "device lost" in farm.status(job)["denoise_error"]
+    assert farm.denoised_image("job1") is None and farm.image("job1") is not None
+    run_all(client, farm)
+    farm.denoiser.step()
+    assert job.state == "finished" and "device lost" in farm.status(job)["denoise_error"]
+    assert not (tmp_path / "jobs" / "job1" / "image.denoised.png").exists()
+    # After a restart the ended job's final image is denoised again (the denoiser works now).
+    monkeypatch.undo()
+    restarted = make_farm(client, tmp_path, clock)
+    restarted.denoiser.step()
+    assert restarted.status(restarted.jobs["job1"])["denoised_version"] is not None
+    assert (tmp_path / "jobs" / "job1" / "image.denoised.png").is_file()

@@ -239,6 +239,7 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
             ({**small, "aovs": ["albedo", "nromal"]}, ["body", "aovs", 1], "'normal'"),
             ({**small, "integrator": "pssmlt", "aovs": ["albedo"]}, ["body", "aovs"], "path"),
             ({**small, "aovs": ["depth", "depth"]}, ["body", "aovs"], "asked for twice"),
+            ({**small, "integrator": "pssmlt", "denoise": True}, ["body", "denoise"], "pssmlt"),
         ]
         for body, loc, mentioned in cases:
             r = client.post("/api/v1/jobs", json=body, headers=AUTH)
@@ -266,6 +267,11 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
             ("get_job", client.get("/api/v1/jobs/nope"), 404),
             ("resume_job", client.post(f"/api/v1/jobs/{job['id']}/resume", headers=AUTH), 409),
             ("image_png", client.get(f"/api/v1/jobs/{job['id']}/image.png?gamma=0"), 422),
+            (
+                "image_exr",
+                client.get(f"/api/v1/jobs/{job['id']}/image.exr?denoised=true"),
+                409,
+            ),
             ("job_events", client.get("/api/v1/jobs/nope/events"), 404),
         ]
         for operation_id, r, status in answers:

@@ -191,3 +191,20 @@ def read_image(path: str | PathLike[str]) -> np.ndarray:
     if a.ndim == 2:
         a = a[:, :, None]
     return a
+
+
+def read_channels(path: str | PathLike[str]) -> dict[str, np.ndarray]:
+    """Every channel of an image file by its name (R, G, B, Albedo.R, ...), as float32 (H, W)."""
+    p = check_image_path(path)
+    inp = oiio.ImageInput.open(str(p))
+    if inp is None:
+        raise OSError(f"cannot read image '{p}': {oiio.geterror()}")
+    try:
+        names = list(inp.spec().channelnames)
+        pixels = inp.read_image(oiio.FLOAT)
+        if pixels is None:
+            raise OSError(f"cannot read image '{p}': {inp.geterror()}")
+    finally:
+        inp.close()
+    a = np.asarray(pixels, dtype=np.float32).reshape(*np.shape(pixels)[:2], len(names))
+    return {name: a[..., i] for i, name in enumerate(names)}

@@ -11,6 +11,7 @@ from typing import Annotated, Any, TypeVar
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response, status
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
+from fiiray.denoise import DenoiseError, check_available, guided
 from fiiray.imageio import encode_image
 from fiiray.service.api_document import binary, errors
 from fiiray.service.auth import Reader, Writer
@@ -57,16 +58,24 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
             pssmlt_large_step=body.pssmlt.large_step,
             pssmlt_chains=body.pssmlt.chains,
         )
-    if body.aovs and (body.integrator or scene_settings.get("integrator")) == "pssmlt":
-        raise unprocessable(
-            ("aovs",),
-            "aovs are rendered from each pixel's camera samples, which pssmlt does not take: "
-            "use the path, simple, light or bidir integrator for AOVs",
-        )
+    for field, asked in (("aovs", bool(body.aovs)), ("denoise", body.denoise)):
+        if asked and (body.integrator or scene_settings.get("integrator")) == "pssmlt":
+            raise unprocessable(
+                (field,),
+                f"{field} needs AOVs, rendered from each pixel's camera samples, which pssmlt "
+                "does not take: use the path, simple, light or bidir integrator",
+            )
+    if body.denoise:
+        try:
+            check_available()
+        except DenoiseError as e:
+            raise unprocessable(("denoise",), f"this farm cannot denoise: {e}") from None
     try:
         render = RenderSettings(**scene_settings).merge(overrides)
     except (TypeError, ValueError) as e:
         raise unprocessable((), f"settings: {e}") from None
+    if body.denoise:
+        render = guided(render)
     if render.width > settings.max_width or render.height > settings.max_height:
         field = "width" if render.width > settings.max_width else "height"
         raise unprocessable(
@@ -115,6 +124,7 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
         priority=body.priority,
         created_at=_farm(request).clock(),
         splatting=splatting,
+        denoise=body.denoise,
     )
 
 
@@ -222,21 +232,49 @@ def delete_job(request: Request, job_id: str) -> Response:
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
-def _merged(request: Request, job_id: str, view: Callable[[Farm, str], T | None]) -> T:
-    """What `view` shows of a job's merged samples; 404 for an unknown job or none merged yet."""
+Denoised = Annotated[
+    bool,
+    Query(description="The denoised image, for jobs submitted with denoise: true (else 409)"),
+]
+
+
+def _merged(
+    request: Request,
+    job_id: str,
+    views: tuple[Callable[[Farm, str], T | None], Callable[[Farm, str], T | None]],
+    denoised: bool,
+) -> T:
+    """What views[denoised] shows of a job's merged samples: 404 for an unknown job or none
+    merged (or denoised) yet, 409 for a denoised image of a job without denoise, 503 when the
+    denoiser failed."""
     farm = _farm(request)
-    _job_status(farm, job_id)
-    value = view(farm, job_id)
-    if value is None:
+    job = _job_status(farm, job_id)
+    if denoised and not job["denoise"]:
+        raise HTTPException(
+            status.HTTP_409_CONFLICT,
+            f"job {job_id} was not submitted with denoise: true; its raw image is denoised=false",
+        )
+    value = views[denoised](farm, job_id)
+    if value is not None:
+        return value
+    if not denoised:
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"job {job_id} has no merged samples yet")
-    return value
+    if job["denoise_error"]:
+        raise HTTPException(
+            status.HTTP_503_SERVICE_UNAVAILABLE,
+            f"job {job_id}: denoising failed: {job['denoise_error']}; the raw image is served "
+            "with denoised=false",
+        )
+    raise HTTPException(
+        status.HTTP_404_NOT_FOUND, f"job {job_id} has no denoised image yet; it follows each merge"
+    )
 
 
 @router.get(
     "/{job_id}/image.png",
     dependencies=[Reader],
     response_class=Response,
-    responses={**binary("image/png", "8-bit sRGB PNG"), **errors(404)},
+    responses={**binary("image/png", "8-bit sRGB PNG"), **errors(404, 409, 503)},
 )
 def image_png(
     request: Request,
@@ -245,9 +283,11 @@ def image_png(
     gamma: Annotated[
         float | None, Query(gt=0, le=10, description="Display gamma; omitted: the sRGB curve")
     ] = None,
+    denoised: Denoised = False,
 ) -> Response:
-    """The image so far, tone-mapped to 8 bits."""
-    data = encode_image(_merged(request, job_id, Farm.image), ".png", exposure, gamma)
+    """The image so far, tone-mapped to 8 bits; denoised on request."""
+    rgb = _merged(request, job_id, (Farm.image, Farm.denoised_image), denoised)
+    data = encode_image(rgb, ".png", exposure, gamma)
     return Response(data, media_type="image/png", headers={"Cache-Control": "no-store"})
 
 
@@ -255,12 +295,13 @@ def image_png(
     "/{job_id}/image.exr",
     dependencies=[Reader],
     response_class=Response,
-    responses={**binary("image/x-exr", "Linear float32 OpenEXR"), **errors(404)},
+    responses={**binary("image/x-exr", "Linear float32 OpenEXR"), **errors(404, 409, 503)},
 )
-def image_exr(request: Request, job_id: str) -> Response:
+def image_exr(request: Request, job_id: str, denoised: Denoised = False) -> Response:
     """The image so far as linear float32 OpenEXR, with the job's AOVs as layers (Albedo.R/G/B,
-    Normal.X/Y/Z, Depth.Z, Position.X/Y/Z)."""
-    data = _merged(request, job_id, Farm.exr)
+    Normal.X/Y/Z, Depth.Z, Position.X/Y/Z); denoised on request, the raw image then kept as
+    the Raw.R/G/B layer."""
+    data = _merged(request, job_id, (Farm.exr, Farm.denoised_exr), denoised)
     return Response(
         data,
         media_type="image/x-exr",

@@ -1,0 +1,177 @@
+"""The farm's denoiser: Open Image Denoise on the latest merged image of every job submitted
+with `denoise: true`, in a thread of its own, so the merger never waits for it.
+
+Previews: every POLL_SECONDS the thread compares each such job's image version with the one it
+denoised last and denoises the newest state of those that moved (the farm takes the snapshot
+under its lock; the denoising runs outside it). Intermediate versions are skipped, never queued.
+Final images: a job that ended is denoised from its final EXR (the beauty and its Albedo and
+Normal layers) into image.denoised.exr (the raw image kept as the Raw layer, the AOV layers
+beside) and image.denoised.png; a restarted service does this again for ended jobs that lack
+them. A missing or failing denoiser is kept as the job's denoise error, reported by the API as
+a 503 naming it; the raw image is served as always.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from fiiray.aov_layers import AOV_LAYERS, aov_layers, raw_layer
+from fiiray.denoise import DenoiseError, denoise
+from fiiray.imageio import ImageLayer, read_channels, write_image
+
+log = logging.getLogger(__name__)
+
+POLL_SECONDS = 0.25
+
+
+@dataclass(frozen=True)
+class DenoiseInput:
+    """A snapshot of a job's merged state: its version, the image and its AOVs by name."""
+
+    version: int
+    image: np.ndarray
+    aovs: dict[str, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Denoised:
+    """A denoised preview and what it was made from, for serving it as an EXR."""
+
+    version: int
+    image: np.ndarray
+    layers: list[ImageLayer]  # the raw image, then the AOV layers
+
+
+class DenoiseSource(Protocol):
+    """What the denoiser needs of the farm."""
+
+    def denoise_versions(self) -> dict[str, int]: ...
+    def denoise_input(self, job_id: str) -> DenoiseInput | None: ...
+    def final_image_path(self, job_id: str, ext: str) -> Path: ...
+
+
+def denoised_path(final_image: Path) -> Path:
+    """Where the denoised version of a job's final image goes: image.denoised.EXT beside it."""
+    return final_image.with_name(f"{final_image.stem}.denoised{final_image.suffix}")
+
+
+def _denoise_snapshot(snapshot: DenoiseInput) -> Denoised:
+    image = denoise(snapshot.image, snapshot.aovs["albedo"], snapshot.aovs["normal"])
+    layers = [raw_layer(snapshot.image), *aov_layers(snapshot.aovs)]
+    return Denoised(snapshot.version, image, layers)
+
+
+def _read_final(path: Path) -> DenoiseInput:
+    """A final EXR's beauty and AOV layers (the version is that of the final image: -1)."""
+    channels = read_channels(path)
+    aovs = {
+        name: np.stack([channels[f"{layer}.{c}"] for c in axes], axis=-1)
+        for name, (layer, axes) in AOV_LAYERS.items()
+        if f"{layer}.{axes[0]}" in channels
+    }
+    return DenoiseInput(-1, np.stack([channels[c] for c in "RGB"], axis=-1), aovs)
+
+
+class FarmDenoiser:
+    def __init__(self, source: DenoiseSource) -> None:
+        self.source = source
+        self._lock = threading.Lock()
+        self._previews: dict[str, Denoised] = {}
+        self._errors: dict[str, str] = {}
+        self._finals: list[str] = []
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name="fiiray-denoiser", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(timeout=30)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self.step()
+            except Exception:  # one bad job must not stop the previews of the others
+                log.exception("denoiser error")
+            self._wake.wait(POLL_SECONDS)
+            self._wake.clear()
+
+    def step(self) -> None:
+        """Denoise the ended jobs' final images, then every preview whose version moved."""
+        with self._lock:
+            finals, self._finals = self._finals, []
+        for job_id in finals:
+            self._finish(job_id)
+        for job_id, version in self.source.denoise_versions().items():
+            with self._lock:
+                current = self._previews.get(job_id)
+            if current is not None and current.version == version:
+                continue
+            snapshot = self.source.denoise_input(job_id)
+            if snapshot is not None:
+                self._attempt(job_id, self._preview, job_id, snapshot)
+
+    def job_ended(self, job_id: str) -> None:
+        """Denoise the job's final image (from its file) and drop its preview."""
+        with self._lock:
+            self._finals.append(job_id)
+        self._wake.set()
+
+    def forget(self, job_id: str) -> None:
+        with self._lock:
+            self._previews.pop(job_id, None)
+            self._errors.pop(job_id, None)
+
+    def preview(self, job_id: str) -> Denoised | None:
+        with self._lock:
+            return self._previews.get(job_id)
+
+    def error(self, job_id: str) -> str | None:
+        with self._lock:
+            return self._errors.get(job_id)
+
+    def _preview(self, job_id: str, snapshot: DenoiseInput) -> None:
+        denoised = _denoise_snapshot(snapshot)
+        with self._lock:
+            self._previews[job_id] = denoised
+
+    def _attempt(self, job_id: str, work: Callable[..., None], *args: object) -> None:
+        """work(*args); a denoiser or file failure becomes the job's denoise error."""
+        try:
+            work(*args)
+        except (DenoiseError, OSError, KeyError) as e:
+            message = str(e) if not isinstance(e, KeyError) else f"the image lacks the {e} AOV"
+            log.warning("job %s: %s", job_id, message)
+            with self._lock:
+                self._errors[job_id] = message
+        else:
+            with self._lock:
+                self._errors.pop(job_id, None)
+
+    def _finish(self, job_id: str) -> None:
+        final = self.source.final_image_path(job_id, "exr")
+        if not final.exists():
+            self.forget(job_id)
+            return
+        self._attempt(job_id, self._write_final, job_id, final)
+
+    def _write_final(self, job_id: str, final: Path) -> None:
+        result = _denoise_snapshot(_read_final(final))
+        # The EXR first, the PNG last: a PNG on disk says the final denoise is complete.
+        write_image(denoised_path(final), result.image, layers=result.layers)
+        write_image(denoised_path(self.source.final_image_path(job_id, "png")), result.image)
+        with self._lock:
+            self._previews.pop(job_id, None)
