@@ -3,13 +3,12 @@ Depth.Z, ...), read back with OpenImageIO, from the Python API and from `fiiray 
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from analytic_scenes import facing_plane
+from cli_runner import run_cli
 
 import fiiray
 from fiiray.imageio import ImageLayer, read_channels, read_image, write_image
@@ -19,16 +18,6 @@ REPO = Path(__file__).resolve().parents[1]
 CORNELL = REPO / "scenes" / "cornell-box" / "cornell-box.xml"
 COLOUR = (0.2, 0.5, 0.8)
 DISTANCE = 3.0
-
-
-def fiiray_cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "fiiray.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=REPO,
-    )
 
 
 def test_exr_layers_hold_the_aovs_of_a_facing_plane(tmp_path: Path) -> None:
@@ -63,7 +52,7 @@ def test_layers_need_an_exr_and_matching_shapes(tmp_path: Path) -> None:
 def test_cli_writes_the_requested_aovs_as_layers(tmp_path: Path) -> None:
     exr, png = tmp_path / "cornell.exr", tmp_path / "cornell.png"
     common = ["--resolution", "16x12", "--spp", "2", "--seed", "3"]
-    proc = fiiray_cli(
+    proc = run_cli(
         "render", str(CORNELL), "-o", str(exr), "-o", str(png), *common, "--aov", "albedo,depth"
     )
     assert proc.returncode == 0, proc.stderr
@@ -97,7 +86,7 @@ def test_bad_aov_requests_are_one_line_usage_errors(
     tmp_path: Path, args: list[str], fragments: list[str]
 ) -> None:
     args = [str(tmp_path / a) if a.startswith("x.") else a for a in args]
-    proc = fiiray_cli("render", str(CORNELL), "--spp", "1", "--resolution", "8x8", *args)
+    proc = run_cli("render", str(CORNELL), "--spp", "1", "--resolution", "8x8", *args)
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr
     line = proc.stderr.strip().splitlines()[-1]

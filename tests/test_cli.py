@@ -12,22 +12,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_runner import run_cli as fiiray
 
 import fiiray as api
 from fiiray.imageio import read_image
 
 REPO = Path(__file__).resolve().parents[1]
 CORNELL = REPO / "scenes" / "cornell-box" / "cornell-box.xml"
-
-
-def fiiray(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "fiiray.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        cwd=REPO,
-    )
 
 
 def _assert_clean_error(proc: subprocess.CompletedProcess[str], *fragments: str) -> None:

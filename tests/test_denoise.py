@@ -4,12 +4,12 @@ raw image always kept, and a missing or failing denoiser a clear error, never a 
 from __future__ import annotations
 
 import os
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 import fiiray
 from bench.metrics import relative_mse
@@ -86,29 +86,17 @@ def test_a_failing_denoiser_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) ->
         denoise(np.ones((4, 4, 3), np.float32))
 
 
-def _cli(
-    *args: str, fake_pyoidn: str | None = None, tmp: Path | None = None
-) -> subprocess.CompletedProcess[str]:
-    env = None
-    if fake_pyoidn is not None:
-        assert tmp is not None
-        (tmp / "fake").mkdir()
-        (tmp / "fake" / "pyoidn.py").write_text(fake_pyoidn)
-        env = {**os.environ, "PYTHONPATH": str(tmp / "fake")}
-    return subprocess.run(
-        [sys.executable, "-m", "fiiray.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=REPO,
-        env=env,
-    )
+def _fake_pyoidn(tmp: Path, source: str) -> dict[str, str]:
+    """An environment in which `import pyoidn` runs `source` instead of the real package."""
+    (tmp / "fake").mkdir()
+    (tmp / "fake" / "pyoidn.py").write_text(source)
+    return {**os.environ, "PYTHONPATH": str(tmp / "fake")}
 
 
 def test_cli_denoises_and_keeps_the_raw_image(tmp_path: Path, cornell: fiiray.Scene) -> None:
     exr, png = tmp_path / "out.exr", tmp_path / "out.png"
     common = ("--resolution", "24x24", "--spp", "2", "--seed", "7")
-    proc = _cli("render", str(CORNELL), "-o", str(exr), "-o", str(png), *common, "--denoise")
+    proc = run_cli("render", str(CORNELL), "-o", str(exr), "-o", str(png), *common, "--denoise")
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "out.raw.png").is_file()
     channels = read_channels(exr)
@@ -124,11 +112,9 @@ def test_cli_denoises_and_keeps_the_raw_image(tmp_path: Path, cornell: fiiray.Sc
 
 def test_cli_without_the_denoiser_fails_before_rendering(tmp_path: Path) -> None:
     out = tmp_path / "out.png"
-    proc = _cli(
-        "render", str(CORNELL), "-o", str(out), "--spp", "1", "--denoise",
-        fake_pyoidn="raise ImportError('libOpenImageDenoise.so.2: cannot open shared object')",
-        tmp=tmp_path,
-    )  # fmt: skip
+    missing = "raise ImportError('libOpenImageDenoise.so.2: cannot open shared object')"
+    env = _fake_pyoidn(tmp_path, missing)
+    proc = run_cli("render", str(CORNELL), "-o", str(out), "--spp", "1", "--denoise", env=env)
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr
     assert "fiiray: error: denoising needs the 'pyoidn' package" in proc.stderr
@@ -138,11 +124,9 @@ def test_cli_without_the_denoiser_fails_before_rendering(tmp_path: Path) -> None
 
 def test_cli_with_a_failing_denoiser_writes_the_raw_image_and_fails(tmp_path: Path) -> None:
     out = tmp_path / "out.exr"
-    proc = _cli(
-        "render", str(CORNELL), "-o", str(out), "--spp", "1", "--resolution", "8x8", "--denoise",
-        fake_pyoidn="def denoise(*args, **kwargs):\n    raise RuntimeError('device lost')\n",
-        tmp=tmp_path,
-    )  # fmt: skip
+    env = _fake_pyoidn(tmp_path, "def denoise(*a, **k):\n    raise RuntimeError('device lost')\n")
+    args = ("--spp", "1", "--resolution", "8x8", "--denoise")
+    proc = run_cli("render", str(CORNELL), "-o", str(out), *args, env=env)
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stderr
     assert "the denoiser (Open Image Denoise) failed: device lost" in proc.stderr
