@@ -169,16 +169,21 @@ def _img_param(page: Page, name: str) -> str | None:
     )
 
 
-def test_render_through_the_viewer(
-    viewer: Page, farm: str, scene_zip: Path, tmp_path: Path
-) -> None:
-    page = viewer
+def _upload_and_select(page: Page, scene_zip: Path) -> None:
+    """Give the token, upload the Cornell box and choose it for the next job."""
     page.fill("#token", TOKEN)
     page.set_input_files("#scene-file", str(scene_zip))
     page.click("#upload-button")
     option = page.locator("#scene-select option", has_text="cornell-box").first
     expect(option).to_be_attached(timeout=30_000)
     page.select_option("#scene-select", value=option.get_attribute("value"))
+
+
+def test_render_through_the_viewer(
+    viewer: Page, farm: str, scene_zip: Path, tmp_path: Path
+) -> None:
+    page = viewer
+    _upload_and_select(page, scene_zip)
     # The scene summary says what lights the scene holds (the Cornell box: one area light).
     expect(page.locator("#scene-info")).to_contain_text("1 light (1 area)")
 
@@ -234,6 +239,53 @@ def test_render_through_the_viewer(
     assert read_image(exr_path).shape[:2] == (64, 64)
     png_href = page.eval_on_selector("#download-png", "a => a.href")
     assert re.search(r"[?&]exposure=2(&|$)", png_href)
+
+
+def test_the_denoised_toggle_switches_between_raw_and_denoised(
+    viewer: Page, farm: str, scene_zip: Path, tmp_path: Path
+) -> None:
+    page = viewer
+    _upload_and_select(page, scene_zip)
+    page.fill("#name", "denoise test")
+    page.fill("#width", "48")
+    page.fill("#height", "48")
+    page.fill("#spp", "4")
+    page.check("#denoise")
+    page.click("#submit-button")
+    row = page.locator(".job-row[data-job-id]", has_text="denoise test")
+    expect(row).to_have_count(1)
+    job_id = row.get_attribute("data-job-id")
+    expect(row.locator(".job-state")).to_have_text("finished", timeout=RENDER_TIMEOUT_MS)
+    deadline = time.monotonic() + 60
+    while (job := httpx.get(f"{farm}/api/v1/jobs/{job_id}", headers=AUTH).json())[
+        "denoised_version"
+    ] != job["image_version"]:
+        assert time.monotonic() < deadline, "the final image was not denoised within 60 s"
+        time.sleep(0.25)
+    page.wait_for_function(
+        f"v => ({_SOURCE})(document.querySelector('#preview')).searchParams.get('v') === v",
+        arg=str(job["image_version"]),
+    )
+    assert _img_param(page, "denoised") is None  # raw by default
+    raw = httpx.get(page.eval_on_selector("#preview", f"img => ({_SOURCE})(img).href"))
+
+    toggle = page.locator("#denoised-toggle")
+    expect(toggle).to_be_enabled()
+    toggle.click()
+    expect(toggle).to_have_attribute("aria-pressed", "true")
+    expect(page.locator("#preview")).to_have_attribute(
+        "data-source", re.compile(r"[?&]denoised=true(&|$)"), timeout=10_000
+    )
+    assert _img_param(page, "v") == str(job["denoised_version"])
+    denoised = httpx.get(page.eval_on_selector("#preview", f"img => ({_SOURCE})(img).href"))
+    assert denoised.status_code == raw.status_code == 200
+    assert denoised.content != raw.content
+    assert "denoised=true" in page.eval_on_selector("#download-exr", "a => a.href")
+    expect(page.locator("#job-stats")).to_contain_text(f"version {job['denoised_version']}")
+    toggle.click()
+    expect(page.locator("#preview")).not_to_have_attribute(
+        "data-source", re.compile(r"denoised=true"), timeout=10_000
+    )
 
 
 def test_submit_without_token_shows_401(viewer: Page, farm: str, scene_zip: Path) -> None:

@@ -236,6 +236,7 @@ function jobRequest() {
     // Seeds go up to 2**64, past a double's exact integers: send the digits as they are typed.
     seed: seed ? (JSON.rawJSON?.(BigInt(seed).toString()) ?? Number(seed)) : undefined,
     pssmlt: $("integrator").value === "pssmlt" ? { integrator: $("pssmlt-integrator").value } : undefined,
+    denoise: $("denoise").checked || undefined,
     mode: $("mode").value || undefined,
     tile_size: numberField("tile-size"),
     samples_per_chunk: numberField("samples-per-chunk"),
@@ -346,6 +347,7 @@ function renderDetail() {
   $("resume-button").disabled = state.busy || st !== "paused";
   $("cancel-button").disabled = state.busy || !job || TERMINAL.has(st);
   $("delete-button").disabled = state.busy || !job;
+  $("denoised-toggle").disabled = !job?.denoise;
   setText($("job-title"), job ? job.name || job.id : "No job selected");
   updateDownloads();
 
@@ -383,6 +385,10 @@ function renderDetail() {
     ["Stop", stopRule || "scene spp"],
     ["Priority", String(job.priority)],
   ];
+  if (job.denoise) {
+    const shown = job.denoised_version == null ? "not yet" : `version ${job.denoised_version} of ${job.image_version}`;
+    stats.push(["Denoised", job.denoise_error ? `failed: ${job.denoise_error}` : shown]);
+  }
   $("job-stats").replaceChildren(
     ...stats.map(([k, v]) => el("div", {}, el("dt", { textContent: k }), el("dd", { textContent: v }))),
   );
@@ -429,15 +435,22 @@ async function jobAction(action) {
 
 const preview = { shown: "", loading: "", failed: "" };
 
-function imageParams() {
+// The denoised image is shown when the toggle is on and the job was submitted with denoise.
+function showsDenoised(job) {
+  return Boolean(job?.denoise) && $("denoised-toggle").getAttribute("aria-pressed") === "true";
+}
+
+function imageParams(job) {
   const params = new URLSearchParams({ exposure: $("exposure").value });
   if ($("gamma-srgb").getAttribute("aria-pressed") === "false") params.set("gamma", $("gamma").value);
+  if (showsDenoised(job)) params.set("denoised", "true");
   return params;
 }
 
 function previewUrl(job) {
-  const params = imageParams();
-  params.set("v", job.image_version); // a new URL per version: no stale cache hits
+  const params = imageParams(job);
+  // A new URL per version: no stale cache hits. The denoised image has versions of its own.
+  params.set("v", showsDenoised(job) ? job.denoised_version : job.image_version);
   return `${API}${jobPath(job.id)}/image.png?${params}`;
 }
 
@@ -470,6 +483,7 @@ async function loadPreview(job, url) {
 function requestPreview() {
   const job = selectedJob();
   if (!job || job.image_version < 1 || preview.loading) return; // version 0: nothing merged yet
+  if (showsDenoised(job) && job.denoised_version == null) return; // the denoiser is not there yet
   const url = previewUrl(job);
   if (url === preview.shown || url === preview.failed) return;
   preview.loading = url;
@@ -503,10 +517,11 @@ async function downloadImage(event) {
 
 function updateDownloads() {
   const job = selectedJob();
-  const ready = job && job.image_version > 0;
+  const ready = job && job.image_version > 0 && !(showsDenoised(job) && job.denoised_version == null);
+  const exr = showsDenoised(job) ? "image.exr?denoised=true" : "image.exr";
   const links = {
-    "download-png": ready && `${API}${jobPath(job.id)}/image.png?${imageParams()}`,
-    "download-exr": ready && `${API}${jobPath(job.id)}/image.exr`,
+    "download-png": ready && `${API}${jobPath(job.id)}/image.png?${imageParams(job)}`,
+    "download-exr": ready && `${API}${jobPath(job.id)}/${exr}`,
   };
   for (const [id, href] of Object.entries(links)) {
     const a = $(id);
@@ -751,11 +766,13 @@ function start() {
     $("gamma-srgb").setAttribute("aria-pressed", "true");
     onToneChange();
   });
-  $("gamma-srgb").addEventListener("click", (e) => {
-    const pressed = e.currentTarget.getAttribute("aria-pressed") === "true";
-    e.currentTarget.setAttribute("aria-pressed", String(!pressed));
-    onToneChange();
-  });
+  for (const id of ["gamma-srgb", "denoised-toggle"]) {
+    $(id).addEventListener("click", (e) => {
+      const pressed = e.currentTarget.getAttribute("aria-pressed") === "true";
+      e.currentTarget.setAttribute("aria-pressed", String(!pressed));
+      onToneChange();
+    });
+  }
   document.querySelector("#error-banner .banner-close").addEventListener("click", () => {
     $("error-banner").hidden = true;
   });
