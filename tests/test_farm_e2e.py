@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import redis
+from cli_runner import run_cli
 from farm_harness import (
     SCENES,
     TOKEN,
@@ -400,6 +401,17 @@ def test_submit_command_waits_and_writes_the_image(shared, tmp_path):
     image = fiiray.read_image(out)
     reference = fiiray.render(fiiray.load_scene(CORNELL_FILE), spp=8, width=32, height=24, seed=2)
     assert_same_image(image, reference)
+
+
+def test_submit_command_denoises_and_keeps_the_raw_image(shared, tmp_path):
+    out = tmp_path / "cornell.png"
+    args = ["submit", str(CORNELL_FILE), "--spp", "4", "--resolution", "32x24", "--seed", "4"]
+    args += ["--denoise", "--server", shared.url, "--token", TOKEN, "-o", str(out)]
+    result = run_cli(*args)
+    assert result.returncode == 0, result.stderr
+    raw = fiiray.read_image(tmp_path / "cornell.raw.png")
+    denoised = fiiray.read_image(out)
+    assert raw.shape == denoised.shape == (24, 32, 3) and not np.array_equal(raw, denoised)
 
 
 # --- crashes: each test has a farm of its own -------------------------------------------------

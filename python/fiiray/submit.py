@@ -17,6 +17,8 @@ from typing import Any
 from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
 
 POLL_SECONDS = 0.5
+# The farm denoises a job's final image after the job ends: this long may it take.
+DENOISE_WAIT_SECONDS = 120.0
 FINAL_STATES = ("finished", "failed", "cancelled")
 
 
@@ -37,6 +39,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument(
         "--mode", choices=("tiles", "progressive"), help="default tiles (pssmlt: progressive)"
+    )
+    s.add_argument(
+        "--aov", metavar="NAMES", help="comma-separated AOVs, served as layers of the EXR"
+    )
+    s.add_argument(
+        "--denoise",
+        action="store_true",
+        help="denoise on the farm; -o then gets the denoised image (an .exr keeps the raw one "
+        "as its Raw layer, a .png gets NAME.raw.png beside it)",
     )
     s.add_argument("--priority", type=int, default=0)
     s.add_argument("--server", required=True, metavar="URL", help="e.g. http://localhost:8000")
@@ -114,6 +125,10 @@ def cmd_submit(args: argparse.Namespace) -> int:
     for name in ("seed", "integrator"):
         if getattr(args, name) is not None:
             body[name] = getattr(args, name)
+    if args.aov:
+        body["aovs"] = [name.strip() for name in args.aov.split(",") if name.strip()]
+    if args.denoise:
+        body["denoise"] = True
     if args.resolution:
         try:
             body["width"], body["height"] = (int(v) for v in args.resolution.lower().split("x"))
@@ -152,7 +167,39 @@ def cmd_submit(args: argparse.Namespace) -> int:
             ext = args.output.suffix.lower()
             if ext not in (".png", ".exr"):
                 raise CliError(f"-o {args.output}: use .png or .exr")
-            r = client.get(f"/api/v1/jobs/{job['id']}/image{ext}")
-            args.output.write_bytes(r.content)
-            print(f"wrote {args.output}")
+            image = f"/api/v1/jobs/{job['id']}/image{ext}"
+            if not args.denoise:
+                _write(client.get(image), args.output)
+                return 0
+            _wait_for_final_denoise(client, job)
+            _write(client.get(image, params={"denoised": "true"}), args.output)
+            if ext == ".png":
+                from fiiray.render_output import raw_path
+
+                _write(client.get(image), raw_path(args.output))
     return 0
+
+
+def _wait_for_final_denoise(client: Any, job: dict[str, Any]) -> None:
+    """Wait until the farm denoised the job's final image (it does so after the job ends)."""
+    from fiiray.cli import EXIT_FAILURE, CliError
+
+    deadline = time.monotonic() + DENOISE_WAIT_SECONDS
+    while job["denoised_version"] != job["image_version"]:
+        if job["denoise_error"]:
+            raise CliError(f"job {job['id']}: {job['denoise_error']}", EXIT_FAILURE)
+        if time.monotonic() > deadline:
+            message = f"job {job['id']}: no denoised image after {DENOISE_WAIT_SECONDS:g} s"
+            raise CliError(message, EXIT_FAILURE)
+        time.sleep(POLL_SECONDS)
+        job = client.get(f"/api/v1/jobs/{job['id']}").json()
+
+
+def _write(response: Any, path: Path) -> None:
+    from fiiray.cli import EXIT_FAILURE, CliError
+
+    if response.status_code >= 400:
+        message = f"cannot fetch {path.name} ({response.status_code}): {_detail(response)}"
+        raise CliError(message, EXIT_FAILURE)
+    path.write_bytes(response.content)
+    print(f"wrote {path}")
