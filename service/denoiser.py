@@ -1,9 +1,10 @@
 """The farm's denoiser: Open Image Denoise on the latest merged image of every job submitted
 with `denoise: true`, in a thread of its own, so the merger never waits for it.
 
-Previews: every POLL_SECONDS the thread compares each such job's image version with the one it
-denoised last and denoises the newest state of those that moved (the farm takes the snapshot
-under its lock; the denoising runs outside it). Intermediate versions are skipped, never queued.
+Previews (at OIDN's fast quality): after each merge, and every POLL_SECONDS, the thread compares
+each such job's image version with the one it denoised last and denoises the newest state of
+those that moved (the farm takes the snapshot under its lock; the denoising runs outside it).
+Intermediate versions are skipped, never queued.
 Final images: a job that ended is denoised from its final EXR (the beauty and its Albedo and
 Normal layers) into image.denoised.exr (the raw image kept as the Raw layer, the AOV layers
 beside) and image.denoised.png; a restarted service does this again for ended jobs that lack
@@ -29,6 +30,10 @@ from fiiray.imageio import ImageLayer, read_channels, write_image
 log = logging.getLogger(__name__)
 
 POLL_SECONDS = 0.25
+# Previews are denoised at OIDN's "fast" quality (about half the time of "high" at 512x512 on
+# 2 cores: 0.48 s against 1.0 s), the final image at "high".
+PREVIEW_QUALITY = "fast"
+FINAL_QUALITY = "high"
 
 
 @dataclass(frozen=True)
@@ -62,9 +67,10 @@ def denoised_path(final_image: Path) -> Path:
     return final_image.with_name(f"{final_image.stem}.denoised{final_image.suffix}")
 
 
-def _denoise_snapshot(snapshot: DenoiseInput) -> Denoised:
-    image = denoise(snapshot.image, snapshot.aovs["albedo"], snapshot.aovs["normal"])
-    layers = [raw_layer(snapshot.image), *aov_layers(snapshot.aovs)]
+def _denoise_snapshot(snapshot: DenoiseInput, quality: str) -> Denoised:
+    aovs = snapshot.aovs
+    image = denoise(snapshot.image, aovs["albedo"], aovs["normal"], quality=quality)
+    layers = [raw_layer(snapshot.image), *aov_layers(aovs)]
     return Denoised(snapshot.version, image, layers)
 
 
@@ -124,6 +130,10 @@ class FarmDenoiser:
             if snapshot is not None:
                 self._attempt(job_id, self._preview, job_id, snapshot)
 
+    def wake(self) -> None:
+        """Look at the jobs now rather than at the next poll (the farm merged something)."""
+        self._wake.set()
+
     def job_ended(self, job_id: str) -> None:
         """Denoise the job's final image (from its file) and drop its preview."""
         with self._lock:
@@ -144,7 +154,7 @@ class FarmDenoiser:
             return self._errors.get(job_id)
 
     def _preview(self, job_id: str, snapshot: DenoiseInput) -> None:
-        denoised = _denoise_snapshot(snapshot)
+        denoised = _denoise_snapshot(snapshot, PREVIEW_QUALITY)
         with self._lock:
             self._previews[job_id] = denoised
 
@@ -169,7 +179,7 @@ class FarmDenoiser:
         self._attempt(job_id, self._write_final, job_id, final)
 
     def _write_final(self, job_id: str, final: Path) -> None:
-        result = _denoise_snapshot(_read_final(final))
+        result = _denoise_snapshot(_read_final(final), FINAL_QUALITY)
         # The EXR first, the PNG last: a PNG on disk says the final denoise is complete.
         write_image(denoised_path(final), result.image, layers=result.layers)
         write_image(denoised_path(self.source.final_image_path(job_id, "png")), result.image)

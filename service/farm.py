@@ -138,6 +138,8 @@ class Farm:
             now = self.clock()
             for entry_id, fields in reports:
                 self._handle_report(entry_id, fields, now)
+            if reports:
+                self.denoiser.wake()  # a preview may have changed: no need to wait for its poll
             if now - self._last_timeout_check >= TIMEOUT_CHECK_INTERVAL:
                 self._last_timeout_check = now
                 self.check_timeouts(now)

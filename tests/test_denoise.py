@@ -67,6 +67,8 @@ def test_bad_inputs_are_denoise_errors() -> None:
         denoise(image, np.ones((4, 5, 3), np.float32))
     with pytest.raises(DenoiseError, match="a normal but no albedo"):
         denoise(image, normal=image)
+    with pytest.raises(DenoiseError, match="quality 'best'; use one of: high, balanced, fast"):
+        denoise(image, quality="best")
 
 
 def test_a_missing_denoiser_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -427,7 +427,7 @@ def test_denoising_follows_the_latest_merge_and_denoises_the_final_image(client,
 
 
 def test_a_failing_denoiser_is_reported_and_the_farm_goes_on(client, tmp_path, monkeypatch):
-    def broken(*args: object) -> None:
+    def broken(*args: object, **kwargs: object) -> None:
         raise DenoiseError("the denoiser (Open Image Denoise) failed: device lost")
 
     monkeypatch.setattr(denoiser_module, "denoise", broken)

@@ -17,6 +17,8 @@ from fiiray.settings import RenderSettings
 
 # The AOVs the denoiser is guided by; a denoised render asks for them.
 GUIDE_AOVS = ("albedo", "normal")
+# OIDN's filter qualities: "fast" takes about half the time of "high" (previews).
+QUALITIES = ("high", "balanced", "fast")
 
 
 class DenoiseError(RuntimeError):
@@ -54,13 +56,21 @@ def _plane(image: np.ndarray, what: str, shape: tuple[int, ...], low: float, hig
 
 
 def denoise(
-    color: np.ndarray, albedo: np.ndarray | None = None, normal: np.ndarray | None = None
+    color: np.ndarray,
+    albedo: np.ndarray | None = None,
+    normal: np.ndarray | None = None,
+    *,
+    quality: str = "high",
 ) -> np.ndarray:
     """The denoised version of linear HDR `color` (H, W, 3), as float32.
 
     albedo (H, W, 3) and normal (H, W, 3) guide the denoiser where given; a normal needs an
-    albedo (OIDN's rule). Raises DenoiseError when pyoidn is missing or the denoiser fails.
+    albedo (OIDN's rule). quality: one of QUALITIES. Raises DenoiseError when pyoidn is missing
+    or the denoiser fails.
     """
+    if quality not in QUALITIES:
+        known = ", ".join(QUALITIES)
+        raise DenoiseError(f"unknown denoise quality {quality!r}; use one of: {known}")
     rgb = np.asarray(color)
     if rgb.ndim != 3 or rgb.shape[2] != 3 or 0 in rgb.shape:
         raise DenoiseError(f"cannot denoise: the image has shape {rgb.shape}, expected (H, W, 3)")
@@ -74,7 +84,7 @@ def denoise(
         inputs.append(_plane(normal, "normal", shape, -1.0, 1.0))
     oidn = _oidn()
     try:
-        out = oidn.denoise(*inputs, hdr=True, clean_aux=False)
+        out = oidn.denoise(*inputs, hdr=True, clean_aux=False, quality=quality)
     except Exception as e:  # the binding raises RuntimeError, TypeError, ValueError, cffi errors
         raise DenoiseError(f"the denoiser (Open Image Denoise) failed: {e}") from e
     return np.asarray(out, dtype=np.float32)
