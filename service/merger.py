@@ -24,7 +24,7 @@ import numpy as np
 from fiiray.render import ChunkBuffers, Rect, add_brightness
 
 # Channels per AOV (fiiray.settings.AOVS).
-AOV_CHANNELS = {"albedo": 3, "normal": 3, "position": 3, "depth": 1}
+AOV_CHANNELS = {"albedo": 3, "normal": 3, "position": 3, "depth": 1, "emission": 3}
 
 
 class JobImage:

@@ -81,7 +81,7 @@ class JobCreate(RequestBody):
         None,
         max_length=len(AOVS),
         description="AOVs to render besides the image, served as layers of image.exr "
-        "(Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z); not with pssmlt",
+        "(Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B); not with pssmlt",
     )
     denoise: bool = Field(
         False,

@@ -157,6 +157,16 @@ def test_every_pixel_sampling_integrator_renders_the_same_aovs(integrator: str) 
         np.testing.assert_array_equal(other[f"aov_{name}"], path[f"aov_{name}"])
 
 
+def test_emission_is_exactly_what_the_camera_ray_sees_of_emitters_and_environment() -> None:
+    # path's one-segment render: emitters and environment seen directly, from the same rays.
+    scene = lit_room(light_in_view=True)
+    rect, samples = (0, 0, RES, RES), (0, 4)
+    direct = _native.render_chunk(scene, _settings(max_depth=1), rect, samples, seed=5)
+    aovs = _native.render_chunk(scene, _settings(aovs=["emission"]), rect, samples, seed=5)
+    assert direct["radiance"].max() > 0
+    np.testing.assert_array_equal(aovs["aov_emission"], direct["radiance"])
+
+
 def test_unknown_or_repeated_aov_names_are_clear_errors() -> None:
     scene = lit_room()
     rect, samples = (0, 0, 4, 4), (0, 1)

@@ -1,5 +1,5 @@
 """AOVs as EXR layers, named as Blender and Nuke name them: Albedo.R/G/B, Normal.X/Y/Z,
-Depth.Z, Position.X/Y/Z; and the raw image kept beside a denoised one as Raw.R/G/B."""
+Depth.Z, Position.X/Y/Z, Emit.R/G/B; and the raw image kept beside a denoised one as Raw.R/G/B."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ AOV_LAYERS: dict[str, tuple[str, tuple[str, ...]]] = {
     "normal": ("Normal", ("X", "Y", "Z")),
     "depth": ("Depth", ("Z",)),
     "position": ("Position", ("X", "Y", "Z")),
+    "emission": ("Emit", ("R", "G", "B")),  # Blender's name for its emission pass
 }
 RAW_LAYER = "Raw"
 

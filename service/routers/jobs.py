@@ -299,8 +299,8 @@ def image_png(
 )
 def image_exr(request: Request, job_id: str, denoised: Denoised = False) -> Response:
     """The image so far as linear float32 OpenEXR, with the job's AOVs as layers (Albedo.R/G/B,
-    Normal.X/Y/Z, Depth.Z, Position.X/Y/Z); denoised on request, the raw image then kept as
-    the Raw.R/G/B layer."""
+    Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B); denoised on request, the raw image then
+    kept as the Raw.R/G/B layer."""
     data = _merged(request, job_id, (Farm.exr, Farm.denoised_exr), denoised)
     return Response(
         data,

@@ -13,8 +13,8 @@ namespace fiiray {
 
 // Which AOVs a render computes; none by default, and then the render loop does no AOV work.
 struct AovSet {
-    bool albedo = false, normal = false, depth = false, position = false;
-    bool any() const { return albedo || normal || depth || position; }
+    bool albedo = false, normal = false, depth = false, position = false, emission = false;
+    bool any() const { return albedo || normal || depth || position || emission; }
 };
 
 // Throws std::invalid_argument naming an unknown or repeated name and the known ones.
@@ -29,11 +29,15 @@ AovSet parse_aovs(const std::vector<std::string>& names);
 //            escapes after a mirror, the mirror's); 0 where the camera ray itself escapes.
 //  depth:    distance of the camera ray's first hit along the camera's view axis (Blender's Z);
 //            0 where the camera ray escapes. position: that hit's world position (0 if none).
+//  emission: the radiance the camera ray sees directly: of the emitter it hits, or of the
+//            environment where it escapes (unclamped). It is exactly path's one-segment term,
+//            so a denoiser can leave it out of what it filters and add it back unblurred.
 struct AovSample {
     Spectrum albedo;
     Vec3 normal;
     float depth = 0;
     Vec3 position;
+    Spectrum emission;
 };
 
 // Follows `primary` through delta lobes (at most max_depth segments, 16 when unbounded).
@@ -41,10 +45,10 @@ struct AovSample {
 AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec3& eye, const Vec3& forward,
                          Sampler& sampler);
 
-// A render's AOV sums, each empty unless requested: albedo, normal, position width*height*3,
-// depth width*height.
+// A render's AOV sums, each empty unless requested: albedo, normal, position, emission
+// width*height*3, depth width*height.
 struct AovBuffers {
-    std::vector<double> albedo, normal, depth, position;
+    std::vector<double> albedo, normal, depth, position, emission;
     void allocate(const AovSet& set, size_t pixels);
 };
 
@@ -55,7 +59,8 @@ public:
     void store(AovBuffers& buffers, size_t index) const;
 
 private:
-    double albedo_[3] = {0, 0, 0}, normal_[3] = {0, 0, 0}, position_[3] = {0, 0, 0}, depth_ = 0;
+    double albedo_[3] = {0, 0, 0}, normal_[3] = {0, 0, 0}, position_[3] = {0, 0, 0},
+           emission_[3] = {0, 0, 0}, depth_ = 0;
 };
 
 }  // namespace fiiray

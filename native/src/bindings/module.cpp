@@ -408,6 +408,7 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     if (rs.aovs.normal) out["aov_normal"] = to_array(b.aovs.normal, {b.height, b.width, 3});
     if (rs.aovs.depth) out["aov_depth"] = to_array(b.aovs.depth, {b.height, b.width, 1});
     if (rs.aovs.position) out["aov_position"] = to_array(b.aovs.position, {b.height, b.width, 3});
+    if (rs.aovs.emission) out["aov_emission"] = to_array(b.aovs.emission, {b.height, b.width, 3});
     return out;
 }
 

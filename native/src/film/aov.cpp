@@ -9,7 +9,7 @@ namespace {
 // still bouncing between mirrors keep the albedo gathered so far.
 constexpr int kMaxAovSegments = 16;
 
-constexpr const char* kAovNames = "albedo, normal, depth, position";
+constexpr const char* kAovNames = "albedo, normal, depth, position, emission";
 
 Spectrum clamp01(const Spectrum& s) { return vmin(vmax(s, Spectrum(0.0f)), Spectrum(1.0f)); }
 
@@ -22,6 +22,7 @@ AovSet parse_aovs(const std::vector<std::string>& names) {
                      : name == "normal"   ? &set.normal
                      : name == "depth"    ? &set.depth
                      : name == "position" ? &set.position
+                     : name == "emission" ? &set.emission
                                           : nullptr;
         if (!flag) throw std::invalid_argument("unknown AOV '" + name + "'; use one of: " + kAovNames);
         if (*flag) throw std::invalid_argument("AOV '" + name + "' is asked for twice; name each AOV once");
@@ -42,6 +43,7 @@ AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec
         if (!scene.intersect(ray, hit)) {
             Spectrum le;
             for (int i : scene.infinite_lights()) le += scene.light(i).le(ray.d);
+            if (depth == 1) out.emission = le;
             out.albedo = beta * clamp01(le);
             return out;
         }
@@ -54,6 +56,7 @@ AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec
         out.normal = dot(si.shading.n, wo_world) < 0 ? -si.shading.n : si.shading.n;
         if (si.light >= 0) {
             Spectrum le = scene.light(si.light).radiance(si.ng, wo_world);
+            if (depth == 1) out.emission = le;
             if (!is_black(le)) {
                 out.albedo = beta * clamp01(le);
                 return out;
@@ -82,6 +85,7 @@ void AovBuffers::allocate(const AovSet& set, size_t pixels) {
     if (set.normal) normal.assign(pixels * 3, 0.0);
     if (set.depth) depth.assign(pixels, 0.0);
     if (set.position) position.assign(pixels * 3, 0.0);
+    if (set.emission) emission.assign(pixels * 3, 0.0);
 }
 
 void AovPixel::add(double weight, const AovSample& s) {
@@ -91,6 +95,7 @@ void AovPixel::add(double weight, const AovSample& s) {
         albedo_[c] += weight * finite(s.albedo[c]);
         normal_[c] += weight * finite(s.normal[c]);
         position_[c] += weight * finite(s.position[c]);
+        emission_[c] += weight * finite(s.emission[c]);
     }
     depth_ += weight * finite(s.depth);
 }
@@ -103,6 +108,7 @@ void AovPixel::store(AovBuffers& buffers, size_t index) const {
     put(buffers.albedo, albedo_);
     put(buffers.normal, normal_);
     put(buffers.position, position_);
+    put(buffers.emission, emission_);
     if (!buffers.depth.empty()) buffers.depth[index] = depth_;
 }
 
