@@ -36,10 +36,16 @@ private:
         int32_t depth = -1;
         float share = 0;    // the light's share of its leaf's power
     };
+    // A light as the build sees it, with what every level reads of it worked out once. Items
+    // are partitioned in place, so each level reads its lights in memory order.
+    struct BuildItem {
+        LightBounds bounds;
+        Vec3 centroid;
+        float theta_o;  // the angle of bounds.cos_theta_o
+        int light;
+    };
     struct Build {
-        std::vector<LightBounds> bounds;
-        std::vector<int> lights;  // the light of each bounds
-        std::vector<int> order;   // into bounds, partitioned as the tree is built
+        std::vector<BuildItem> items;
     };
     // Nodes and leaf lights of a (sub)tree as it is built; indices are its own.
     struct Tree {

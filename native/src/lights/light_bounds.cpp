@@ -59,10 +59,21 @@ float LightBounds::importance(const Vec3& p, const Vec3& n) const {
     return std::max(result, 0.0f);
 }
 
-float approximate_acos(float x) {
-    float a = std::fabs(std::clamp(x, -1.0f, 1.0f));
-    float r = std::sqrt(1 - a) * (1.5707288f + a * (-0.2121144f + a * (0.0742610f - 0.0187293f * a)));
-    return x < 0 ? kPi - r : r;
+DirectionCone union_cones(const DirectionCone& a, const DirectionCone& b) {
+    if (a.theta == b.theta && a.w.x == b.w.x && a.w.y == b.w.y && a.w.z == b.w.z) return a;
+    float theta_d = approximate_acos(dot(a.w, b.w)) + kAcosError;
+    if (std::min(theta_d + b.theta, kPi) <= a.theta) return a;
+    if (std::min(theta_d + a.theta, kPi) <= b.theta) return b;
+    float theta_o = 0.5f * (a.theta + theta_d + b.theta) + kAcosError;
+    if (theta_o >= kPi) return {a.w, kPi};
+    Vec3 axis = cross(a.w, b.w);
+    float axis_len = length(axis);
+    if (!(axis_len > 1e-7f)) return {a.w, kPi};
+    axis = axis / axis_len;
+    // Rotate a.w toward b.w by theta_o - a.theta about the axis (Rodrigues; a.w is
+    // perpendicular to it).
+    float theta_r = theta_o - a.theta;
+    return {normalize(a.w * std::cos(theta_r) + cross(axis, a.w) * std::sin(theta_r)), theta_o};
 }
 
 LightBounds union_bounds(const LightBounds& a, const LightBounds& b) {
@@ -74,52 +85,28 @@ LightBounds union_bounds(const LightBounds& a, const LightBounds& b) {
     u.phi = a.phi + b.phi;
     u.two_sided = a.two_sided || b.two_sided;
     u.cos_theta_e = std::min(a.cos_theta_e, b.cos_theta_e);
-    // The smallest cone holding both cones (pbrt-v4's DirectionCone union), widened by the
-    // error of the approximate angles.
     if (a.cos_theta_o == b.cos_theta_o && a.w.x == b.w.x && a.w.y == b.w.y && a.w.z == b.w.z) {
         u.w = a.w;
         u.cos_theta_o = a.cos_theta_o;
         return u;
     }
-    float theta_a = approximate_acos(a.cos_theta_o), theta_b = approximate_acos(b.cos_theta_o);
-    float theta_d = approximate_acos(dot(a.w, b.w)) + kAcosError;
-    if (std::min(theta_d + theta_b, kPi) <= theta_a) {
-        u.w = a.w;
-        u.cos_theta_o = a.cos_theta_o;
-        return u;
-    }
-    if (std::min(theta_d + theta_a, kPi) <= theta_b) {
-        u.w = b.w;
-        u.cos_theta_o = b.cos_theta_o;
-        return u;
-    }
-    float theta_o = 0.5f * (theta_a + theta_d + theta_b) + kAcosError;
-    if (theta_o >= kPi) {
-        u.w = a.w;
-        u.cos_theta_o = -1;
-        return u;
-    }
-    float theta_r = theta_o - theta_a;
-    Vec3 axis = cross(a.w, b.w);
-    float axis_len = length(axis);
-    if (!(axis_len > 1e-7f)) {
-        u.w = a.w;
-        u.cos_theta_o = -1;
-        return u;
-    }
-    axis = axis / axis_len;
-    // Rotate a.w toward b.w by theta_r about the axis (Rodrigues; a.w is perpendicular to it).
-    u.w = normalize(a.w * std::cos(theta_r) + cross(axis, a.w) * std::sin(theta_r));
-    u.cos_theta_o = std::cos(theta_o);
+    // Angles widened by their approximation's error, so the united cone is never too narrow.
+    auto cone = [](const LightBounds& l) { return DirectionCone{l.w, approximate_acos(l.cos_theta_o) + kAcosError}; };
+    DirectionCone c = union_cones(cone(a), cone(b));
+    u.w = c.w;
+    u.cos_theta_o = c.theta >= kPi ? -1.0f : std::cos(c.theta);
     return u;
 }
 
-float orientation_measure(const LightBounds& b) {
-    float theta_o = approximate_acos(b.cos_theta_o), theta_e = approximate_acos(b.cos_theta_e);
+float orientation_measure(float theta_o, float theta_e) {
     float theta_w = std::min(theta_o + theta_e, kPi);
-    float sin_o = std::sin(theta_o);
-    return 2 * kPi * (1 - b.cos_theta_o) +
-           kPi / 2 * (2 * theta_w * sin_o - std::cos(theta_o - 2 * theta_w) - 2 * theta_o * sin_o + b.cos_theta_o);
+    float sin_o = std::sin(theta_o), cos_o = std::cos(theta_o);
+    return 2 * kPi * (1 - cos_o) +
+           kPi / 2 * (2 * theta_w * sin_o - std::cos(theta_o - 2 * theta_w) - 2 * theta_o * sin_o + cos_o);
+}
+
+float orientation_measure(const LightBounds& b) {
+    return orientation_measure(approximate_acos(b.cos_theta_o), approximate_acos(b.cos_theta_e));
 }
 
 }  // namespace fiiray

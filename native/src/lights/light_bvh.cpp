@@ -17,31 +17,62 @@ constexpr int kAllAxesLights = 256;
 constexpr int kParallelDepth = 2;
 constexpr int kParallelLights = 8192;
 
+float box_area(const Bounds3& box) {
+    Vec3 d = box.diagonal();
+    return 2 * (d.x * d.y + d.y * d.z + d.z * d.x);
+}
+
 // The split cost of a group (pbrt-v4's surface area orientation heuristic, without the constant).
 float group_cost(const LightBounds& b, float regularise) {
-    Vec3 d = b.box.diagonal();
-    float area = 2 * (d.x * d.y + d.y * d.z + d.z * d.x);
-    return b.phi * orientation_measure(b) * area * regularise;
+    return b.phi * orientation_measure(b) * box_area(b.box) * regularise;
+}
+
+// The bounds of a group of lights as the split search forms them: the cone as angles, turned
+// into cosines only for the groups a split keeps.
+struct Group {
+    Bounds3 box;
+    float phi = 0;
+    DirectionCone cone;
+    float cos_theta_e = 1, theta_e = 0;
+    bool two_sided = false;
+
+    float cost(float regularise) const {
+        return phi * orientation_measure(cone.theta, theta_e) * box_area(box) * regularise;
+    }
+    LightBounds bounds() const {
+        return {box, phi, cone.w, cone.theta >= kPi ? -1.0f : std::cos(cone.theta), cos_theta_e, two_sided};
+    }
+};
+
+Group unite(const Group& a, const Group& b) {
+    if (a.phi == 0) return b;
+    if (b.phi == 0) return a;
+    Group u = a;
+    u.box.extend(b.box);
+    u.phi += b.phi;
+    u.cone = union_cones(a.cone, b.cone);
+    u.cos_theta_e = std::min(a.cos_theta_e, b.cos_theta_e);
+    u.theta_e = std::max(a.theta_e, b.theta_e);
+    u.two_sided = a.two_sided || b.two_sided;
+    return u;
 }
 
 // The bounds of the lights in each of kBuckets slices of [lo, lo + extent) along `axis`. A
 // bucket's cone is centred on its lights' power-weighted mean axis and just wide enough for
 // every light's own cone: as valid as the union of cone pairs, and far cheaper to form.
-void fill_buckets(const std::vector<LightBounds>& bounds, const std::vector<int>& order, int begin, int end,
-                  int axis, float lo, float extent, LightBounds* buckets) {
-    auto bucket_of = [&](const LightBounds& lb) {
-        return std::min(kBuckets - 1, int(kBuckets * ((lb.box.center()[axis] - lo) / extent)));
+template <class Item>
+void fill_buckets(const Item* items, int count, int axis, float lo, float extent, Group* buckets) {
+    auto bucket_of = [&](const Item& item) {
+        return std::min(kBuckets - 1, int(kBuckets * ((item.centroid[axis] - lo) / extent)));
     };
     Vec3 axis_sum[kBuckets];
-    for (int i = begin; i < end; ++i) {
-        const LightBounds& lb = bounds[size_t(order[size_t(i)])];
-        LightBounds& bucket = buckets[bucket_of(lb)];
-        axis_sum[bucket_of(lb)] += lb.w * lb.phi;
-        if (bucket.phi == 0) {
-            bucket = lb;
-            continue;
-        }
-        bucket.box.extend(lb.box);
+    for (int i = 0; i < count; ++i) {
+        const LightBounds& lb = items[i].bounds;
+        const int k = bucket_of(items[i]);
+        Group& bucket = buckets[k];
+        axis_sum[k] += lb.w * lb.phi;
+        if (bucket.phi == 0) bucket.box = lb.box;
+        else bucket.box.extend(lb.box);
         bucket.phi += lb.phi;
         bucket.cos_theta_e = std::min(bucket.cos_theta_e, lb.cos_theta_e);
         bucket.two_sided = bucket.two_sided || lb.two_sided;
@@ -49,22 +80,34 @@ void fill_buckets(const std::vector<LightBounds>& bounds, const std::vector<int>
     float theta[kBuckets] = {};
     for (int k = 0; k < kBuckets; ++k) {
         float len = length(axis_sum[k]);
-        if (len > 1e-6f * buckets[k].phi) buckets[k].w = axis_sum[k] / len;
+        if (len > 1e-6f * buckets[k].phi) buckets[k].cone.w = axis_sum[k] / len;
         else theta[k] = kPi;  // the normals cancel out: any direction
     }
-    for (int i = begin; i < end; ++i) {
-        const LightBounds& lb = bounds[size_t(order[size_t(i)])];
-        int k = bucket_of(lb);
+    for (int i = 0; i < count; ++i) {
+        const int k = bucket_of(items[i]);
         if (theta[k] >= kPi) continue;
-        float own = lb.cos_theta_o >= 1 ? 0.0f : approximate_acos(lb.cos_theta_o);
-        theta[k] = std::max(theta[k], approximate_acos(dot(lb.w, buckets[k].w)) + own);
+        theta[k] = std::max(theta[k], approximate_acos(dot(items[i].bounds.w, buckets[k].cone.w)) + items[i].theta_o);
     }
     for (int k = 0; k < kBuckets; ++k) {
-        if (buckets[k].phi == 0) continue;
         // Widened by the approximation's error, so the cone still holds every light's.
-        float t = theta[k] + kAcosError;
-        buckets[k].cos_theta_o = t >= kPi ? -1.0f : std::cos(t);
+        buckets[k].cone.theta = std::min(theta[k] + kAcosError, kPi);
+        buckets[k].theta_e = approximate_acos(buckets[k].cos_theta_e);
     }
+}
+
+// std::stable_partition of items[begin, end), through a scratch buffer kept per thread rather
+// than one allocated per node. Returns the first item that is not `below`.
+template <class Item, class Pred>
+int stable_partition(std::vector<Item>& items, int begin, int end, const Pred& below) {
+    thread_local std::vector<Item> rest;
+    rest.clear();
+    int mid = begin;
+    for (int i = begin; i < end; ++i) {
+        if (below(items[size_t(i)])) items[size_t(mid++)] = items[size_t(i)];
+        else rest.push_back(items[size_t(i)]);
+    }
+    std::copy(rest.begin(), rest.end(), items.begin() + mid);
+    return mid;
 }
 
 }  // namespace
@@ -74,16 +117,15 @@ LightBvh::LightBvh(const std::vector<LightBounds>& bounds, const std::vector<int
     int max_light = -1;
     for (size_t i = 0; i < bounds.size(); ++i) {
         max_light = std::max(max_light, lights[i]);
-        if (!(bounds[i].phi > 0)) continue;
-        b.order.push_back(int(b.bounds.size()));
-        b.bounds.push_back(bounds[i]);
-        b.lights.push_back(lights[i]);
+        const LightBounds& lb = bounds[i];
+        if (!(lb.phi > 0)) continue;
+        b.items.push_back({lb, lb.box.center(), lb.cos_theta_o >= 1 ? 0.0f : approximate_acos(lb.cos_theta_o), lights[i]});
     }
     trails_.assign(size_t(max_light + 1), Trail{});
-    if (b.bounds.empty()) return;
+    if (b.items.empty()) return;
     Tree tree;
-    tree.nodes.reserve(2 * b.bounds.size());
-    build(b, tree, 0, int(b.order.size()), 0, 0, nullptr);
+    tree.nodes.reserve(2 * b.items.size());
+    build(b, tree, 0, int(b.items.size()), 0, 0, nullptr);
     nodes_ = std::move(tree.nodes);
     leaf_lights_ = std::move(tree.leaf_lights);
     leaf_cdf_ = std::move(tree.leaf_cdf);
@@ -108,16 +150,16 @@ int LightBvh::make_leaf(Build& b, Tree& out, int begin, int end, const LightBoun
     leaf.first = int(out.leaf_lights.size());
     leaf.count = end - begin;
     double total = 0;
-    for (int i = begin; i < end; ++i) total += b.bounds[size_t(b.order[size_t(i)])].phi;
+    for (int i = begin; i < end; ++i) total += b.items[size_t(i)].bounds.phi;
     double running = 0;
     for (int i = begin; i < end; ++i) {
-        int k = b.order[size_t(i)];
-        double phi = b.bounds[size_t(k)].phi;
+        const BuildItem& item = b.items[size_t(i)];
+        double phi = item.bounds.phi;
         running += phi;
-        out.leaf_lights.push_back(b.lights[size_t(k)]);
+        out.leaf_lights.push_back(item.light);
         out.leaf_cdf.push_back(i + 1 == end ? 1.0 : running / total);
         // Each light is in one leaf: threads building other subtrees write other entries.
-        trails_[size_t(b.lights[size_t(k)])] = {bits, depth, float(phi / total)};
+        trails_[size_t(item.light)] = {bits, depth, float(phi / total)};
     }
     out.nodes.push_back(leaf);
     return int(out.nodes.size() - 1);
@@ -128,9 +170,9 @@ int LightBvh::build(Build& b, Tree& out, int begin, int end, uint64_t bits, int 
     LightBounds node_bounds;
     Bounds3 centroids;
     for (int i = begin; i < end; ++i) {
-        const LightBounds& lb = b.bounds[size_t(b.order[size_t(i)])];
-        if (!known) node_bounds = union_bounds(node_bounds, lb);
-        centroids.extend(lb.box.center());
+        const BuildItem& item = b.items[size_t(i)];
+        if (!known) node_bounds = union_bounds(node_bounds, item.bounds);
+        centroids.extend(item.centroid);
     }
     if (known) node_bounds = *known;
     if (end - begin == 1) return make_leaf(b, out, begin, end, node_bounds, bits, depth);
@@ -140,7 +182,7 @@ int LightBvh::build(Build& b, Tree& out, int begin, int end, uint64_t bits, int 
     // The cheapest bucket boundary over the three axes, from sweeps over the buckets' bounds.
     float best_cost = kInf;
     int best_axis = -1, best_bucket = -1;
-    LightBounds best_below, best_above;
+    Group best_below, best_above;
     // Large nodes try only the axis along which their lights spread most (it is almost always
     // the best there, and filling the buckets is most of the build's time).
     const int widest = max_dimension(centroids.diagonal());
@@ -148,18 +190,20 @@ int LightBvh::build(Build& b, Tree& out, int begin, int end, uint64_t bits, int 
         if (end - begin > kAllAxesLights && axis != widest) continue;
         float lo = centroids.lo[axis], extent = centroids.hi[axis] - lo;
         if (!(extent > 0)) continue;
-        LightBounds buckets[kBuckets];
-        fill_buckets(b.bounds, b.order, begin, end, axis, lo, extent, buckets);
-        LightBounds below[kBuckets], above[kBuckets];
+        Group buckets[kBuckets];
+        fill_buckets(b.items.data() + begin, end - begin, axis, lo, extent, buckets);
+        Group below[kBuckets], above[kBuckets];
         below[0] = buckets[0];
-        for (int k = 1; k < kBuckets; ++k) below[k] = union_bounds(below[k - 1], buckets[k]);
+        for (int k = 1; k < kBuckets; ++k) below[k] = unite(below[k - 1], buckets[k]);
         above[kBuckets - 1] = buckets[kBuckets - 1];
-        for (int k = kBuckets - 2; k >= 0; --k) above[k] = union_bounds(above[k + 1], buckets[k]);
+        for (int k = kBuckets - 2; k >= 0; --k) above[k] = unite(above[k + 1], buckets[k]);
         // Thin boxes split badly along their short axes: the regularisation pbrt uses.
         float regularise = diagonal[axis] > 0 ? longest / diagonal[axis] : 0.0f;
         for (int split = 0; split < kBuckets - 1; ++split) {
+            // After an empty bucket a split separates the same lights as the one before it.
+            if (split > 0 && buckets[split].phi == 0) continue;
             if (below[split].phi == 0 || above[split + 1].phi == 0) continue;
-            float cost = group_cost(below[split], regularise) + group_cost(above[split + 1], regularise);
+            float cost = below[split].cost(regularise) + above[split + 1].cost(regularise);
             if (cost < best_cost) {
                 best_cost = cost;
                 best_axis = axis;
@@ -180,22 +224,23 @@ int LightBvh::build(Build& b, Tree& out, int begin, int end, uint64_t bits, int 
         mid = (begin + end) / 2;
     } else {
         float lo = centroids.lo[best_axis], extent = centroids.hi[best_axis] - lo;
-        auto below = [&](int k) {
-            float c = b.bounds[size_t(k)].box.center()[best_axis];
+        auto below = [&](const BuildItem& item) {
+            float c = item.centroid[best_axis];
             return std::min(kBuckets - 1, int(kBuckets * ((c - lo) / extent))) <= best_bucket;
         };
-        mid = int(std::stable_partition(b.order.begin() + begin, b.order.begin() + end, below) - b.order.begin());
+        mid = stable_partition(b.items, begin, end, below);
         by_buckets = mid != begin && mid != end;
         if (!by_buckets) mid = (begin + end) / 2;
     }
     int index = int(out.nodes.size());
     out.nodes.push_back({});
-    const LightBounds* below = by_buckets ? &best_below : nullptr;
-    const LightBounds* above = by_buckets ? &best_above : nullptr;
+    const LightBounds below_bounds = best_below.bounds(), above_bounds = best_above.bounds();
+    const LightBounds* below = by_buckets ? &below_bounds : nullptr;
+    const LightBounds* above = by_buckets ? &above_bounds : nullptr;
     const uint64_t second_bits = bits | (uint64_t(1) << depth);
     int second;
     if (depth < kParallelDepth && end - begin >= kParallelLights && std::thread::hardware_concurrency() > 1) {
-        // The two halves of `order` are disjoint, so the subtrees build side by side.
+        // The two halves of `items` are disjoint, so the subtrees build side by side.
         Tree second_tree;
         int second_root = 0;
         std::thread worker([&] { second_root = build(b, second_tree, mid, end, second_bits, depth + 1, above); });
