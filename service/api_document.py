@@ -2,7 +2,9 @@
 what it cannot know.
 
 - Errors: routers declare theirs with `errors(...)`; 401/403 are added here to every operation
-  that checks the token, from its dependency (so no route can forget them). Every error body
+  that checks the key, from its dependency (so no route can forget them).
+- Roles: each operation's Access (service/auth.py) gives `x-required-role` (the roles it
+  admits) and a line of its description. Every error body
   is ErrorMessage but 422's, which is FastAPI's HTTPValidationError (service/validation_errors).
 - Security: reads need the token only with FIIRAY_PUBLIC_READ=false; otherwise their security
   is optional (`{}` among the alternatives), as the service behaves.
@@ -22,18 +24,20 @@ from fastapi.dependencies.models import Dependant
 from fastapi.openapi.utils import get_openapi
 from fastapi.routing import APIRoute
 
-from fiiray.service.auth import require_token, require_token_to_read
+from fiiray.service.auth import Access
 from fiiray.service.models import ErrorMessage
 
 ERROR_DESCRIPTIONS = {
     400: "The body could not be parsed (JSON that is not UTF-8, a broken multipart upload)",
-    401: "No API token: send 'Authorization: Bearer <token>'",
-    403: "Wrong API token",
+    401: "No API key, or an unknown or revoked one: send 'Authorization: Bearer <key>'",
+    403: "Not allowed: the key's role may not do this, the job is another key's, or the job "
+    "is above the key's quota (the message names the rule)",
     404: "No such job or scene, or nothing to show yet",
     409: "Not possible in the job's state (e.g. resume a finished job)",
     413: "The body is larger than this farm's limit (the message names the setting)",
     415: "Not a scene bundle (.zip, .tar.gz or a scene .xml)",
-    429: "This farm's limit of active jobs is reached (FIIRAY_MAX_ACTIVE_JOBS)",
+    429: "Active jobs are at a limit (the key's quota, the farm's, or the memory budget of "
+    "their merge buffers; the message names it): wait for one to finish",
 }
 BEARER = "HTTPBearer"  # the scheme FastAPI names after fastapi.security.HTTPBearer
 ERROR_REF = {"$ref": f"#/components/schemas/{ErrorMessage.__name__}"}
@@ -58,15 +62,23 @@ def operation_id(route: APIRoute) -> str:
     return route.name
 
 
-def _token_check(dependant: Dependant) -> Any:
-    """require_token or require_token_to_read if the route depends on one, else None."""
+def route_access(dependant: Dependant) -> Access | None:
+    """The Access the route depends on, if any."""
     for dependency in dependant.dependencies:
-        if dependency.call in (require_token, require_token_to_read):
-            return dependency.call
-        found = _token_check(dependency)
+        access = getattr(dependency.call, "access", None)
+        if isinstance(access, Access):
+            return access
+        found = route_access(dependency)
         if found is not None:
             return found
     return None
+
+
+def _role_line(access: Access, public_read: bool) -> str:
+    line = f"Required role: {access.describe()}"
+    if access.readable:
+        line += " (anyone, key or not, while FIIRAY_PUBLIC_READ=true)" if public_read else ""
+    return line + "."
 
 
 def _stream_schema(responses: dict[str, Any]) -> None:
@@ -92,10 +104,15 @@ def build_openapi(app: FastAPI, routers: Sequence[APIRouter], public_read: bool)
             continue
         operation = operations[operation_id(route)]
         _stream_schema(operation["responses"])
-        check = _token_check(route.dependant)
-        if check is require_token_to_read and public_read:
+        access = route_access(route.dependant)
+        if access is not None:
+            operation["x-required-role"] = [str(role) for role in access.roles]
+            description = operation.get("description", "")
+            line = _role_line(access, public_read)
+            operation["description"] = f"{description}\n\n{line}" if description else line
+        if access is not None and access.readable and public_read:
             operation["security"] = [{}, {BEARER: []}]
-        elif check is not None:
+        elif access is not None:
             operation["security"] = [{BEARER: []}]
             for code in (401, 403):
                 operation["responses"][str(code)] = {"description": ERROR_DESCRIPTIONS[code]}

@@ -15,8 +15,9 @@ from fastapi.staticfiles import StaticFiles
 from fiiray import __version__
 from fiiray.bundles import BundleLimits
 from fiiray.service import api_document
-from fiiray.service.auth import resolve_token
+from fiiray.service.auth import SUBMIT, Authenticator, resolve_token
 from fiiray.service.farm import Farm
+from fiiray.service.keys import KeyStore
 from fiiray.service.request_gate import BodyLimit, RequestGate
 from fiiray.service.routers import jobs, scenes, workers
 from fiiray.service.scene_store import SceneStore
@@ -61,6 +62,7 @@ def create_app(
     app.add_exception_handler(RequestValidationError, request_validation_error)
     app.state.settings = settings
     app.state.api_token, _ = resolve_token(settings)
+    app.state.auth = Authenticator(app.state.api_token, KeyStore(settings.keys_file()))
     app.state.worker_redis_url = worker_redis_url or redis_url
     app.state.farm = Farm(settings, client)
     app.state.scenes = SceneStore(
@@ -79,6 +81,8 @@ def create_app(
                 settings.max_upload_bytes, "FIIRAY_MAX_UPLOAD_BYTES", MULTIPART_FRAMING_BYTES
             )
         },
+        # Only job submissions and uploads take a body.
+        body_access=SUBMIT,
     )
     if settings.cors_origins:
         app.add_middleware(

@@ -1,18 +1,33 @@
-"""Bearer-token authentication: mutating and worker endpoints always, reads when configured."""
+"""Who may call what: API keys with roles (service/keys.py), and the farm's token, which is the
+admin's key (a one-person farm needs nothing else).
+
+Each endpoint depends on one Access (READ, SUBMIT, WORKER): the roles it admits. Reads are open
+to anyone while FIIRAY_PUBLIC_READ=true. No key: 401; an unknown or revoked key: 401; a key
+whose role the endpoint does not admit: 403 naming the roles it needs. The OpenAPI document
+states each endpoint's roles (service/api_document.py reads them from its Access).
+"""
 
 from __future__ import annotations
 
 import hmac
-from typing import Annotated
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from fastapi.security.utils import get_authorization_scheme_param
 
+from fiiray.service.keys import TOKEN_NAME, KeyStore, Principal, Role
 from fiiray.service.secret_file import read_or_create_secret
 from fiiray.service.settings import ServiceSettings
 
-_bearer = HTTPBearer(auto_error=False, description="The farm's API token")
+_bearer = HTTPBearer(
+    auto_error=False,
+    description="An API key (`fiiray keys create`), or the farm's token, which is the admin's",
+)
+# Whoever reads while reads are public: a reader with no name, who owns no job.
+ANONYMOUS = Principal("", Role.READ)
 
 
 def resolve_token(settings: ServiceSettings) -> tuple[str, bool]:
@@ -32,43 +47,82 @@ def bearer_token(authorization: str | None) -> str | None:
     return credentials
 
 
-def token_refusal(token: str | None, expected: str) -> HTTPException | None:
-    """The answer to a request bearing `token` (401 none, 403 a wrong one), or None if it may
-    go on."""
-    if token is None:
+class Authenticator:
+    """The farm's token and its key store: who a bearer token is."""
+
+    def __init__(self, token: str, keys: KeyStore) -> None:
+        self.token = token
+        self.keys = keys
+
+    def authenticate(self, token: str | None) -> Principal | HTTPException:
+        """The key's principal, or the 401 to answer."""
+        if token is None:
+            return HTTPException(
+                status.HTTP_401_UNAUTHORIZED,
+                "missing API key: send the header 'Authorization: Bearer <key>' "
+                "(`fiiray keys create` makes one; `fiiray serve` prints the admin token)",
+                headers={"WWW-Authenticate": "Bearer"},
+            )
+        # Constant-time comparison, so the response time does not reveal how much matched.
+        if hmac.compare_digest(token.encode(), self.token.encode()):
+            return Principal(TOKEN_NAME, Role.ADMIN)
+        record = self.keys.lookup(token)
+        if record is None:
+            return HTTPException(
+                status.HTTP_401_UNAUTHORIZED,
+                "unknown or revoked API key: ask the farm's admin for one (`fiiray keys list`)",
+                headers={"WWW-Authenticate": "Bearer"},
+            )
+        return Principal(record.name, record.role)
+
+
+@dataclass(frozen=True)
+class Access:
+    """The roles an endpoint admits; `readable`: anyone's while FIIRAY_PUBLIC_READ=true."""
+
+    roles: tuple[Role, ...]
+    readable: bool = False
+    depends: Any = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "depends", Depends(self._dependency()))
+
+    def describe(self) -> str:
+        return " or ".join(self.roles)
+
+    def refusal(self, principal: Principal) -> HTTPException | None:
+        if principal.role in self.roles:
+            return None
         return HTTPException(
-            status.HTTP_401_UNAUTHORIZED,
-            "missing API token: send the header 'Authorization: Bearer <token>' "
-            "(`fiiray serve` prints the token)",
-            headers={"WWW-Authenticate": "Bearer"},
+            status.HTTP_403_FORBIDDEN,
+            f"key '{principal.name}' has role {principal.role}; this needs role {self.describe()}",
         )
-    # Constant-time comparison, so the response time does not reveal how much of it matched.
-    if not hmac.compare_digest(token.encode(), expected.encode()):
-        return HTTPException(status.HTTP_403_FORBIDDEN, "wrong API token")
-    return None
+
+    def check(self, request: Request, token: str | None) -> Principal:
+        if self.readable and request.app.state.settings.public_read:
+            return ANONYMOUS
+        principal = request.app.state.auth.authenticate(token)
+        if isinstance(principal, HTTPException):
+            raise principal
+        refusal = self.refusal(principal)
+        if refusal is not None:
+            raise refusal
+        return principal
+
+    def _dependency(self) -> Callable[..., Principal]:
+        # A function (not this object's __call__), so that FastAPI resolves its annotations;
+        # api_document finds the Access through its attribute.
+        def check_access(
+            request: Request,
+            credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
+        ) -> Principal:
+            return self.check(request, None if credentials is None else credentials.credentials)
+
+        check_access.access = self  # type: ignore[attr-defined]
+        return check_access
 
 
-def _check(request: Request, credentials: HTTPAuthorizationCredentials | None) -> None:
-    token = None if credentials is None else credentials.credentials
-    refusal = token_refusal(token, request.app.state.api_token)
-    if refusal is not None:
-        raise refusal
-
-
-def require_token(
-    request: Request,
-    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
-) -> None:
-    _check(request, credentials)
-
-
-def require_token_to_read(
-    request: Request,
-    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
-) -> None:
-    if not request.app.state.settings.public_read:
-        _check(request, credentials)
-
-
-Writer = Depends(require_token)
-Reader = Depends(require_token_to_read)
+READ = Access((Role.ADMIN, Role.SUBMIT, Role.READ), readable=True)
+SUBMIT = Access((Role.ADMIN, Role.SUBMIT))
+# The worker's calls: the Redis URL (with its password) and bundles; nobody else needs them.
+WORKER = Access((Role.ADMIN, Role.WORKER))

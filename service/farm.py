@@ -629,6 +629,7 @@ class Farm:
         return {
             "id": job.job_id,
             "name": spec.name,
+            "owner": spec.owner,
             "scene_id": spec.scene_id,
             "state": job.state,
             "priority": spec.priority,
@@ -636,6 +637,13 @@ class Farm:
             "started_at": job.started_at,
             "finished_at": job.finished_at,
             "settings": spec.settings,
+            "from_scene": list(spec.from_scene),
+            "cost": {
+                "pixels": spec.pixels,
+                "spp_cap": spec.spp_cap,
+                "pixel_samples": spec.pixel_samples,
+                "memory_bytes": spec.memory_bytes,
+            },
             "mode": spec.mode,
             "tile_size": spec.tile_size,
             "samples_per_chunk": spec.samples_per_chunk,

@@ -12,6 +12,8 @@ from typing import Any
 
 from fiiray.service.chunk_plan import ChunkPlan, RoundRobinIssuer
 from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
+from fiiray.service.keys import TOKEN_NAME
+from fiiray.service.merger import buffer_bytes
 
 # A worker that failed this many chunks of a job gets no more of that job's chunks.
 BLOCKLIST_AFTER_FAILURES = 3
@@ -45,13 +47,31 @@ class JobSpec:
     # Light tracing splats onto the whole frame, so every pixel must get the same samples for
     # the splats to be normalised: such jobs stop only at round boundaries.
     splatting: bool
+    # The key that submitted it (jobs stored before there were keys were the token's).
+    owner: str = TOKEN_NAME
+    # The settings the body left out, taken from the scene file.
+    from_scene: tuple[str, ...] = ()
+
+    @property
+    def pixels(self) -> int:
+        return self.settings["width"] * self.settings["height"]
+
+    @property
+    def pixel_samples(self) -> int:
+        """The most samples the job may take: pixels x its spp cap."""
+        return self.pixels * self.spp_cap
+
+    @property
+    def memory_bytes(self) -> int:
+        """What its merged sums hold in the service while it is active."""
+        return buffer_bytes(self.settings["width"], self.settings["height"], self.splatting)
 
     def to_record(self) -> dict[str, Any]:
         return asdict(self)
 
     @classmethod
     def from_record(cls, record: dict[str, Any]) -> JobSpec:
-        return cls(**record)
+        return cls(**{**record, "from_scene": tuple(record.get("from_scene", ()))})
 
     @property
     def plan(self) -> ChunkPlan:

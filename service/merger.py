@@ -21,20 +21,48 @@ import numpy as np
 
 from fiiray.render import ChunkBuffers, Rect, add_brightness
 
+# The sums a frame keeps per pixel, (channels, dtype): what an active job holds in the service's
+# memory (and writes to its checkpoint). `splat` only for light-tracing jobs.
+BUFFERS: dict[str, tuple[int, type[np.generic]]] = {
+    "radiance": (3, np.float64),
+    "weight": (1, np.float64),
+    "radiance_sq": (3, np.float64),
+    "samples": (1, np.int64),
+    "splat": (3, np.float64),
+}
+
+
+def _kept(splatting: bool) -> list[str]:
+    return [name for name in BUFFERS if splatting or name != "splat"]
+
+
+def buffer_bytes_per_pixel(splatting: bool) -> int:
+    return sum(BUFFERS[n][0] * np.dtype(BUFFERS[n][1]).itemsize for n in _kept(splatting))
+
+
+def buffer_bytes(width: int, height: int, splatting: bool) -> int:
+    """Bytes of the sums a JobImage of this frame keeps."""
+    return width * height * buffer_bytes_per_pixel(splatting)
+
 
 class JobImage:
     def __init__(self, width: int, height: int, splatting: bool) -> None:
         self.width = width
         self.height = height
-        self.radiance = np.zeros((height, width, 3))
-        self.weight = np.zeros((height, width))
-        self.radiance_sq = np.zeros((height, width, 3))
-        self.samples = np.zeros((height, width), dtype=np.int64)
-        self.splat = np.zeros((height, width, 3)) if splatting else None
+        self.radiance = self._zeros("radiance")
+        self.weight = self._zeros("weight")
+        self.radiance_sq = self._zeros("radiance_sq")
+        self.samples = self._zeros("samples")
+        self.splat = self._zeros("splat") if splatting else None
         self.pixel_samples = 0
         self.nonfinite_samples = 0
         self.brightness: tuple[float, int] | None = None
         self.merged: set[str] = set()
+
+    def _zeros(self, name: str) -> np.ndarray:
+        channels, dtype = BUFFERS[name]
+        shape = (self.height, self.width) + ((channels,) if channels > 1 else ())
+        return np.zeros(shape, dtype=dtype)
 
     def add(self, chunk_id: str, buffers: ChunkBuffers) -> bool:
         """Add a chunk's sums; False (and nothing added) if this chunk was merged before."""

@@ -120,9 +120,22 @@ class ChunkError(BaseModel):
     at: float
 
 
+class JobCost(BaseModel):
+    """What a job may take: its work at most, and the memory it holds in the service."""
+
+    pixels: int
+    spp_cap: int = Field(description="The most samples per pixel it takes")
+    pixel_samples: int = Field(description="pixels x spp_cap (quota FIIRAY_MAX_JOB_PIXEL_SAMPLES)")
+    memory_bytes: int = Field(
+        description="Its merged sums, held in the service while it is active "
+        "(budget FIIRAY_MAX_MERGE_MEMORY_BYTES)"
+    )
+
+
 class JobStatus(BaseModel):
     id: str
     name: str
+    owner: str = Field(description="The name of the key that submitted it")
     scene_id: str
     state: JobState
     priority: int
@@ -130,6 +143,10 @@ class JobStatus(BaseModel):
     started_at: float | None
     finished_at: float | None
     settings: dict[str, Any] = Field(description="The render settings every chunk uses")
+    from_scene: list[str] = Field(
+        description="Settings the request left out, which the scene file gave (e.g. width, spp)"
+    )
+    cost: JobCost
     mode: Literal["tiles", "progressive"]
     tile_size: int
     samples_per_chunk: int

@@ -5,9 +5,9 @@ among them, so without this gate a client without the token could make the servi
 hundreds of megabytes (or spool them to disk) before hearing 401, and an oversize upload was
 refused only once it had all arrived. The gate, outside the app:
 
-- lets a request without a body through (its endpoint checks the token if it needs one);
-- refuses a body that comes without a valid token, from the headers alone (no endpoint anyone
-  may call without the token takes a body);
+- lets a request without a body through (its endpoint checks the key if it needs one);
+- refuses a body that comes without a valid key, or with a key whose role may not send one,
+  from the headers alone (every endpoint that takes a body needs the `body_access` roles);
 - refuses at once a body whose Content-Length is above its endpoint's limit;
 - counts a body's bytes as the app reads them and answers 413 as soon as the limit is passed
   (chunked bodies declare no length): the app then sees the client as gone.
@@ -31,7 +31,7 @@ from starlette.datastructures import Headers
 from starlette.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from fiiray.service.auth import bearer_token, token_refusal
+from fiiray.service.auth import Access, bearer_token
 
 
 @dataclass(frozen=True)
@@ -73,10 +73,12 @@ class RequestGate:
         app: ASGIApp,
         default: BodyLimit,
         routes: Mapping[tuple[str, str], BodyLimit],
+        body_access: Access,
     ) -> None:
         """`routes` maps (method, path) to the limit of an endpoint whose bodies may be larger
-        (or must be smaller) than `default`."""
+        (or must be smaller) than `default`; `body_access` admits who may send a body."""
         self.app = app
+        self.body_access = body_access
         self.default = default
         self.routes = routes
 
@@ -90,8 +92,11 @@ class RequestGate:
         if not has_body:
             await self.app(scope, receive, send)
             return
-        refusal = token_refusal(
-            bearer_token(headers.get("authorization")), scope["app"].state.api_token
+        principal = scope["app"].state.auth.authenticate(bearer_token(headers.get("authorization")))
+        refusal = (
+            principal
+            if isinstance(principal, HTTPException)
+            else self.body_access.refusal(principal)
         )
         if refusal is not None:
             await _answer(scope, receive, send, refusal)

@@ -12,6 +12,11 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 MIB = 1024**2
 
 
+def _half_of_this_machine() -> int:
+    # The merge buffers' default budget: what the machine can hold beside everything else.
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
+
+
 class ServiceSettings(BaseSettings):
     model_config = SettingsConfigDict(
         env_prefix="FIIRAY_", env_file=os.environ.get("FIIRAY_CONFIG"), extra="ignore"
@@ -36,6 +41,16 @@ class ServiceSettings(BaseSettings):
     max_spp: int = 1 << 20
     max_triangles: int = 50_000_000
     max_active_jobs: int = 100
+    # Every active job's merged sums stay in the service's memory (service/merger.py: 64 bytes
+    # a pixel, 88 for light tracing): all of them together must fit in this.
+    max_merge_memory_bytes: int = Field(
+        default_factory=_half_of_this_machine,
+        description="Memory for the merged sums of every active job; default half the RAM",
+    )
+    # Per key (the admin's too): the most work one job may ask for, pixels x samples per pixel,
+    # and how many of its jobs may be active at once.
+    max_job_pixel_samples: int = 1 << 40
+    max_active_jobs_per_key: int = 20
 
     # Scheduling. Chunks queued ahead of the workers: enough to keep them busy between two
     # dispatcher passes, few enough that a new high-priority job does not wait behind many.
@@ -48,6 +63,10 @@ class ServiceSettings(BaseSettings):
 
     def token_file(self) -> Path:
         return self.data_dir / "api-token"
+
+    def keys_file(self) -> Path:
+        # The API keys' hashes and roles (`fiiray keys`); the token above is the admin's.
+        return self.data_dir / "api-keys.json"
 
     def redis_password_file(self) -> Path:
         # The embedded Redis's password, 0600 as the token: it guards all of the farm's state.

@@ -129,10 +129,10 @@ def test_auth_is_required_to_change_anything(shared, cornell_id):
     anonymous = {"Authorization": ""}
     wrong = {"Authorization": "Bearer not-the-token"}
     body = {"scene_id": cornell_id, "stop": {"spp": 1}}
-    for headers, status in ((anonymous, 401), (wrong, 403)):
+    for headers, status in ((anonymous, 401), (wrong, 401)):
         r = shared.client.post("/api/v1/jobs", json=body, headers=headers)
         assert r.status_code == status, r.text
-        assert "token" in r.json()["detail"]
+        assert "API key" in r.json()["detail"]
         files = {"file": ("c.zip", zip_folder(CORNELL))}
         assert (
             shared.client.post("/api/v1/scenes", files=files, headers=headers).status_code == status

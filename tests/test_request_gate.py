@@ -14,6 +14,7 @@ import httpx
 import pytest
 from farm_harness import TOKEN, FarmHarness
 
+from fiiray.service.keys import KeyStore, Role
 from fiiray.service.openapi import openapi_document
 from fiiray.service.settings import MIB
 
@@ -144,7 +145,7 @@ def test_bodies_without_the_token_are_refused_before_they_are_read(farm: FarmHar
             with PeakRss(farm.service.pid) as rss:
                 r = anonymous.post(path, content=_blocks(HOSTILE_BYTES), headers=headers)
             assert r.status_code == 401, (path, r.text)
-            assert "missing API token" in r.json()["detail"]
+            assert "missing API key" in r.json()["detail"]
             assert rss.growth <= 50 * MIB, (path, headers, f"RSS grew {rss.growth / MIB:.0f} MB")
         # Refused from the headers: the answer comes before any of the body was sent.
         head = _head(farm.port, "POST", "/api/v1/jobs", {"Content-Length": str(HOSTILE_BYTES)})
@@ -152,7 +153,14 @@ def test_bodies_without_the_token_are_refused_before_they_are_read(farm: FarmHar
         assert status == 401, body
         wrong = {"Authorization": "Bearer not-the-token", "Transfer-Encoding": "chunked"}
         head = _head(farm.port, "POST", "/api/v1/scenes", wrong)
-        assert _send_until_answered(farm.port, head, [])[0] == 403
+        assert _send_until_answered(farm.port, head, [])[0] == 401
+        # A valid key whose role may not send bodies: 403 from the headers too.
+        read_key = KeyStore(farm.data / "api-keys.json").create("reader", Role.READ)
+        reader = {"Authorization": f"Bearer {read_key}", "Content-Length": str(HOSTILE_BYTES)}
+        status, body, _ = _send_until_answered(
+            farm.port, _head(farm.port, "POST", "/api/v1/jobs", reader), []
+        )
+        assert status == 403 and "role read" in str(body["detail"]), body
 
 
 def test_oversize_bodies_with_the_token_get_413_before_they_are_sent(farm: FarmHarness) -> None:

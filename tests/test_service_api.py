@@ -16,6 +16,7 @@ from jsonschema import Draft202012Validator
 
 from fiiray.service.app import create_app
 from fiiray.service.auth import resolve_token
+from fiiray.service.keys import KeyStore, Role
 from fiiray.service.openapi import openapi_document
 from fiiray.service.settings import ServiceSettings
 from fiiray.service.store import JOBS_SET
@@ -244,6 +245,8 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
             [error] = r.json()["detail"]
             assert error["loc"] == loc and mentioned in error["msg"], (body, error)
         job = client.post("/api/v1/jobs", json=small, headers=AUTH).json()
+        read_key = KeyStore(client.app.state.settings.keys_file()).create("reader", Role.READ)
+        reader = {"Authorization": f"Bearer {read_key}"}
         answers = [
             ("create_job", client.post("/api/v1/jobs", json=small), 401),
             (
@@ -253,6 +256,16 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
                     json=small,
                     headers={"Authorization": "Bearer wrong"},
                 ),
+                401,
+            ),
+            (
+                "create_job",
+                client.post("/api/v1/jobs", json=small, headers=reader),
+                403,
+            ),
+            (
+                "cancel_job",
+                client.post(f"/api/v1/jobs/{job['id']}/cancel", headers=reader),
                 403,
             ),
             (

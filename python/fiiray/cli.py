@@ -1,5 +1,5 @@
 """The `fiiray` command: `fiiray render SCENE -o OUT ...`, `fiiray info SCENE [--json]`, and the
-farm's `serve`, `worker` and `submit`.
+farm's `serve`, `keys`, `worker` and `submit`.
 
 Exit codes: 0 success, 1 failure while rendering or writing, 2 bad input (arguments, scene file,
 output path), 130 interrupted by Ctrl-C (the image of the finished passes is still written).
@@ -146,9 +146,10 @@ def build_parser() -> argparse.ArgumentParser:
     # The farm's commands import their heavy dependencies only when run.
     from fiiray import submit
     from fiiray.service import cli as service_cli
+    from fiiray.service import keys_cli
     from fiiray.worker import cli as worker_cli
 
-    for module in (service_cli, worker_cli, submit):
+    for module in (service_cli, keys_cli, worker_cli, submit):
         module.add_parser(sub)
     return parser
 

@@ -14,10 +14,13 @@ from fastapi.sse import EventSourceResponse, ServerSentEvent
 
 from fiiray.imageio import encode_image
 from fiiray.service.api_document import binary, errors
-from fiiray.service.auth import Reader, Writer
+from fiiray.service.auth import READ, SUBMIT
 from fiiray.service.farm import Farm
 from fiiray.service.job import FINAL_STATES, JobSpec, JobStateError
+from fiiray.service.keys import Principal, Role
+from fiiray.service.merger import buffer_bytes, buffer_bytes_per_pixel
 from fiiray.service.models import ImageEvent, JobCreate, JobStatus
+from fiiray.service.settings import MIB, ServiceSettings
 from fiiray.service.validation_errors import unprocessable
 from fiiray.settings import SPLATTING_INTEGRATORS, RenderSettings
 
@@ -32,7 +35,25 @@ def _farm(request: Request) -> Farm:
     return request.app.state.farm
 
 
-def _spec(request: Request, body: JobCreate) -> JobSpec:
+def _check_memory(settings: ServiceSettings, width: int, height: int, splatting: bool) -> None:
+    """A frame whose merged sums alone exceed the memory budget can never run here."""
+    needed = buffer_bytes(width, height, splatting)
+    budget = settings.max_merge_memory_bytes
+    if needed <= budget:
+        return
+    per_pixel = buffer_bytes_per_pixel(splatting)
+    side = int((budget // per_pixel) ** 0.5)
+    raise unprocessable(
+        ("width",),
+        f"a {width}x{height} frame needs {needed / MIB:,.0f} MiB of merge buffers in the service "
+        f"({per_pixel} bytes a pixel: the float64 sums of radiance, its square and weights, and "
+        f"sample counts{', and splats' if splatting else ''}), above this farm's budget of "
+        f"{budget / MIB:,.0f} MiB (FIIRAY_MAX_MERGE_MEMORY_BYTES): the largest square frame "
+        f"that fits is {side}x{side}",
+    )
+
+
+def _spec(request: Request, body: JobCreate, owner: str) -> JobSpec:
     settings = request.app.state.settings
     info = request.app.state.scenes.get(body.scene_id)
     if info is None:
@@ -42,14 +63,21 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
     scene_settings = info["info"].get("settings", {})
     stop = body.stop
     spp_default = None if (stop.time_limit or stop.target_error) else scene_settings.get("spp")
-    overrides = {
+    requested = {
         "width": body.width,
         "height": body.height,
         "integrator": body.integrator,
         "max_depth": body.max_depth,
         "seed": body.seed,
-        "spp": stop.spp or spp_default,
+        "spp": stop.spp,
     }
+    overrides = {**requested, "spp": stop.spp or spp_default}
+    # Said in the answer, so that a body of just a scene id shows what it renders.
+    from_scene = tuple(
+        k
+        for k, v in requested.items()
+        if v is None and k in scene_settings and not (k == "spp" and spp_default is None)
+    )
     if body.pssmlt is not None:
         overrides.update(
             pssmlt_integrator=body.pssmlt.integrator,
@@ -74,6 +102,7 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
             f"stop.spp {spp_cap} is above this farm's limit {settings.max_spp} (FIIRAY_MAX_SPP)",
         )
     splatting = render.integrator in SPLATTING_INTEGRATORS
+    _check_memory(settings, render.width, render.height, splatting)
     if stop.target_error is not None and splatting:
         raise unprocessable(
             ("stop", "target_error"),
@@ -108,33 +137,73 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
         priority=body.priority,
         created_at=_farm(request).clock(),
         splatting=splatting,
+        owner=owner,
+        from_scene=from_scene,
     )
+
+
+def _refuse_over_quota(
+    farm: Farm, settings: ServiceSettings, spec: JobSpec, principal: Principal
+) -> None:
+    """The key's quotas and the farm's limits on active jobs; under the farm's lock."""
+    quota = settings.max_job_pixel_samples
+    if spec.pixel_samples > quota:
+        most = quota // spec.pixels
+        unbounded = " (no stop.spp: up to FIIRAY_MAX_SPP)" if spec.spp_requested is None else ""
+        fix = f"give stop.spp {most:,} or fewer" if most else "render a smaller frame"
+        raise HTTPException(
+            status.HTTP_403_FORBIDDEN,
+            f"this job may take {spec.pixel_samples:,} pixel samples "
+            f"({spec.settings['width']}x{spec.settings['height']} x {spec.spp_cap:,} spp"
+            f"{unbounded}), above the quota of {quota:,} a job per key "
+            f"(FIIRAY_MAX_JOB_PIXEL_SAMPLES): {fix}",
+        )
+    active = [j for j in farm.jobs.values() if j.state not in FINAL_STATES]
+    mine = sum(1 for j in active if j.spec.owner == principal.name)
+    if mine >= settings.max_active_jobs_per_key:
+        raise HTTPException(
+            status.HTTP_429_TOO_MANY_REQUESTS,
+            f"key '{principal.name}' has {mine} active jobs, its quota "
+            f"(FIIRAY_MAX_ACTIVE_JOBS_PER_KEY={settings.max_active_jobs_per_key}); "
+            "wait for one to finish or cancel one",
+        )
+    if len(active) >= settings.max_active_jobs:
+        raise HTTPException(
+            status.HTTP_429_TOO_MANY_REQUESTS,
+            f"{len(active)} jobs are active, this farm's limit (FIIRAY_MAX_ACTIVE_JOBS); "
+            "wait for one to finish or cancel one",
+        )
+    held = sum(j.spec.memory_bytes for j in active)
+    budget = settings.max_merge_memory_bytes
+    if held + spec.memory_bytes > budget:
+        raise HTTPException(
+            status.HTTP_429_TOO_MANY_REQUESTS,
+            f"the active jobs' merge buffers hold {held / MIB:,.0f} MiB and this job needs "
+            f"{spec.memory_bytes / MIB:,.0f} MiB more, above this farm's budget of "
+            f"{budget / MIB:,.0f} MiB (FIIRAY_MAX_MERGE_MEMORY_BYTES): wait for a job to finish",
+        )
 
 
 @router.post(
     "",
     response_model=JobStatus,
     status_code=status.HTTP_201_CREATED,
-    dependencies=[Writer],
     responses=errors(400, 413, 429),
 )
-def create_job(request: Request, body: JobCreate) -> JobStatus:
+def create_job(
+    request: Request, body: JobCreate, principal: Annotated[Principal, SUBMIT.depends]
+) -> JobStatus:
+    """Omitted settings are the scene file's (the answer lists them in `from_scene`); the
+    answer's `cost` says what the job may take."""
     farm = _farm(request)
-    spec = _spec(request, body)
+    spec = _spec(request, body, principal.name)
     with farm.lock:
-        active = sum(1 for j in farm.jobs.values() if j.state not in FINAL_STATES)
-        limit = request.app.state.settings.max_active_jobs
-        if active >= limit:
-            raise HTTPException(
-                status.HTTP_429_TOO_MANY_REQUESTS,
-                f"{active} jobs are active, this farm's limit (FIIRAY_MAX_ACTIVE_JOBS); "
-                "wait for one to finish or cancel one",
-            )
+        _refuse_over_quota(farm, request.app.state.settings, spec, principal)
         job = farm.submit(spec)
         return JobStatus(**farm.status(job))
 
 
-@router.get("", response_model=list[JobStatus], dependencies=[Reader])
+@router.get("", response_model=list[JobStatus], dependencies=[READ.depends])
 def list_jobs(request: Request) -> list[JobStatus]:
     farm = _farm(request)
     with farm.lock:
@@ -150,16 +219,30 @@ def _job_status(farm: Farm, job_id: str) -> dict[str, Any]:
         return farm.status(job)
 
 
-@router.get("/{job_id}", response_model=JobStatus, dependencies=[Reader], responses=errors(404))
+@router.get(
+    "/{job_id}", response_model=JobStatus, dependencies=[READ.depends], responses=errors(404)
+)
 def get_job(request: Request, job_id: str) -> JobStatus:
     return JobStatus(**_job_status(_farm(request), job_id))
 
 
-def _act(request: Request, job_id: str, action: str) -> JobStatus:
+def _check_owner(farm: Farm, job_id: str, principal: Principal, action: str) -> None:
+    """404 for an unknown job, 403 unless the key owns it or is an admin; under the lock."""
+    job = farm.jobs.get(job_id)
+    if job is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+    if principal.role is not Role.ADMIN and job.spec.owner != principal.name:
+        raise HTTPException(
+            status.HTTP_403_FORBIDDEN,
+            f"job {job_id} is '{job.spec.owner}'s: only its owner or an admin may {action} it "
+            f"(this is key '{principal.name}')",
+        )
+
+
+def _act(request: Request, job_id: str, action: str, principal: Principal) -> JobStatus:
     farm = _farm(request)
     with farm.lock:
-        if job_id not in farm.jobs:
-            raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+        _check_owner(farm, job_id, principal, action)
         try:
             job = getattr(farm, action)(job_id)
         except JobStateError as e:
@@ -170,47 +253,50 @@ def _act(request: Request, job_id: str, action: str) -> JobStatus:
 @router.post(
     "/{job_id}/cancel",
     response_model=JobStatus,
-    dependencies=[Writer],
     responses=errors(404, 409),
 )
-def cancel_job(request: Request, job_id: str) -> JobStatus:
+def cancel_job(
+    request: Request, job_id: str, principal: Annotated[Principal, SUBMIT.depends]
+) -> JobStatus:
     """Stop issuing chunks; workers abort the job's chunks within a few seconds."""
-    return _act(request, job_id, "cancel")
+    return _act(request, job_id, "cancel", principal)
 
 
 @router.post(
     "/{job_id}/pause",
     response_model=JobStatus,
-    dependencies=[Writer],
     responses=errors(404, 409),
 )
-def pause_job(request: Request, job_id: str) -> JobStatus:
+def pause_job(
+    request: Request, job_id: str, principal: Annotated[Principal, SUBMIT.depends]
+) -> JobStatus:
     """Stop issuing chunks; the ones already out finish and merge."""
-    return _act(request, job_id, "pause")
+    return _act(request, job_id, "pause", principal)
 
 
 @router.post(
     "/{job_id}/resume",
     response_model=JobStatus,
-    dependencies=[Writer],
     responses=errors(404, 409),
 )
-def resume_job(request: Request, job_id: str) -> JobStatus:
-    return _act(request, job_id, "resume")
+def resume_job(
+    request: Request, job_id: str, principal: Annotated[Principal, SUBMIT.depends]
+) -> JobStatus:
+    return _act(request, job_id, "resume", principal)
 
 
 @router.delete(
     "/{job_id}",
     status_code=status.HTTP_204_NO_CONTENT,
-    dependencies=[Writer],
     responses=errors(404),
 )
-def delete_job(request: Request, job_id: str) -> Response:
+def delete_job(
+    request: Request, job_id: str, principal: Annotated[Principal, SUBMIT.depends]
+) -> Response:
     """Cancel the job if it is active, then remove it and its images."""
     farm = _farm(request)
     with farm.lock:
-        if job_id not in farm.jobs:
-            raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+        _check_owner(farm, job_id, principal, "delete")
         farm.delete(job_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
@@ -226,7 +312,7 @@ def _image(request: Request, job_id: str) -> np.ndarray:
 
 @router.get(
     "/{job_id}/image.png",
-    dependencies=[Reader],
+    dependencies=[READ.depends],
     response_class=Response,
     responses={**binary("image/png", "8-bit sRGB PNG"), **errors(404)},
 )
@@ -245,7 +331,7 @@ def image_png(
 
 @router.get(
     "/{job_id}/image.exr",
-    dependencies=[Reader],
+    dependencies=[READ.depends],
     response_class=Response,
     responses={**binary("image/x-exr", "Linear float32 OpenEXR"), **errors(404)},
 )
@@ -292,7 +378,7 @@ def _known_job(request: Request, job_id: str) -> None:
 @router.get(
     "/{job_id}/events",
     response_class=EventSourceResponse,
-    dependencies=[Reader, Depends(_known_job)],
+    dependencies=[READ.depends, Depends(_known_job)],
     responses={
         200: {
             "description": "A text/event-stream",

@@ -12,7 +12,7 @@ from fastapi.responses import FileResponse
 
 from fiiray.bundles import BundleError
 from fiiray.service.api_document import binary, errors
-from fiiray.service.auth import Reader, Writer
+from fiiray.service.auth import READ, SUBMIT, WORKER
 from fiiray.service.models import SceneInfo
 from fiiray.service.names import control_character_problem
 from fiiray.service.scene_store import SceneStore
@@ -29,7 +29,7 @@ def _store(request: Request) -> SceneStore:
     "",
     response_model=SceneInfo,
     status_code=status.HTTP_201_CREATED,
-    dependencies=[Writer],
+    dependencies=[SUBMIT.depends],
     responses={
         200: {"model": SceneInfo, "description": "The same bundle was uploaded before"},
         **errors(400, 413, 415),
@@ -73,12 +73,14 @@ def upload_scene(
     return SceneInfo(**info)
 
 
-@router.get("", response_model=list[SceneInfo], dependencies=[Reader])
+@router.get("", response_model=list[SceneInfo], dependencies=[READ.depends])
 def list_scenes(request: Request) -> list[SceneInfo]:
     return [SceneInfo(**i) for i in _store(request).list()]
 
 
-@router.get("/{scene_id}", response_model=SceneInfo, dependencies=[Reader], responses=errors(404))
+@router.get(
+    "/{scene_id}", response_model=SceneInfo, dependencies=[READ.depends], responses=errors(404)
+)
 def get_scene(request: Request, scene_id: str) -> SceneInfo:
     info = _store(request).get(scene_id)
     if info is None:
@@ -88,7 +90,7 @@ def get_scene(request: Request, scene_id: str) -> SceneInfo:
 
 @router.get(
     "/{scene_id}/bundle",
-    dependencies=[Writer],
+    dependencies=[WORKER.depends],
     response_class=FileResponse,
     responses={**binary("application/octet-stream", "The bundle as uploaded"), **errors(404)},
 )
