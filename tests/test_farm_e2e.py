@@ -342,6 +342,10 @@ def test_submit_command_waits_and_writes_the_image(shared, tmp_path):
         timeout=120,
     )
     assert result.returncode == 0, result.stderr
+    # What the job renders and costs, and what it took from the scene file.
+    assert "32x24, path, up to 8 spp = 6,144 pixel samples" in result.stdout, result.stdout
+    assert "from the scene file: integrator, max_depth, seed" not in result.stdout
+    assert "from the scene file: integrator, max_depth" in result.stdout, result.stdout
     import fiiray
 
     image = fiiray.read_image(out)

@@ -372,6 +372,7 @@ function renderDetail() {
   const c = job.chunks;
   const stats = [
     ["State", job.state],
+    ["Owner", job.owner],
     ["Samples", fmtSamples(job)],
     ["Progress", fmtPercent(job.progress)],
     ["Elapsed", fmtDuration(job.elapsed)],
@@ -381,6 +382,7 @@ function renderDetail() {
     ["Image", `${s.width}×${s.height}, ${s.integrator}`],
     ["Mode", chunking],
     ["Stop", stopRule || "scene spp"],
+    ["Cost", `${job.cost.pixel_samples.toLocaleString()} pixel samples, ${(job.cost.memory_bytes / 2 ** 20).toFixed(1)} MiB held`],
     ["Priority", String(job.priority)],
   ];
   $("job-stats").replaceChildren(

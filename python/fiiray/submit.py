@@ -86,6 +86,19 @@ def _detail(response: Any) -> str:
     return str(detail)
 
 
+def describe_job(job: dict[str, Any]) -> str:
+    """What a submitted job renders and costs, as the farm answered (its settings and cost)."""
+    s, cost = job["settings"], job["cost"]
+    text = (
+        f"  {s['width']}x{s['height']}, {s['integrator']}, up to {cost['spp_cap']:,} spp = "
+        f"{cost['pixel_samples']:,} pixel samples; {cost['memory_bytes'] / 2**20:.1f} MiB "
+        "held in the service"
+    )
+    if job["from_scene"]:
+        text += f"; from the scene file: {', '.join(job['from_scene'])}"
+    return text
+
+
 def cmd_submit(args: argparse.Namespace) -> int:
     import httpx
     from tqdm import tqdm
@@ -135,6 +148,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
             raise CliError(f"cannot reach {args.server}: {e}", EXIT_FAILURE) from None
         job = r.json()
         print(f"job {job['id']} submitted: {args.server.rstrip('/')}/api/v1/jobs/{job['id']}")
+        print(describe_job(job))
         if not (args.wait or args.output):
             return 0
         with tqdm(total=100, unit="%", bar_format="{l_bar}{bar}| {elapsed}<{remaining}") as bar:
