@@ -4,32 +4,13 @@ says what a job costs and which settings it took from the scene file."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import redis
-from farm_harness import SCENES, zip_folder
+from app_harness import AUTH, client_for, upload
 from fastapi.testclient import TestClient
 
-from fiiray.service.app import create_app
 from fiiray.service.keys import KeyStore, Role
 from fiiray.service.merger import JobImage, buffer_bytes
-from fiiray.service.settings import ServiceSettings
 from fiiray.service.store import JOBS_SET
-
-TOKEN = "quota-admin-token"
-ADMIN = {"Authorization": f"Bearer {TOKEN}"}
-
-
-def client_for(tmp_path: Path, redis_url: str, **settings: object) -> TestClient:
-    s = ServiceSettings(data_dir=tmp_path / "data", api_token=TOKEN, **settings)
-    return TestClient(create_app(s, redis_url))
-
-
-def upload(client: TestClient) -> str:
-    files = {"file": ("cornell.zip", zip_folder(SCENES / "cornell-box"))}
-    r = client.post("/api/v1/scenes", files=files, headers=ADMIN)
-    assert r.status_code == 201, r.text
-    return r.json()["id"]
 
 
 def key_headers(client: TestClient, name: str) -> dict[str, str]:
@@ -52,25 +33,25 @@ def test_a_frame_above_the_memory_budget_is_refused_saying_the_limit_and_why(tmp
     with client_for(tmp_path, redis_url, max_merge_memory_bytes=100_000) as client:
         scene_id = upload(client)
         body = {"scene_id": scene_id, "width": 64, "height": 64, "stop": {"spp": 4}}
-        r = client.post("/api/v1/jobs", json=body, headers=ADMIN)
+        r = client.post("/api/v1/jobs", json=body, headers=AUTH)
         assert r.status_code == 422, r.text
         [error] = r.json()["detail"]
         assert error["loc"] == ["body", "width"]
         for said in ("64x64", "FIIRAY_MAX_MERGE_MEMORY_BYTES", "64 bytes a pixel", "39x39"):
             assert said in error["msg"], error["msg"]
         # Light tracing keeps a splat buffer too: 88 bytes a pixel.
-        r = client.post("/api/v1/jobs", json={**body, "integrator": "light"}, headers=ADMIN)
+        r = client.post("/api/v1/jobs", json={**body, "integrator": "light"}, headers=AUTH)
         assert "88 bytes a pixel" in r.json()["detail"][0]["msg"]
         small = {**body, "width": 32, "height": 32}
-        first = client.post("/api/v1/jobs", json=small, headers=ADMIN)
+        first = client.post("/api/v1/jobs", json=small, headers=AUTH)
         assert first.status_code == 201, first.text
-        r = client.post("/api/v1/jobs", json=small, headers=ADMIN)
+        r = client.post("/api/v1/jobs", json=small, headers=AUTH)
         assert r.status_code == 429, r.text
         assert "FIIRAY_MAX_MERGE_MEMORY_BYTES" in r.json()["detail"]
         assert len(client.get("/api/v1/jobs").json()) == 1
         # Once the first job is over, its buffers are free again.
-        client.post(f"/api/v1/jobs/{first.json()['id']}/cancel", headers=ADMIN)
-        assert client.post("/api/v1/jobs", json=small, headers=ADMIN).status_code == 201
+        client.post(f"/api/v1/jobs/{first.json()['id']}/cancel", headers=AUTH)
+        assert client.post("/api/v1/jobs", json=small, headers=AUTH).status_code == 201
     assert redis.Redis.from_url(redis_url).scard(JOBS_SET) == 2
 
 
@@ -79,17 +60,17 @@ def test_a_job_above_the_keys_work_quota_is_refused_naming_quota_and_value(tmp_p
     with client_for(tmp_path, redis_url, max_job_pixel_samples=quota) as client:
         scene_id = upload(client)
         body = {"scene_id": scene_id, "width": 32, "height": 32, "stop": {"spp": 65}}
-        r = client.post("/api/v1/jobs", json=body, headers=ADMIN)
+        r = client.post("/api/v1/jobs", json=body, headers=AUTH)
         assert r.status_code == 403, r.text
         detail = r.json()["detail"]
         for said in ("FIIRAY_MAX_JOB_PIXEL_SAMPLES", f"{quota:,}", "66,560", "stop.spp 64"):
             assert said in detail, detail
         # Without stop.spp a time-limited job may take FIIRAY_MAX_SPP samples a pixel.
         timed = {**body, "stop": {"time_limit": 5}}
-        r = client.post("/api/v1/jobs", json=timed, headers=ADMIN)
+        r = client.post("/api/v1/jobs", json=timed, headers=AUTH)
         assert r.status_code == 403 and "no stop.spp" in r.json()["detail"], r.text
         assert client.get("/api/v1/jobs").json() == []
-        r = client.post("/api/v1/jobs", json={**body, "stop": {"spp": 64}}, headers=ADMIN)
+        r = client.post("/api/v1/jobs", json={**body, "stop": {"spp": 64}}, headers=AUTH)
         assert r.status_code == 201, r.text
 
 
@@ -113,7 +94,7 @@ def test_each_key_has_its_quota_of_active_jobs(tmp_path, redis_url):
 def test_the_answer_says_the_cost_and_the_settings_taken_from_the_scene(tmp_path, redis_url):
     with client_for(tmp_path, redis_url) as client:
         scene_id = upload(client)
-        r = client.post("/api/v1/jobs", json={"scene_id": scene_id}, headers=ADMIN)
+        r = client.post("/api/v1/jobs", json={"scene_id": scene_id}, headers=AUTH)
         assert r.status_code == 201, r.text
         job = r.json()
         # The Cornell box's file says 512x512, 256 spp.
@@ -134,7 +115,7 @@ def test_the_answer_says_the_cost_and_the_settings_taken_from_the_scene(tmp_path
             "memory_bytes": 512 * 512 * 64,
         }
         given = {"scene_id": scene_id, "width": 40, "height": 30, "stop": {"spp": 8}}
-        job = client.post("/api/v1/jobs", json=given, headers=ADMIN).json()
+        job = client.post("/api/v1/jobs", json=given, headers=AUTH).json()
         assert set(job["from_scene"]) == {"integrator", "max_depth", "seed"}
         assert job["cost"]["pixel_samples"] == 40 * 30 * 8
         assert client.get(f"/api/v1/jobs/{job['id']}").json()["cost"] == job["cost"]

@@ -6,35 +6,18 @@ from __future__ import annotations
 import io
 import stat
 import zipfile
-from pathlib import Path
 
 import pytest
 import redis
+from app_harness import AUTH, client_for, upload
 from farm_harness import SCENES, zip_folder
-from fastapi.testclient import TestClient
 from jsonschema import Draft202012Validator
 
-from fiiray.service.app import create_app
 from fiiray.service.auth import resolve_token
 from fiiray.service.keys import KeyStore, Role
 from fiiray.service.openapi import openapi_document
 from fiiray.service.settings import ServiceSettings
 from fiiray.service.store import JOBS_SET
-
-TOKEN = "in-process-token"
-AUTH = {"Authorization": f"Bearer {TOKEN}"}
-
-
-def client_for(tmp_path: Path, redis_url: str, **settings: object) -> TestClient:
-    s = ServiceSettings(data_dir=tmp_path / "data", api_token=TOKEN, **settings)
-    return TestClient(create_app(s, redis_url))
-
-
-def upload(client: TestClient) -> str:
-    files = {"file": ("cornell.zip", zip_folder(SCENES / "cornell-box"))}
-    r = client.post("/api/v1/scenes", files=files, headers=AUTH)
-    assert r.status_code in (200, 201), r.text
-    return r.json()["id"]
 
 
 def test_reads_can_require_the_token(tmp_path, redis_url):
