@@ -156,7 +156,7 @@ def _serve(args: argparse.Namespace) -> None:
         token = app.state.api_token
         api_url = f"http://{_reachable_host(args.host)}:{port}"
         print(f"fiiRay farm: viewer {api_url}/", flush=True)
-        print(f"  API token: {token}", flush=True)
+        print(f"  API token: {token} (the admin's key; `fiiray keys` makes others)", flush=True)
         print(f"  Redis: {redis_shown}", flush=True)
         print(f"  data: {settings.data_dir.resolve()}", flush=True)
         cores = os.cpu_count() or 1

@@ -22,6 +22,7 @@ from fastapi.testclient import TestClient
 
 from fiiray.cli import main
 from fiiray.service.app import create_app
+from fiiray.service.job import JobSpec
 from fiiray.service.keys import KeyStore, Role
 from fiiray.service.openapi import openapi_document
 from fiiray.service.redis_server import RedisServer
@@ -312,3 +313,13 @@ def test_public_reads_need_no_key(tmp_path: Path, redis_url: str) -> None:
         assert client.get("/api/v1/farm").status_code == 401
         r = client.post("/api/v1/jobs", json={"scene_id": "x"}, headers=bearer(worker_key))
         assert r.status_code == 403 and "has role worker" in r.json()["detail"]
+
+
+def test_jobs_stored_before_keys_are_the_admins(farm: Farm) -> None:
+    # A record written before jobs had owners loads as the token's job, which only admins steer.
+    job_id = farm.submit(farm.headers[Role.SUBMIT])["id"]
+    record = farm.client.app.state.farm.jobs[job_id].spec.to_record()
+    assert record.pop("owner") == "submit-key"
+    del record["from_scene"]
+    spec = JobSpec.from_record(record)
+    assert (spec.owner, spec.from_scene) == ("admin", ())
