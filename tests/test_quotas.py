@@ -39,6 +39,8 @@ def test_a_frame_above_the_memory_budget_is_refused_saying_the_limit_and_why(tmp
         assert error["loc"] == ["body", "width"]
         for said in ("64x64", "FIIRAY_MAX_MERGE_MEMORY_BYTES", "64 bytes a pixel", "39x39"):
             assert said in error["msg"], error["msg"]
+        r = client.post("/api/v1/jobs", json={**body, "width": 16, "height": 128}, headers=AUTH)
+        assert r.json()["detail"][0]["loc"] == ["body", "height"], r.text
         # Light tracing keeps a splat buffer too: 88 bytes a pixel.
         r = client.post("/api/v1/jobs", json={**body, "integrator": "light"}, headers=AUTH)
         assert "88 bytes a pixel" in r.json()["detail"][0]["msg"]
@@ -47,7 +49,7 @@ def test_a_frame_above_the_memory_budget_is_refused_saying_the_limit_and_why(tmp
         assert first.status_code == 201, first.text
         r = client.post("/api/v1/jobs", json=small, headers=AUTH)
         assert r.status_code == 429, r.text
-        assert "FIIRAY_MAX_MERGE_MEMORY_BYTES" in r.json()["detail"]
+        assert "FIIRAY_MAX_MERGE_MEMORY_BYTES" in r.json()["detail"], r.text
         assert len(client.get("/api/v1/jobs").json()) == 1
         # Once the first job is over, its buffers are free again.
         client.post(f"/api/v1/jobs/{first.json()['id']}/cancel", headers=AUTH)

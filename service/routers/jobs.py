@@ -44,11 +44,11 @@ def _check_memory(settings: ServiceSettings, width: int, height: int, splatting:
     per_pixel = buffer_bytes_per_pixel(splatting)
     side = int((budget // per_pixel) ** 0.5)
     raise unprocessable(
-        ("width",),
-        f"a {width}x{height} frame needs {needed / MIB:,.0f} MiB of merge buffers in the service "
+        ("width" if width >= height else "height",),
+        f"a {width}x{height} frame needs {needed / MIB:,.1f} MiB of merge buffers in the service "
         f"({per_pixel} bytes a pixel: the float64 sums of radiance, its square and weights, and "
         f"sample counts{', and splats' if splatting else ''}), above this farm's budget of "
-        f"{budget / MIB:,.0f} MiB (FIIRAY_MAX_MERGE_MEMORY_BYTES): the largest square frame "
+        f"{budget / MIB:,.1f} MiB (FIIRAY_MAX_MERGE_MEMORY_BYTES): the largest square frame "
         f"that fits is {side}x{side}",
     )
 
@@ -178,9 +178,9 @@ def _refuse_over_quota(
     if held + spec.memory_bytes > budget:
         raise HTTPException(
             status.HTTP_429_TOO_MANY_REQUESTS,
-            f"the active jobs' merge buffers hold {held / MIB:,.0f} MiB and this job needs "
-            f"{spec.memory_bytes / MIB:,.0f} MiB more, above this farm's budget of "
-            f"{budget / MIB:,.0f} MiB (FIIRAY_MAX_MERGE_MEMORY_BYTES): wait for a job to finish",
+            f"the active jobs' merge buffers hold {held / MIB:,.1f} MiB and this job needs "
+            f"{spec.memory_bytes / MIB:,.1f} MiB more, above this farm's budget of "
+            f"{budget / MIB:,.1f} MiB (FIIRAY_MAX_MERGE_MEMORY_BYTES): wait for a job to finish",
         )
 
 
