@@ -88,7 +88,8 @@ class Access:
         object.__setattr__(self, "depends", Depends(self._dependency()))
 
     def describe(self) -> str:
-        return " or ".join(self.roles)
+        *others, last = self.roles
+        return f"{', '.join(others)} or {last}" if others else last
 
     def refusal(self, principal: Principal) -> HTTPException | None:
         if principal.role in self.roles:
