@@ -129,10 +129,10 @@ def test_auth_is_required_to_change_anything(shared, cornell_id):
     anonymous = {"Authorization": ""}
     wrong = {"Authorization": "Bearer not-the-token"}
     body = {"scene_id": cornell_id, "stop": {"spp": 1}}
-    for headers, status in ((anonymous, 401), (wrong, 403)):
+    for headers, status in ((anonymous, 401), (wrong, 401)):
         r = shared.client.post("/api/v1/jobs", json=body, headers=headers)
         assert r.status_code == status, r.text
-        assert "token" in r.json()["detail"]
+        assert "API key" in r.json()["detail"]
         files = {"file": ("c.zip", zip_folder(CORNELL))}
         assert (
             shared.client.post("/api/v1/scenes", files=files, headers=headers).status_code == status
@@ -342,6 +342,10 @@ def test_submit_command_waits_and_writes_the_image(shared, tmp_path):
         timeout=120,
     )
     assert result.returncode == 0, result.stderr
+    # What the job renders and costs, and what it took from the scene file.
+    assert "32x24, path, up to 8 spp = 6,144 pixel samples" in result.stdout, result.stdout
+    assert "from the scene file: integrator, max_depth, seed" not in result.stdout
+    assert "from the scene file: integrator, max_depth" in result.stdout, result.stdout
     import fiiray
 
     image = fiiray.read_image(out)

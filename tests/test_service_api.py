@@ -6,34 +6,18 @@ from __future__ import annotations
 import io
 import stat
 import zipfile
-from pathlib import Path
 
 import pytest
 import redis
+from app_harness import AUTH, client_for, upload
 from farm_harness import SCENES, zip_folder
-from fastapi.testclient import TestClient
 from jsonschema import Draft202012Validator
 
-from fiiray.service.app import create_app
 from fiiray.service.auth import resolve_token
+from fiiray.service.keys import KeyStore, Role
 from fiiray.service.openapi import openapi_document
 from fiiray.service.settings import ServiceSettings
 from fiiray.service.store import JOBS_SET
-
-TOKEN = "in-process-token"
-AUTH = {"Authorization": f"Bearer {TOKEN}"}
-
-
-def client_for(tmp_path: Path, redis_url: str, **settings: object) -> TestClient:
-    s = ServiceSettings(data_dir=tmp_path / "data", api_token=TOKEN, **settings)
-    return TestClient(create_app(s, redis_url))
-
-
-def upload(client: TestClient) -> str:
-    files = {"file": ("cornell.zip", zip_folder(SCENES / "cornell-box"))}
-    r = client.post("/api/v1/scenes", files=files, headers=AUTH)
-    assert r.status_code in (200, 201), r.text
-    return r.json()["id"]
 
 
 def test_reads_can_require_the_token(tmp_path, redis_url):
@@ -244,6 +228,8 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
             [error] = r.json()["detail"]
             assert error["loc"] == loc and mentioned in error["msg"], (body, error)
         job = client.post("/api/v1/jobs", json=small, headers=AUTH).json()
+        read_key = KeyStore(client.app.state.settings.keys_file()).create("reader", Role.READ)
+        reader = {"Authorization": f"Bearer {read_key}"}
         answers = [
             ("create_job", client.post("/api/v1/jobs", json=small), 401),
             (
@@ -253,6 +239,16 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
                     json=small,
                     headers={"Authorization": "Bearer wrong"},
                 ),
+                401,
+            ),
+            (
+                "create_job",
+                client.post("/api/v1/jobs", json=small, headers=reader),
+                403,
+            ),
+            (
+                "cancel_job",
+                client.post(f"/api/v1/jobs/{job['id']}/cancel", headers=reader),
                 403,
             ),
             (
