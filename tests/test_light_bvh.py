@@ -97,7 +97,12 @@ def test_lights_behind_a_surface_or_facing_away_are_not_chosen_but_visible_ones_
     # Above the ceiling, facing up, only the up-facing and two-sided lamps (and the unbounded
     # environment) can be seen: far less probability goes to the rest than power would give.
     assert (floor > 0).sum() > 0.7 * (power > 0).sum()
-    assert np.corrcoef(below, power)[0, 1] < np.corrcoef(floor, power)[0, 1]
+    # The environment, the last light, is chosen beside the BVH: compare the BVH's lights.
+    in_bvh = slice(0, -1)
+    assert (
+        np.corrcoef(below[in_bvh], power[in_bvh])[0, 1]
+        < np.corrcoef(floor[in_bvh], power[in_bvh])[0, 1]
+    )
 
 
 def test_the_density_of_a_sample_is_the_one_mis_uses_for_its_direction() -> None:

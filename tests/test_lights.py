@@ -272,6 +272,43 @@ def test_lamp_irradiance_matches_inverse_square_law(
     np.testing.assert_allclose(blocks(img), blocks(expected), rtol=0.06, atol=2e-3)
 
 
+@pytest.mark.parametrize("integrator", ["path", "light"])
+def test_a_spot_projects_its_pattern_upright_as_seen_from_the_lamp(integrator: str) -> None:
+    # A 4 x 4 slide of distinct texels, nearest-filtered, thrown on the far wall of a closed box
+    # by a spot looking +z with up +y: seen from the lamp (and so from the camera beside it,
+    # which looks the same way) texel (row r from the top, column c) lights the part of the
+    # cone at v = 1 - (r + 0.5) / 4 up and u = (c + 0.5) / 4 to the right, where
+    # (u, v) = 1/2 + (x, y) / (2 z tan cutoff) in the lamp's frame (x right, y up).
+    cutoff = np.radians(40)
+    slide = np.arange(1, 17, dtype=np.float32).reshape(4, 4) / 8
+    b = _native.SceneBuilder()
+    wall = b.add_material("diffuse", {"color": (0.5, 0.5, 0.5)})
+    b.add_instance(b.add_mesh(*inward_cube()), np.eye(4), wall)
+    b.set_camera("pinhole", {"pos": (0, 0, 0), "lookAt": (0, 0, 1), "up": (0, 1, 0), "fov": 90})
+    pattern = b.add_texture("image", {"filter": "nearest"}, np.repeat(slide[..., None], 3, -1))
+    spot = {"position": tuple(LAMP), "direction": (0, 0, 1), "up": (0, 1, 0), "cutoffAngle": 40.0}
+    b.add_light("spot", {**spot, "beamWidth": 40.0, "intensity": (2, 2, 2), "pattern": pattern})
+    scene = b.build()
+
+    p = wall_points() - LAMP
+    d = np.linalg.norm(p, axis=-1)
+    right, up = np.cross([0, 0, 1], [0, 1, 0]), np.array([0, 1, 0])
+    scale = 0.5 / (p[..., 2] * np.tan(cutoff))
+    u, v = 0.5 + (p @ right) * scale, 0.5 + (p @ up) * scale
+    inside = p[..., 2] / d > np.cos(cutoff)
+    row = np.clip(((1 - v) * 4).astype(int), 0, 3)
+    col = np.clip((u * 4).astype(int), 0, 3)
+    texel = np.where(inside, slide[row, col], 0)
+    expected = pixel_means(texel * (p[..., 2] / d) / d**2)[..., None] * np.full(3, 2 * 0.5 / np.pi)
+    img = render_image(scene, integrator, {"path": 64, "light": 1024}[integrator])
+    # wall_points start at (-x, -y); the camera's image starts top left, at (+x, +y) (looking
+    # +z with up +y, its right is -x).
+    expected = expected[::-1, ::-1]
+    assert abs(img.sum() / expected.sum() - 1) < 0.01
+    blocks = lambda a: a.reshape(4, 4, 4, 4, 3).mean(axis=(1, 3))  # noqa: E731
+    np.testing.assert_allclose(blocks(img), blocks(expected), rtol=0.06, atol=2e-3)
+
+
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 @pytest.mark.parametrize("angle", [0.0, 12.0], ids=["directional", "sun"])
 def test_directional_irradiance_is_its_irradiance_times_cosine(

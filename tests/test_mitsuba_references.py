@@ -29,6 +29,7 @@ PASSING = (
     "infinite_mirrors/scene_path.xml",
     "instancing/test_instancing_path.xml",
     "orthographic_sensor/test_orthographic_path.xml",
+    "spot_light/test_spot_direct.xml",
 )
 _SILHOUETTE = (
     "near the sphere's silhouette the camera sees points whose interpolated normal faces away "
@@ -41,7 +42,6 @@ DIFFERING = {
 }
 # Refused until fiiRay has the feature: (scene, text the SceneError must contain).
 REFUSED = {
-    "spot_light/test_spot_direct.xml": "a textured spot light",
     "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml": "'mesh_attribute' is not supported",
 }
 

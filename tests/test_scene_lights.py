@@ -61,6 +61,28 @@ def test_lamps_load_with_their_parameters(tmp_path: Path) -> None:
     assert info["lights"] == 5
 
 
+def test_a_spot_projects_a_texture_from_the_scene_file(tmp_path: Path) -> None:
+    tmp_path.mkdir(exist_ok=True)
+    write_image(tmp_path / "slide.exr", sky())
+    textures = '  <textures><texture type="image" name="slide" path="slide.exr"/></textures>'
+    spot = lamp("spot", '<pattern texture="slide"/><up x="0" y="1" z="0"/>')
+    path = write_scene(tmp_path, lights=f"  {spot}", textures=textures)
+    assert parse_scene(path).lights[0].params["up"] == (0.0, 1.0, 0.0)
+    info = load_scene(path).info()
+    assert info["textures"] == 1 and info["texture_bytes"] > 0
+    # A pattern names a texture; a spot's up must leave the axis.
+    unknown = lamp("spot", '<pattern texture="nope"/>')
+    bad = write_scene(tmp_path / "bad", lights=f"  {unknown}")
+    with pytest.raises(SceneError) as error:
+        load_scene(bad)
+    check_error(error.value, bad, "<pattern", "texture 'nope' is not defined")
+    along_axis = lamp("spot", '<up x="0" y="0" z="1"/>')
+    bad = write_scene(tmp_path / "up", lights=f"  {along_axis}")
+    with pytest.raises(SceneError) as error:
+        load_scene(bad)
+    check_error(error.value, bad, 'type="spot"', "'up' must not be parallel to the axis")
+
+
 def test_a_scene_lit_only_by_lamps_is_not_dark(tmp_path: Path) -> None:
     objects = """  <objects><obj name="floor"><prim name="tri" type="mesh"/></obj></objects>"""
     path = write_scene(tmp_path, lights=LIGHTS, objects=objects, environment=None)

@@ -1396,7 +1396,7 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
             )
     for light in description.lights:
         with _native_errors(light.origin, f"the {light.type} light was refused"):
-            builder.add_light(light.type, dict(light.params))
+            builder.add_light(light.type, resolved(light.params))
     with _native_errors(Origin(os.fspath(description.path)), "the scene could not be built"):
         native_scene = builder.build(description.settings.threads)
     return Scene(

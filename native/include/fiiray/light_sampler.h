@@ -1,7 +1,7 @@
 // Chooses the light a sample draws from. At a shading point the choice follows a light BVH's
 // estimate of each light's contribution there; light paths, which start from no point, and the
 // "power" setting choose in proportion to power alone. Lights without bounds (those at infinity)
-// are chosen beside the BVH: the group of them against the BVH's lights, and one among them, in
+// are chosen beside the BVH: n of them together n/(n+1) of the time, and one among them in
 // proportion to power, so that a scene lit only from infinity is sampled by power exactly.
 #pragma once
 #include <memory>

@@ -35,6 +35,8 @@ public:
     std::shared_ptr<const Scene> build(int threads);
 
 private:
+    void keep_textures(const ParamMap& params);
+
     std::vector<std::shared_ptr<const Mesh>> meshes_;
     std::vector<Material> materials_;
     std::vector<TexturePtr> textures_;

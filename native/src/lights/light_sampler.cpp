@@ -9,18 +9,15 @@ LightSampler::LightSampler(const std::vector<std::shared_ptr<const Light>>& ligh
     std::vector<LightBounds> bounds;
     std::vector<int> bounded;
     unbounded_slot_.assign(lights.size(), -1);
-    double bounded_power = 0, total_unbounded = 0;
     for (size_t i = 0; i < lights.size(); ++i) {
         power[i] = std::max(double(lights[i]->power()), 0.0);
         if (std::optional<LightBounds> b = lights[i]->bounds()) {
             bounds.push_back(*b);
             bounded.push_back(int(i));
-            bounded_power += power[i];
         } else {
             unbounded_slot_[i] = int(unbounded_lights_.size());
             unbounded_lights_.push_back(int(i));
             unbounded_power.push_back(power[i]);
-            total_unbounded += power[i];
         }
     }
     power_ = Distribution1D(power);
@@ -28,7 +25,10 @@ LightSampler::LightSampler(const std::vector<std::shared_ptr<const Light>>& ligh
     unbounded_ = Distribution1D(unbounded_power);
     if (unbounded_lights_.empty()) p_unbounded_ = 0;
     else if (bvh_.empty()) p_unbounded_ = 1;
-    else p_unbounded_ = total_unbounded > 0 ? total_unbounded / (total_unbounded + bounded_power) : 0.5;
+    // n lights at infinity together n/(n+1) of the time (pbrt-v4's rule), not by power: the power
+    // of a light at infinity grows with the scene's bounding disk and says little about what a
+    // point receives, so choosing by power would starve the lamps of a scene under a sky.
+    else p_unbounded_ = double(unbounded_lights_.size()) / double(unbounded_lights_.size() + 1);
 }
 
 SampledLight LightSampler::sample(const LightSampleContext* ctx, double u) const {

@@ -2,10 +2,14 @@
 // Mitsuba's (full intensity out to `beamWidth`, then falling linearly in angle to zero at
 // `cutoffAngle`) and Blender's (`blend` in [0, 1]: a smoothstep over the cosine, from the cone's
 // edge inwards over blend * (1 - cos cutoff)). Angles are half-angles from the axis, in degrees.
+// An optional texture (`pattern`) is projected as a slide: seen from the lamp along its axis, upright with
+// `up` at the top, its edges on the square that circumscribes the cone's circle at unit distance
+// (Mitsuba's uv for a spot's texture, up to its lookat frame's orientation).
 #include <cmath>
 #include <stdexcept>
 #include "fiiray/light_types.h"
 #include "fiiray/sampling.h"
+#include "fiiray/texture.h"
 
 namespace fiiray {
 namespace {
@@ -14,15 +18,18 @@ constexpr float kDegrees = kPi / 180;
 
 class SpotLight final : public Light {
 public:
-    SpotLight(Vec3 position, Vec3 axis, Spectrum intensity, float cutoff, float beam, float blend)
+    SpotLight(Vec3 position, Frame frame, Spectrum intensity, SpectrumInput texture, float cutoff, float beam,
+              float blend)
         : Light(LightType::DeltaPosition),
           p_(position),
-          frame_(normalize(axis)),
+          frame_(frame),
           intensity_(intensity),
+          texture_(std::move(texture)),
           cutoff_(cutoff),
           beam_(beam),
           blend_(blend),
-          cos_cutoff_(std::cos(cutoff)) {}
+          cos_cutoff_(std::cos(cutoff)),
+          inv_tan_cutoff_(1 / std::tan(cutoff)) {}
 
     const char* name() const override { return "spot"; }
 
@@ -42,6 +49,15 @@ public:
         return (cutoff_ - theta) / (cutoff_ - beam_);
     }
 
+    // Radiant intensity toward unit direction w inside the cone.
+    Spectrum emitted(const Vec3& w, float falloff) const {
+        if (texture_.is_constant()) return intensity_ * falloff;
+        Vec3 local = frame_.to_local(w);
+        float scale = 0.5f * inv_tan_cutoff_ / local.z;
+        TextureEvalContext ctx{{0.5f + local.x * scale, 0.5f + local.y * scale}, 0, 0, local};
+        return intensity_ * texture_.eval(ctx) * falloff;
+    }
+
     std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU&) const override {
         Vec3 d = p_ - ctx.p;
         float dist2 = length_squared(d);
@@ -51,7 +67,7 @@ public:
         if (f == 0) return std::nullopt;
         LightLiSample s;
         s.wi = wi;
-        s.radiance = intensity_ * (f / dist2);
+        s.radiance = emitted(-wi, f / dist2);
         s.pdf = 1;
         s.p = p_;
         return s;
@@ -66,7 +82,7 @@ public:
         LightLeSample s;
         s.ray = {p_, w, kInf};
         s.p = p_;
-        s.radiance = intensity_ * f;
+        s.radiance = emitted(w, f);
         s.pdf_pos = 1;
         s.pdf_dir = uniform_cone_pdf(cos_cutoff_);
         return s;
@@ -87,18 +103,19 @@ public:
         return b;
     }
 
-    // Exact for the hard cone; the falloff is approximated by the middle of its band, which
-    // only affects how often the lamp is chosen.
+    // Exact for the hard cone; the falloff is approximated by the middle of its band, and a
+    // texture by its brightest texel: both only affect how often the lamp is chosen.
     float power() const override {
         float cos_inner = blend_ >= 0 ? cos_cutoff_ + (1 - cos_cutoff_) * blend_ : std::cos(beam_);
-        return 2 * kPi * luminance(intensity_) * (1 - 0.5f * (cos_cutoff_ + cos_inner));
+        return 2 * kPi * luminance(intensity_ * texture_.max_value()) * (1 - 0.5f * (cos_cutoff_ + cos_inner));
     }
 
 private:
     Vec3 p_;
-    Frame frame_;
+    Frame frame_;  // n: the axis; t: the texture's up
     Spectrum intensity_;
-    float cutoff_, beam_, blend_, cos_cutoff_;
+    SpectrumInput texture_;
+    float cutoff_, beam_, blend_, cos_cutoff_, inv_tan_cutoff_;
 };
 
 }  // namespace
@@ -120,6 +137,17 @@ const ParamSpec& cutoff_param() {
 const ParamSpec& beam_param() {
     static const ParamSpec p = number_param("beamWidth", 0.0, 0.0, 90.0, "half-angle of full intensity (Mitsuba's falloff), degrees")
                                    .derived("three quarters of cutoffAngle");
+    return p;
+}
+const ParamSpec& texture_param() {
+    static const ParamSpec p =
+        colour_param("pattern", 1.0f, 0.0f, 1e12f, "a texture the lamp projects like a slide, multiplying its intensity")
+            .textured();
+    return p;
+}
+const ParamSpec& up_param() {
+    static const ParamSpec p =
+        optional_vector_param("up", "the projected image's up, seen from the lamp", "+z, or +y for a vertical axis");
     return p;
 }
 const ParamSpec& blend_param() {
@@ -144,8 +172,15 @@ std::shared_ptr<Light> make_spot(const ParamMap& p) {
         throw std::invalid_argument("spot light: 'beamWidth' (Mitsuba's falloff) and 'blend' (Blender's) exclude each other");
     float beam_rad = beam ? float(*beam) * kDegrees : 0.75f * cutoff;
     if (beam_rad > cutoff) throw std::invalid_argument("spot light: 'beamWidth' must not exceed 'cutoffAngle'");
-    return std::make_shared<SpotLight>(position, axis, p.colour(intensity_param()), cutoff, beam_rad,
-                                       blend ? float(*blend) : -1.0f);
+    Vec3 n = normalize(axis);
+    Vec3 up = p.has("up") ? p.vector(up_param()) : std::fabs(n.z) < 0.999f ? Vec3(0, 0, 1) : Vec3(0, 1, 0);
+    up = up - n * dot(up, n);
+    if (!(length(up) > 1e-6f)) throw std::invalid_argument("spot light: 'up' must not be parallel to the axis");
+    up = normalize(up);
+    // Seen from the lamp: x to the right, y up, z along the axis.
+    Frame frame(cross(n, up), up, n);
+    return std::make_shared<SpotLight>(position, frame, p.colour(intensity_param()), p.colour_input(texture_param()),
+                                       cutoff, beam_rad, blend ? float(*blend) : -1.0f);
 }
 
 }  // namespace
@@ -154,7 +189,7 @@ const DeclaredLight& spot_light() {
     static const DeclaredLight type{
         {"light", "spot", "a point lamp whose light is confined to a cone",
          {light_position_param(), direction_param(), target_param(), intensity_param(), cutoff_param(), beam_param(),
-          blend_param()}},
+          blend_param(), texture_param(), up_param()}},
         make_spot};
     return type;
 }

@@ -36,10 +36,14 @@ TexturePtr SceneBuilder::add_texture(const std::string& type, const ParamMap& pa
 
 uint32_t SceneBuilder::add_material(const std::string& type, const ParamMap& params) {
     materials_.push_back(make_material(type, params, materials_));
+    keep_textures(params);
+    return static_cast<uint32_t>(materials_.size() - 1);
+}
+
+void SceneBuilder::keep_textures(const ParamMap& params) {
     // Textures made outside this builder count too: for the memory figures and the features.
     for (const TexturePtr& t : params.textures())
         if (std::find(textures_.begin(), textures_.end(), t) == textures_.end()) textures_.push_back(t);
-    return static_cast<uint32_t>(materials_.size() - 1);
 }
 
 uint32_t SceneBuilder::add_instance(uint32_t mesh, const double m[16], uint32_t material) {
@@ -80,6 +84,7 @@ void SceneBuilder::add_light(const std::string& type, const ParamMap& params) {
     LightFactory make = declared.make;
     make(params);  // validates now, where the caller can still say which element was wrong
     params.reject_unknown(declared.schema);
+    keep_textures(params);
     lights_.push_back([make, params] { return make(params); });
 }
 

@@ -3,15 +3,16 @@
 - ``area`` (radiance) in a shape -> an ``emitter`` material (one-sided, as Mitsuba's) whose
   ``color`` is the shape's diffuse reflectance (black without a bsdf, as in Mitsuba);
 - ``point`` (intensity; position or to_world) -> ``point`` light;
-- ``spot`` (intensity, cutoff_angle, beam_width, to_world: axis +z) -> ``spot`` light with
-  Mitsuba's falloff;
+- ``spot`` (intensity, cutoff_angle, beam_width, texture, to_world: axis +z) -> ``spot`` light
+  with Mitsuba's falloff;
 - ``directional`` (irradiance; direction or to_world's +z) -> ``directional`` light;
 - ``constant`` (radiance) -> a constant environment;
 - ``envmap`` (filename, scale, to_world) -> an image environment, turned from Mitsuba's map
   frame to fiiRay's.
 
 Colours given as spectra are converted as emissions (see :mod:`fiiray.mitsuba.spectra`).
-A textured spot light, ``projector``, and textured area emitters are refused.
+A spot's ``texture`` becomes the fiiRay spot's projected ``pattern``, turned upright by ``up``;
+``projector`` and textured area emitters are refused.
 
 Environment maps: Mitsuba's lat-long map has its top row at +y, u = 0.25 toward +x and
 u = 0.5 toward +z (before ``to_world``); fiiRay's (Blender's) has its top row at +z, its
@@ -110,6 +111,20 @@ def _position_direction(
     return origin, axis / np.linalg.norm(axis)
 
 
+def _spot_texture_up(plugin: Plugin) -> np.ndarray:
+    """fiiRay's `up` for a Mitsuba spot's texture. Mitsuba looks the texture up at
+    uv = 1/2 + (x, y) / (2 z tan cutoff) in to_world's frame, with v running down the image;
+    fiiRay's spot shows its image upright around `up`, v running up: so `up` is to_world's -y,
+    and fiiRay's right, axis x up, is then to_world's x (for frames that are not mirrored)."""
+    frame = plugin.transform("to_world")[:3, :3]
+    if np.linalg.det(frame) < 0:
+        raise plugin.node.error(
+            "a textured spot's to_world mirrors its frame; fiiRay's projection cannot: use a "
+            "rotation"
+        )
+    return -frame[:, 1] / np.linalg.norm(frame[:, 1])
+
+
 def _environment_image(imp: MitsubaImporter, plugin: Plugin) -> EnvironmentImage:
     node = plugin.node
     candidate, resolved, where = imp.plugin_file(plugin, "environment map")
@@ -171,29 +186,22 @@ def import_emitter(imp: MitsubaImporter, node: Node) -> None:
             LightSpec("point", {"position": tuple(position), "intensity": intensity}, origin)
         )
     elif kind == "spot":
-        if plugin.has("texture"):
-            raise (plugin.property_node("texture") or node).error(
-                "a textured spot light (a spot's texture) is not supported by fiiRay; remove "
-                "the texture to import the scene with a plain spot"
-            )
         position, axis = _position_direction(plugin, position=False, direction=False)
         cutoff = plugin.float("cutoff_angle", 20.0)
         beam = plugin.float("beam_width", cutoff * 0.75)
         intensity = _emitted(imp, plugin, "intensity")
+        params: dict[str, object] = {
+            "position": tuple(position),
+            "direction": tuple(axis),
+            "intensity": intensity,
+            "cutoffAngle": cutoff,
+            "beamWidth": min(beam, cutoff),
+        }
+        if plugin.has("texture"):
+            params["pattern"] = textures.color_param(imp, plugin, "texture", 1.0, emitter=True)
+            params["up"] = tuple(_spot_texture_up(plugin))
         plugin.finish(("to_world", "intensity", "cutoff_angle", "beam_width", "texture"))
-        imp.lights.append(
-            LightSpec(
-                "spot",
-                {
-                    "position": tuple(position),
-                    "direction": tuple(axis),
-                    "intensity": intensity,
-                    "cutoffAngle": cutoff,
-                    "beamWidth": min(beam, cutoff),
-                },
-                origin,
-            )
-        )
+        imp.lights.append(LightSpec("spot", params, origin))
     elif kind == "directional":
         _, axis = _position_direction(plugin, position=False, direction=True)
         irradiance = _emitted(imp, plugin, "irradiance")
