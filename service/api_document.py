@@ -52,10 +52,14 @@ def errors(*codes: int) -> dict[int | str, dict[str, Any]]:
     }
 
 
-def binary(media_type: str, description: str) -> dict[int | str, dict[str, Any]]:
-    """The `responses` entry of a 200 whose body is a file of `media_type`."""
+def binary(
+    media_type: str, description: str, headers: dict[str, Any] | None = None
+) -> dict[int | str, dict[str, Any]]:
+    """The `responses` entry of a 200 whose body is a file of `media_type` (with `headers`,
+    OpenAPI Header objects by name, if it has some)."""
     schema = {"type": "string", "format": "binary"}
-    return {200: {"description": description, "content": {media_type: {"schema": schema}}}}
+    response = {"description": description, "content": {media_type: {"schema": schema}}}
+    return {200: response | ({"headers": headers} if headers else {})}
 
 
 def operation_id(route: APIRoute) -> str:

@@ -75,6 +75,9 @@ class Farm:
         self._thread: threading.Thread | None = None
         self._needs_restore = True
         self._error_cache: dict[str, tuple[int, float | None]] = {}
+        # Chunk stream entries delivered to a worker and not yet acknowledged -> that worker, as
+        # of the last timeout check: who renders what, fresher than the workers' heartbeats.
+        self._delivered: dict[str, str] = {}
 
     # --- paths --------------------------------------------------------------------------------
     def job_dir(self, job_id: str) -> Path:
@@ -434,10 +437,9 @@ class Farm:
     # --- timeouts -----------------------------------------------------------------------------
     def check_timeouts(self, now: float) -> int:
         """Re-queue the chunks of gone workers and of entries idle past the visibility timeout."""
-        if now - self.started_at < self.policy.startup_grace:
-            return 0
         pending = self.redis.xpending_range(fp.CHUNK_STREAM, fp.CHUNK_GROUP, "-", "+", 10_000)
-        if not pending:
+        self._delivered = {p["message_id"].decode(): p["consumer"].decode() for p in pending}
+        if not pending or now - self.started_at < self.policy.startup_grace:
             return 0
         entries = [
             PendingEntry(
@@ -666,7 +668,30 @@ class Farm:
             "error": job.error,
             "chunk_errors": job.chunk_errors(),
             "image_version": job.image_version,
+            "stop_reason": self._stop_reason(job, elapsed, error),
+            "tiles_in_flight": [
+                {"rect": list(c.rect), "worker": self._delivered.get(c.entry_id)}
+                for c in self._chunks_in_flight(job)
+            ],
         }
+
+    @staticmethod
+    def _stop_reason(job: Job, elapsed: float, error: float | None) -> str | None:
+        """Why an ended job ended: the stop rule it reached first, or its cancel or failure."""
+        if job.state != "finished":
+            return job.state if job.state in FINAL_STATES else None
+        spec = job.spec
+        if spec.time_limit is not None and elapsed >= spec.time_limit:
+            return "time_limit"
+        if spec.target_error is not None and error is not None and error <= spec.target_error:
+            return "target_error"
+        return "spp"
+
+    @staticmethod
+    def _chunks_in_flight(job: Job) -> list[Chunk]:
+        if job.state in FINAL_STATES or job.in_flight == 0:
+            return []  # nothing to look for among the chunks
+        return [c for c in job.chunks.values() if c.state is ChunkState.QUEUED]
 
     def _error_estimate(self, job: Job, image: JobImage) -> float | None:
         """The largest relative error of the job's regions: what a target error applies to."""
@@ -684,14 +709,26 @@ class Farm:
         pipe = self.redis.pipeline(transaction=False)
         for w in ids:
             pipe.hgetall(fp.worker_key(w))
+        raws = pipe.execute()
+        # A chunk is a worker's from its claim on, though its heartbeat (every few seconds)
+        # may not tell of it yet: short chunks would otherwise show it idle while it renders.
+        rendering: dict[str, Chunk] = {}
+        with self.lock:
+            for job in self.jobs.values():
+                for c in self._chunks_in_flight(job):
+                    worker = self._delivered.get(c.entry_id)
+                    if worker is not None:
+                        rendering.setdefault(worker, c)
         out = []
-        for w, raw in zip(ids, pipe.execute(), strict=True):
+        for w, raw in zip(ids, raws, strict=True):
             f = {k.decode(): v.decode() for k, v in raw.items()}
             if not f:
                 continue
             last_seen = float(f.get("last_seen", 0))
             gone = now - last_seen > self.policy.worker_timeout
-            current = f.get("current_chunk") or None
+            claimed = rendering.get(w)
+            current = claimed.chunk_id if claimed else f.get("current_chunk") or None
+            current_job = claimed.job_id if claimed else f.get("current_job") or None
             out.append(
                 {
                     "id": w,
@@ -702,7 +739,7 @@ class Farm:
                     "started_at": float(f.get("started_at", 0)),
                     "last_seen": last_seen,
                     "current_chunk": None if gone else current,
-                    "current_job": None if gone else (f.get("current_job") or None),
+                    "current_job": None if gone else current_job,
                     "samples_per_second": float(f.get("samples_per_second", 0)),
                 }
             )

@@ -274,6 +274,9 @@ class Job:
         self._errors.extend(sorted(errors, key=lambda e: e["at"]))
         self.chunks_done = sum(1 for c in chunks if c.state is ChunkState.DONE)
         self.chunks_failed = sum(1 for c in chunks if c.state is ChunkState.FAILED)
+        # It grows by one a merged chunk; a restarted service that started it from 0 would say
+        # a finished job had nothing to show.
+        self.image_version = self.chunks_done
         self.issuer.restore(
             [(c.round, c.region) for c in chunks],
             [c.region for c in chunks if c.state is ChunkState.DONE],

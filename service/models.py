@@ -132,6 +132,16 @@ class JobCost(BaseModel):
     )
 
 
+class TileInFlight(BaseModel):
+    rect: list[int] = Field(
+        min_length=4, max_length=4, description="Pixels [x0, y0, x1, y1), y from the top"
+    )
+    worker: str | None = Field(description="The worker rendering it; null: not claimed yet")
+
+
+StopReason = Literal["spp", "time_limit", "target_error", "cancelled", "failed"]
+
+
 class JobStatus(BaseModel):
     id: str
     name: str
@@ -162,6 +172,14 @@ class JobStatus(BaseModel):
     error: str | None = Field(description="Why the job failed")
     chunk_errors: list[ChunkError] = Field(description="The latest errors of its chunks")
     image_version: int = Field(description="Grows each time the preview changes")
+    stop_reason: StopReason | None = Field(
+        description="Why the job ended: the stop rule reached first, or cancelled or failed; "
+        "null while it is active"
+    )
+    tiles_in_flight: list[TileInFlight] = Field(
+        description="Chunks issued and not yet merged (one whole-frame rect each in "
+        "progressive mode)"
+    )
 
 
 class ImageEvent(BaseModel):

@@ -52,12 +52,13 @@ ERRORS = {
     "delete_job": {401, 403, 404},
     "image_png": {404, 422},
     "image_exr": {404},
+    "image_float": {404},
     "job_events": {404},
     "list_workers": set(),
     "farm_info": {401, 403},
 }
 READS = {"list_scenes", "get_scene", "list_jobs", "get_job", "image_png", "image_exr"}
-READS |= {"job_events", "list_workers"}
+READS |= {"image_float", "job_events", "list_workers"}
 
 
 @pytest.mark.parametrize("public_read", [True, False])
@@ -112,6 +113,7 @@ def test_reads_need_the_token_only_when_public_reads_are_off(public_read):
     [
         ("/api/v1/jobs/{job_id}/image.png", "image/png"),
         ("/api/v1/jobs/{job_id}/image.exr", "image/x-exr"),
+        ("/api/v1/jobs/{job_id}/image.f32", "application/octet-stream"),
         ("/api/v1/scenes/{scene_id}/bundle", "application/octet-stream"),
     ],
 )

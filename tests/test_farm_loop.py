@@ -360,3 +360,70 @@ def test_target_error_stops_sampling_converged_tiles(client, tmp_path):
     assert rounds[0] == 2
     # sqrt(3 / n) <= 0.05 needs n >= 1200 samples: the cap (1024 = 256 rounds) ends it first.
     assert rounds[1] == 256
+
+
+def test_a_worker_is_rendering_from_its_claim_on_and_its_tile_is_in_the_view(client, tmp_path):
+    clock = FakeClock()
+    # Its heartbeat says idle (no current chunk): it came before the claim.
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    farm.submit(spec())
+    [(entry, task)] = claim(client, "w1")
+    farm.step()
+    [worker] = farm.workers()
+    assert (worker["state"], worker["current_chunk"]) == ("rendering", task.chunk_id)
+    assert worker["current_job"] == "job1"
+    status = farm.status(farm.jobs["job1"])
+    assert status["tiles_in_flight"] == [{"rect": list(task.rect), "worker": "w1"}]
+    assert status["stop_reason"] is None
+    report(client, "w1", entry, task, fp.REPORT_DONE)
+    clock.now += 1
+    farm.step()
+    assert farm.workers()[0]["state"] == "idle"
+    # The next chunks are queued but nobody claimed them yet.
+    assert {t["worker"] for t in farm.status(farm.jobs["job1"])["tiles_in_flight"]} == {None}
+
+
+@pytest.mark.parametrize(
+    ("stop", "reason"),
+    [({}, "spp"), ({"time_limit": 5.0}, "time_limit"), ({"target_error": 0.5}, "target_error")],
+)
+def test_an_ended_job_says_which_stop_rule_ended_it(client, tmp_path, stop, reason):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    job = spec(spp=64, **stop)
+    farm.submit(job)
+    for _ in range(50):
+        farm.step()
+        for entry, task in claim(client, "w1", count=100):
+            report(client, "w1", entry, task, fp.REPORT_DONE)
+        clock.now += 1
+        if farm.jobs["job1"].state == "finished":
+            break
+    status = farm.status(farm.jobs["job1"])
+    assert (status["state"], status["stop_reason"], status["tiles_in_flight"]) == (
+        "finished",
+        reason,
+        [],
+    )
+    assert (status["samples_done"] == 64) == (reason == "spp")
+
+
+def test_a_cancelled_job_says_so(client, tmp_path):
+    farm = make_farm(client, tmp_path, FakeClock())
+    farm.submit(spec())
+    farm.cancel("job1")
+    assert farm.status(farm.jobs["job1"])["stop_reason"] == "cancelled"
+
+
+def test_a_restarted_farm_keeps_an_ended_jobs_image_version(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    submit_and_start(client, farm, spec(), "w1")
+    run_all(client, farm)
+    version = farm.jobs["job1"].image_version
+    assert farm.jobs["job1"].state == "finished" and version == 4
+    # A viewer asks for the image only when the version says there is one.
+    assert make_farm(client, tmp_path, clock).jobs["job1"].image_version == version

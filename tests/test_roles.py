@@ -202,6 +202,7 @@ ENDPOINTS: dict[str, tuple[Case, set[Role]]] = {
     "delete_job": (delete_job, SUBMITTERS),
     "image_png": (_get("/api/v1/jobs/{job_id}/image.png"), ANY_READER),
     "image_exr": (_get("/api/v1/jobs/{job_id}/image.exr"), ANY_READER),
+    "image_float": (_get("/api/v1/jobs/{job_id}/image.f32"), ANY_READER),
     "job_events": (_get("/api/v1/jobs/{job_id}/events"), ANY_READER),
     "list_workers": (_get("/api/v1/workers"), ANY_READER),
     "farm_info": (_get("/api/v1/farm"), WORKERS),

@@ -7,12 +7,15 @@ import io
 import stat
 import zipfile
 
+import numpy as np
 import pytest
 import redis
 from app_harness import AUTH, client_for, upload
 from farm_harness import SCENES, zip_folder
 from jsonschema import Draft202012Validator
 
+from fiiray.imageio import read_image
+from fiiray.render import ChunkBuffers
 from fiiray.service.auth import resolve_token
 from fiiray.service.keys import KeyStore, Role
 from fiiray.service.openapi import openapi_document
@@ -285,3 +288,34 @@ def test_unrouted_methods_on_api_paths_answer_405_naming_the_allowed_ones(tmp_pa
         # The viewer and the document are still where they were.
         assert client.get("/").status_code == 200
         assert client.get("/openapi.json").json() == openapi_document()
+
+
+def test_the_float_image_holds_the_exr_pixels_and_downloads_are_named_after_the_job(
+    tmp_path, redis_url
+):
+    with client_for(tmp_path, redis_url) as client:
+        body = {"scene_id": upload(client), "name": "a/b: ünï", "width": 5, "height": 3}
+        job_id = client.post("/api/v1/jobs", json=body, headers=AUTH).json()["id"]
+        assert client.get(f"/api/v1/jobs/{job_id}/image.f32").status_code == 404
+        # Merged samples without a worker: a ramp, so rows and columns cannot be swapped.
+        farm = client.app.state.farm
+        ramp = np.arange(5 * 3 * 3, dtype=np.float64).reshape(3, 5, 3) / 7
+        with farm.lock:
+            farm.images[job_id].add(
+                "x", ChunkBuffers(ramp, np.ones((3, 5)), ramp**2, (0, 0, 5, 3), (0, 1))
+            )
+        r = client.get(f"/api/v1/jobs/{job_id}/image.f32")
+        assert r.status_code == 200 and r.headers["content-type"] == "application/octet-stream"
+        assert (r.headers["x-image-width"], r.headers["x-image-height"]) == ("5", "3")
+        pixels = np.frombuffer(r.content, "<f4").reshape(3, 5, 3)
+        exr = client.get(f"/api/v1/jobs/{job_id}/image.exr")
+        path = tmp_path / "image.exr"
+        path.write_bytes(exr.content)
+        np.testing.assert_array_equal(pixels, read_image(path)[..., :3])
+        np.testing.assert_allclose(pixels, ramp, rtol=1e-6)
+        # Path characters replaced; the exact name in filename*, an ASCII one beside it.
+        assert exr.headers["content-disposition"] == (
+            "attachment; filename=\"a_b_ _n_.exr\"; filename*=UTF-8''a_b_%20%C3%BCn%C3%AF.exr"
+        )
+        png = client.get(f"/api/v1/jobs/{job_id}/image.png")
+        assert png.headers["content-disposition"].startswith('inline; filename="a_b_ _n_.png"')

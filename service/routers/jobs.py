@@ -20,6 +20,7 @@ from fiiray.service.job import FINAL_STATES, JobSpec, JobStateError
 from fiiray.service.keys import Principal, Role
 from fiiray.service.merger import buffer_bytes, buffer_bytes_per_pixel
 from fiiray.service.models import ImageEvent, JobCreate, JobStatus
+from fiiray.service.names import content_disposition, file_name
 from fiiray.service.settings import MIB, ServiceSettings
 from fiiray.service.validation_errors import unprocessable
 from fiiray.settings import SPLATTING_INTEGRATORS, RenderSettings
@@ -301,13 +302,14 @@ def delete_job(
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
-def _image(request: Request, job_id: str) -> np.ndarray:
+def _image(request: Request, job_id: str) -> tuple[str, np.ndarray]:
+    """The job's name and its image so far."""
     farm = _farm(request)
-    _job_status(farm, job_id)
+    name = _job_status(farm, job_id)["name"]
     rgb = farm.image(job_id)
     if rgb is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"job {job_id} has no merged samples yet")
-    return rgb
+    return name, rgb
 
 
 @router.get(
@@ -324,9 +326,15 @@ def image_png(
         float | None, Query(gt=0, le=10, description="Display gamma; omitted: the sRGB curve")
     ] = None,
 ) -> Response:
-    """The image so far, tone-mapped to 8 bits."""
-    data = encode_image(_image(request, job_id), ".png", exposure, gamma)
-    return Response(data, media_type="image/png", headers={"Cache-Control": "no-store"})
+    """The image so far, tone-mapped to 8 bits; named after the job."""
+    name, rgb = _image(request, job_id)
+    headers = {
+        "Cache-Control": "no-store",
+        "Content-Disposition": content_disposition(file_name(name, "png"), "inline"),
+    }
+    return Response(
+        encode_image(rgb, ".png", exposure, gamma), media_type="image/png", headers=headers
+    )
 
 
 @router.get(
@@ -336,13 +344,47 @@ def image_png(
     responses={**binary("image/x-exr", "Linear float32 OpenEXR"), **errors(404)},
 )
 def image_exr(request: Request, job_id: str) -> Response:
-    """The image so far as linear float32 OpenEXR."""
-    data = encode_image(_image(request, job_id), ".exr")
-    return Response(
-        data,
-        media_type="image/x-exr",
-        headers={"Content-Disposition": f'attachment; filename="{job_id}.exr"'},
-    )
+    """The image so far as linear float32 OpenEXR; named after the job."""
+    name, rgb = _image(request, job_id)
+    headers = {"Content-Disposition": content_disposition(file_name(name, "exr"))}
+    return Response(encode_image(rgb, ".exr"), media_type="image/x-exr", headers=headers)
+
+
+FLOAT_HEADERS = {
+    "X-Image-Width": "Pixels per row",
+    "X-Image-Height": "Rows",
+}
+
+
+@router.get(
+    "/{job_id}/image.f32",
+    dependencies=[READ.depends],
+    response_class=Response,
+    responses={
+        **binary(
+            "application/octet-stream",
+            "Linear RGB as little-endian float32, 12 bytes a pixel, rows from the top; "
+            "the size is in the headers",
+            headers={
+                name: {"description": text, "schema": {"type": "integer", "minimum": 1}}
+                for name, text in FLOAT_HEADERS.items()
+            },
+        ),
+        **errors(404),
+    },
+)
+def image_float(request: Request, job_id: str) -> Response:
+    """The image so far as raw linear float32 RGB, for a viewer that tone-maps it itself (one
+    request per image version, none per exposure or gamma change)."""
+    _, rgb = _image(request, job_id)
+    height, width = rgb.shape[:2]
+    data = np.ascontiguousarray(rgb[..., :3], dtype="<f4").tobytes()
+    headers = {
+        "Cache-Control": "no-store",
+        "X-Image-Width": str(width),
+        "X-Image-Height": str(height),
+    }
+    return Response(data, media_type="application/octet-stream", headers=headers)
 
 
 # One event of the stream. OpenAPI 3.1 has no schema for a stream's items (3.2's itemSchema),
