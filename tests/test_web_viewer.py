@@ -15,6 +15,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
+import numpy as np
 import pytest
 from playwright.sync_api import Browser, ConsoleMessage, Page, expect, sync_playwright
 
@@ -123,9 +124,14 @@ def browser() -> Iterator[Browser]:
 
 
 @contextlib.contextmanager
-def _open_viewer(browser: Browser, base: str) -> Iterator[Page]:
+def _open_viewer(
+    browser: Browser, base: str, viewport: tuple[int, int] = (1400, 900), path: str = "/"
+) -> Iterator[Page]:
     """The viewer in a fresh context (no saved token); fails the test on any script error."""
-    context = browser.new_context(viewport={"width": 1400, "height": 900}, accept_downloads=True)
+    width, height = viewport
+    context = browser.new_context(
+        viewport={"width": width, "height": height}, accept_downloads=True
+    )
     page = context.new_page()
     problems: list[str] = []
     page.on("pageerror", lambda err: problems.append(f"page error: {err}"))
@@ -136,7 +142,7 @@ def _open_viewer(browser: Browser, base: str) -> Iterator[Page]:
             problems.append(f"console error: {msg.text}")
 
     page.on("console", on_console)
-    page.goto(base + "/")
+    page.goto(base + path)
     yield page
     context.close()
     assert not problems, "\n".join(problems)
@@ -154,24 +160,88 @@ def private_viewer(browser: Browser, private_farm: str) -> Iterator[Page]:
         yield page
 
 
-def _mean(png: bytes, path: Path) -> float:
-    path.write_bytes(png)
-    return float(read_image(path).mean())
+def _upload(base: str, bundle: Path) -> str:
+    upload = httpx.post(
+        f"{base}/api/v1/scenes",
+        headers=AUTH,
+        files={"file": (bundle.name, bundle.read_bytes(), "application/zip")},
+        timeout=60,
+    )
+    assert upload.status_code in (200, 201), upload.text
+    return upload.json()["id"]
 
 
-# The preview shows a blob: URL; data-source is the API URL the image was fetched from.
-_SOURCE = "img => new URL(img.dataset.source, location.href)"
+def _submit(base: str, **body: object) -> str:
+    job = httpx.post(f"{base}/api/v1/jobs", headers=AUTH, json=body)
+    assert job.status_code == 201, job.text
+    return job.json()["id"]
 
 
-def _img_param(page: Page, name: str) -> str | None:
-    return page.eval_on_selector(
-        "#preview", f"(img, name) => ({_SOURCE})(img).searchParams.get(name)", name
+def _job(base: str, job_id: str) -> dict:
+    return httpx.get(f"{base}/api/v1/jobs/{job_id}", headers=AUTH).json()
+
+
+def _wait_finished(base: str, job_id: str) -> dict:
+    deadline = time.monotonic() + RENDER_TIMEOUT_MS / 1000
+    while (job := _job(base, job_id))["state"] != "finished":
+        assert job["state"] in ("queued", "running"), job
+        assert time.monotonic() < deadline, f"job {job_id} did not finish"
+        time.sleep(0.2)
+    return job
+
+
+def _float_image(base: str, job_id: str) -> np.ndarray:
+    r = httpx.get(f"{base}/api/v1/jobs/{job_id}/image.f32", headers=AUTH)
+    assert r.status_code == 200, r.text
+    shape = (int(r.headers["x-image-height"]), int(r.headers["x-image-width"]), 3)
+    return np.frombuffer(r.content, "<f4").reshape(shape)
+
+
+# Small frames of three shapes, rendered once for every test that only looks at images.
+SHAPES = {"square": (32, 32), "portrait": (24, 48), "landscape": (48, 24)}
+
+
+@pytest.fixture(scope="module")
+def frames(farm: str, scene_zip: Path) -> dict[str, dict]:
+    scene_id = _upload(farm, scene_zip)
+    ids = {
+        shape: _submit(farm, scene_id=scene_id, name=shape, width=w, height=h, stop={"spp": 4})
+        for shape, (w, h) in SHAPES.items()
+    }
+    return {shape: _wait_finished(farm, job_id) for shape, job_id in ids.items()}
+
+
+def _shown(page: Page, job: dict) -> None:
+    """Wait until the preview shows `job`'s final image."""
+    page.wait_for_function(
+        "([id, v]) => { const c = document.querySelector('#preview');"
+        " return c.dataset.job === id && c.dataset.version === v; }",
+        arg=[job["id"], str(job["image_version"])],
+        timeout=RENDER_TIMEOUT_MS,
     )
 
 
-def test_render_through_the_viewer(
-    viewer: Page, farm: str, scene_zip: Path, tmp_path: Path
-) -> None:
+def _open_job(browser: Browser, base: str, job: dict, viewport=(1400, 900)):
+    return _open_viewer(browser, base, viewport, f"/#{job['id']}")
+
+
+_CANVAS_PIXELS = """() => { const c = document.querySelector('#preview');
+  return Array.from(c.getContext('2d').getImageData(0, 0, c.width, c.height).data); }"""
+
+
+def _canvas_rgb(page: Page) -> np.ndarray:
+    width, height = page.eval_on_selector("#preview", "c => [c.width, c.height]")
+    rgba = np.array(page.evaluate(_CANVAS_PIXELS), dtype=np.uint8).reshape(height, width, 4)
+    return rgba[..., :3]
+
+
+def _box(page: Page, selector: str) -> dict[str, float]:
+    box = page.locator(selector).bounding_box()
+    assert box is not None, selector
+    return box
+
+
+def test_render_through_the_viewer(viewer: Page, farm: str, scene_zip: Path) -> None:
     page = viewer
     page.fill("#token", TOKEN)
     page.set_input_files("#scene-file", str(scene_zip))
@@ -192,60 +262,201 @@ def test_render_through_the_viewer(
     row = page.locator(".job-row[data-job-id]", has_text="viewer test")
     expect(row).to_have_count(1)
     job_id = row.get_attribute("data-job-id")
-    page.wait_for_function(
-        "() => document.querySelector('#preview').naturalWidth === 64", timeout=RENDER_TIMEOUT_MS
-    )
     expect(row.locator(".job-state")).to_have_text("finished", timeout=RENDER_TIMEOUT_MS)
     expect(row.locator("progress")).to_have_attribute("value", "1")
     for button in ("#cancel-button", "#pause-button", "#resume-button"):
         expect(page.locator(button)).to_be_disabled()
     expect(page.locator("#delete-button")).to_be_enabled()
-
     # The preview ends on the final image, not on one from before the last merge.
-    job = httpx.get(f"{farm}/api/v1/jobs/{job_id}", headers=AUTH).json()
+    job = _job(farm, job_id)
     assert job["state"] == "finished"
+    _shown(page, job)
+    assert page.eval_on_selector("#preview", "c => [c.width, c.height]") == [64, 64]
+    assert _canvas_rgb(page).mean() > 3, "the lit Cornell box should not be black"
+    # Why it ended, and how far it got.
+    expect(page.locator("#job-stats")).to_contain_text("16 spp reached")
+    expect(row.locator(".job-meta")).to_contain_text("16 spp reached")
+    # The job list shows a thumbnail of the final image.
+    thumb = row.locator("img.thumb")
+    expect(thumb).to_have_attribute("src", re.compile(r"^blob:"), timeout=20_000)
     page.wait_for_function(
-        f"v => ({_SOURCE})(document.querySelector('#preview')).searchParams.get('v') === v",
-        arg=str(job["image_version"]),
+        "img => img.complete && img.naturalWidth === 64", arg=thumb.element_handle()
     )
-    assert _img_param(page, "exposure") == "0"
-    assert _img_param(page, "gamma") is None  # the sRGB default
-    src0 = page.eval_on_selector("#preview", f"img => ({_SOURCE})(img).href")
-    png0 = httpx.get(src0, headers=AUTH)
-    assert png0.status_code == 200 and png0.headers["content-type"].startswith("image/png")
-    dark = _mean(png0.content, tmp_path / "exposure0.png")
-    assert dark > 0.01, "the lit Cornell box should not be black"
 
-    page.fill("#exposure", "2")
-    expect(page.locator("#preview")).to_have_attribute(
-        "data-source", re.compile(r"[?&]exposure=2(&|$)"), timeout=10_000
+
+def test_exposure_and_gamma_change_the_canvas_without_a_request(
+    browser: Browser, farm: str, frames: dict[str, dict], tmp_path: Path
+) -> None:
+    job = frames["square"]
+    with _open_job(browser, farm, job) as page:
+        _shown(page, job)
+        before = _canvas_rgb(page).astype(int)
+        requests: list[str] = []
+        page.on("request", lambda r: requests.append(r.url))
+        page.fill("#exposure", "2")
+        expect(page.locator("#exposure-value")).to_have_text("2.0")
+        brighter = _canvas_rgb(page).astype(int)
+        assert brighter.mean() > before.mean() + 10
+        page.fill("#gamma", "3")
+        expect(page.locator("#gamma-srgb")).to_have_attribute("aria-pressed", "false")
+        gamma3 = _canvas_rgb(page).astype(int)
+        assert not np.array_equal(gamma3, brighter)
+        page.wait_for_timeout(500)  # a debounced request would have gone out by now
+        # Polls of the job list and thumbnails may go out meanwhile; no image of this job at
+        # other settings, nor the float image again.
+        assert not [u for u in requests if "image.f32" in u or "exposure=" in u], requests
+        # The browser's tone curve is the server's: its PNG at these settings, within a level.
+        png_href = page.eval_on_selector("#download-png", "a => a.href")
+        assert re.search(r"[?&]exposure=2(&|$)", png_href) and "gamma=3" in png_href
+        png = tmp_path / "server.png"
+        png.write_bytes(httpx.get(png_href, headers=AUTH).content)
+        server = np.round(read_image(png)[..., :3] * 255).astype(int)
+        assert np.abs(server - gamma3).max() <= 1
+
+
+def test_the_probe_shows_the_float_images_values(
+    browser: Browser, farm: str, frames: dict[str, dict]
+) -> None:
+    job = frames["landscape"]
+    linear = _float_image(farm, job["id"])
+    with _open_job(browser, farm, job) as page:
+        _shown(page, job)
+        box = _box(page, "#preview")
+        height, width = linear.shape[:2]
+        for x, y in ((0, 0), (width - 1, height - 1), (17, 9)):
+            page.mouse.move(
+                box["x"] + (x + 0.5) * box["width"] / width,
+                box["y"] + (y + 0.5) * box["height"] / height,
+            )
+            probe = page.locator("#probe")
+            expect(probe).to_have_attribute("data-x", str(x))
+            text = probe.text_content() or ""
+            assert text.startswith(f"x {x}, y {y}:"), text
+            shown = [float(v) for v in re.findall(r"[RGB] (\S+)", text)]
+            np.testing.assert_allclose(shown, linear[y, x], rtol=1e-3, atol=1e-6)
+
+
+def test_zoom_one_to_one_and_fit_change_the_displayed_scale(
+    browser: Browser, farm: str, frames: dict[str, dict]
+) -> None:
+    job = frames["square"]
+    with _open_job(browser, farm, job) as page:
+        _shown(page, job)
+        fit = _box(page, "#preview")["width"] / 32
+        stage = _box(page, "#stage")
+        assert fit == pytest.approx(min(stage["width"], stage["height"]) / 32)
+        page.click("#zoom-in")
+        assert _box(page, "#preview")["width"] / 32 == pytest.approx(2 * fit)
+        expect(page.locator("#zoom-fit")).to_have_attribute("aria-pressed", "false")
+        page.click("#zoom-1")
+        assert _box(page, "#preview")["width"] == pytest.approx(32)
+        expect(page.locator("#zoom-value")).to_have_text("100 %")
+        page.mouse.move(stage["x"] + stage["width"] / 2, stage["y"] + stage["height"] / 2)
+        page.mouse.wheel(0, -300)  # scrolling up zooms in, twofold per 300
+        expect(page.locator("#zoom-value")).to_have_text("200 %")
+        page.click("#zoom-fit")
+        assert _box(page, "#preview")["width"] / 32 == pytest.approx(fit)
+
+
+# The image's bounding box within the stage and the viewport, and its corners on screen as on
+# the canvas: a preview cropped by its stage (as square and portrait frames were) fails both.
+@pytest.mark.parametrize("viewport", [(1024, 700), (1440, 900), (1920, 1080)])
+def test_the_whole_image_is_visible(
+    browser: Browser,
+    farm: str,
+    frames: dict[str, dict],
+    viewport: tuple[int, int],
+    tmp_path: Path,
+) -> None:
+    with _open_viewer(browser, farm, viewport) as page:
+        for shape, job in frames.items():
+            page.click(f'.job-row[data-job-id="{job["id"]}"]')
+            _shown(page, job)
+            box, stage = _box(page, "#preview"), _box(page, "#stage")
+            right, bottom = box["x"] + box["width"], box["y"] + box["height"]
+            assert box["x"] >= stage["x"] - 0.5 and box["y"] >= stage["y"] - 0.5, shape
+            assert right <= stage["x"] + stage["width"] + 0.5, shape
+            assert bottom <= stage["y"] + stage["height"] + 0.5, shape
+            assert box["x"] >= 0 and box["y"] >= 0, shape
+            assert right <= viewport[0] and bottom <= viewport[1], shape
+            # Fitted: it fills the stage one way.
+            w, h = SHAPES[shape]
+            scale = min(stage["width"] / w, stage["height"] / h)
+            assert box["width"] == pytest.approx(w * scale, abs=1), shape
+            # The screenshot shows the canvas's corner pixels where they should be.
+            shot = tmp_path / f"{shape}.png"
+            page.screenshot(path=str(shot))
+            screen = np.round(read_image(shot)[..., :3] * 255).astype(int)
+            canvas = _canvas_rgb(page).astype(int)
+            for x, y in ((0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1)):
+                sx = int(box["x"] + (x + 0.5) * box["width"] / w)
+                sy = int(box["y"] + (y + 0.5) * box["height"] / h)
+                assert np.abs(screen[sy, sx] - canvas[y, x]).max() <= 2, (shape, x, y)
+
+
+def test_tiles_in_flight_are_drawn_and_the_worker_shows_rendering(
+    viewer: Page, farm: str, scene_zip: Path
+) -> None:
+    # Chunks of a few seconds each, so one is in flight long enough to be seen.
+    job_id = _submit(
+        farm,
+        scene_id=_upload(farm, scene_zip),
+        name="slow tiles",
+        width=64,
+        height=64,
+        tile_size=32,
+        samples_per_chunk=4096,
+        stop={"spp": 65536},
     )
-    src2 = page.eval_on_selector("#preview", f"img => ({_SOURCE})(img).href")
-    assert page.eval_on_selector("#preview", "img => img.naturalWidth") == 64
-    bright = _mean(httpx.get(src2, headers=AUTH).content, tmp_path / "exposure2.png")
-    assert bright > dark
+    page = viewer
+    try:
+        page.click(f'.job-row[data-job-id="{job_id}"]')
+        tile = page.locator("#tiles rect.tile.claimed")
+        expect(tile.first).to_be_attached(timeout=RENDER_TIMEOUT_MS)
+        expect(page.locator("#workers .worker-state").first).to_have_text("rendering")
+        # What is drawn is what the service says is in flight (it changes only per chunk).
+        deadline = time.monotonic() + 20
+        while True:
+            api_tiles = {
+                (t["rect"][0], t["rect"][1], t["rect"][2] - t["rect"][0], t["worker"] is not None)
+                for t in _job(farm, job_id)["tiles_in_flight"]
+            }
+            drawn = page.eval_on_selector_all(
+                "#tiles rect",
+                "rs => rs.map(r => [+r.getAttribute('x'), +r.getAttribute('y'),"
+                " +r.getAttribute('width'), r.classList.contains('claimed')])",
+            )
+            if {tuple(d) for d in drawn} == api_tiles:
+                break
+            assert time.monotonic() < deadline, (drawn, api_tiles)
+            time.sleep(0.3)
+        assert all(t[2] == 32 for t in api_tiles) and api_tiles
+    finally:
+        httpx.post(f"{farm}/api/v1/jobs/{job_id}/cancel", headers=AUTH)
+    expect(page.locator("#tiles rect")).to_have_count(0, timeout=20_000)
+    expect(page.locator("#job-stats")).to_contain_text("cancelled at")
 
-    # The EXR link downloads the linear image at the job's resolution.
-    exr_href = page.eval_on_selector("#download-exr", "a => a.href")
-    exr = httpx.get(exr_href, headers=AUTH)
-    assert exr.status_code == 200
-    exr_path = tmp_path / "image.exr"
-    exr_path.write_bytes(exr.content)
-    assert read_image(exr_path).shape[:2] == (64, 64)
-    png_href = page.eval_on_selector("#download-png", "a => a.href")
-    assert re.search(r"[?&]exposure=2(&|$)", png_href)
+
+def test_a_folder_uploaded_twice_is_offered_once(viewer: Page, farm: str, tmp_path: Path) -> None:
+    ids = []
+    for stamp in ((2024, 1, 1, 0, 0, 0), (2025, 1, 1, 0, 0, 0)):
+        # The same folder zipped twice: other timestamps, other bytes, another scene.
+        bundle = tmp_path / "twice" / str(stamp[0]) / "twice.zip"
+        bundle.parent.mkdir(parents=True)
+        with zipfile.ZipFile(bundle, "w") as z:
+            for f in sorted(CORNELL_DIR.iterdir()):
+                z.writestr(zipfile.ZipInfo(f"twice/{f.name}", stamp), f.read_bytes())
+        ids.append(_upload(farm, bundle))
+    assert ids[0] != ids[1]
+    viewer.reload()
+    option = viewer.locator("#scene-select option", has_text="twice.zip")
+    expect(option).to_have_count(1)
+    expect(option).to_have_attribute("value", ids[1])  # the newest
 
 
 def test_submit_without_token_shows_401(viewer: Page, farm: str, scene_zip: Path) -> None:
     page = viewer
-    upload = httpx.post(
-        f"{farm}/api/v1/scenes",
-        headers=AUTH,
-        files={"file": (scene_zip.name, scene_zip.read_bytes(), "application/zip")},
-        timeout=60,
-    )
-    assert upload.status_code in (200, 201), upload.text
-    scene_id = upload.json()["id"]
+    scene_id = _upload(farm, scene_zip)
     refused = httpx.post(f"{farm}/api/v1/jobs", json={"scene_id": scene_id})
     assert refused.status_code == 401
     detail = refused.json()["detail"]
@@ -275,35 +486,28 @@ def test_a_private_farms_preview_and_downloads_send_the_token(
     private_viewer: Page, private_farm: str, scene_zip: Path, tmp_path: Path
 ) -> None:
     page = private_viewer
-    upload = httpx.post(
-        f"{private_farm}/api/v1/scenes",
-        headers=AUTH,
-        files={"file": (scene_zip.name, scene_zip.read_bytes(), "application/zip")},
-        timeout=60,
+    job_id = _submit(
+        private_farm,
+        scene_id=_upload(private_farm, scene_zip),
+        name="private: a/b",
+        width=64,
+        height=64,
+        stop={"spp": 16},
     )
-    assert upload.status_code in (200, 201), upload.text
-    body = {"scene_id": upload.json()["id"], "name": "private", "width": 64, "height": 64}
-    job = httpx.post(
-        f"{private_farm}/api/v1/jobs", headers=AUTH, json={**body, "stop": {"spp": 16}}
-    )
-    assert job.status_code == 201, job.text
-    job_id = job.json()["id"]
-    assert httpx.get(f"{private_farm}/api/v1/jobs/{job_id}/image.png").status_code == 401
+    assert httpx.get(f"{private_farm}/api/v1/jobs/{job_id}/image.f32").status_code == 401
 
     page.fill("#token", TOKEN)
     page.dispatch_event("#token", "change")
     row = page.locator(f'.job-row[data-job-id="{job_id}"]')
     expect(row.locator(".job-state")).to_have_text("finished", timeout=RENDER_TIMEOUT_MS)
     row.click()
-    page.wait_for_function(
-        "() => document.querySelector('#preview').naturalWidth === 64", timeout=RENDER_TIMEOUT_MS
-    )
-    assert page.eval_on_selector("#preview", "img => img.src").startswith("blob:")
+    _shown(page, _job(private_farm, job_id))
 
+    # Both named after the job, its path characters replaced.
     for link, suffix in (("#download-png", "png"), ("#download-exr", "exr")):
         with page.expect_download() as download:
             page.click(link)
-        assert download.value.suggested_filename == f"private.{suffix}"
+        assert download.value.suggested_filename == f"private_ a_b.{suffix}"
         saved = tmp_path / f"image.{suffix}"
         download.value.save_as(saved)
         assert read_image(saved).shape[:2] == (64, 64)
