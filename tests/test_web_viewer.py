@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from playwright.sync_api import Browser, ConsoleMessage, Page, expect, sync_playwright
 
-from fiiray.imageio import read_image
+from fiiray.imageio import read_image, tone_map
 from fiiray.service.redis_server import free_port
 
 REPO = Path(__file__).resolve().parents[1]
@@ -171,7 +171,9 @@ def _upload(base: str, bundle: Path) -> str:
     return upload.json()["id"]
 
 
-def _submit(base: str, **body: object) -> str:
+def _submit(base: str, bundle: Path, **body: object) -> str:
+    """The id of a new job of the scene `bundle` (uploaded if the farm does not have it)."""
+    body = {"scene_id": _upload(base, bundle), **body}
     job = httpx.post(f"{base}/api/v1/jobs", headers=AUTH, json=body)
     assert job.status_code == 201, job.text
     return job.json()["id"]
@@ -203,9 +205,8 @@ SHAPES = {"square": (32, 32), "portrait": (24, 48), "landscape": (48, 24)}
 
 @pytest.fixture(scope="module")
 def frames(farm: str, scene_zip: Path) -> dict[str, dict]:
-    scene_id = _upload(farm, scene_zip)
     ids = {
-        shape: _submit(farm, scene_id=scene_id, name=shape, width=w, height=h, stop={"spp": 4})
+        shape: _submit(farm, scene_zip, name=shape, width=w, height=h, stop={"spp": 4})
         for shape, (w, h) in SHAPES.items()
     }
     return {shape: _wait_finished(farm, job_id) for shape, job_id in ids.items()}
@@ -358,6 +359,40 @@ def test_zoom_one_to_one_and_fit_change_the_displayed_scale(
         assert _box(page, "#preview")["width"] / 32 == pytest.approx(fit)
 
 
+def test_ab_comparison_shows_another_job_right_of_the_split(
+    browser: Browser, farm: str, frames: dict[str, dict], scene_zip: Path
+) -> None:
+    a = frames["square"]
+    w, h = SHAPES["square"]
+    b_id = _submit(farm, scene_zip, name="square b", width=w, height=h, stop={"spp": 1})
+    b = _wait_finished(farm, b_id)
+    with _open_job(browser, farm, a) as page:
+        _shown(page, a)
+        alone = _canvas_rgb(page).astype(int)
+        # Offered: jobs of the same size only (not the portrait and landscape frames).
+        options = page.eval_on_selector_all("#compare option", "os => os.map(o => o.value)")
+        assert b_id in options and frames["portrait"]["id"] not in options
+        page.select_option("#compare", b_id)
+        expect(page.locator("#compare")).to_have_attribute(
+            "data-shown", f"{b_id}@{b['image_version']}"
+        )
+        page.fill("#split", "0.25")
+        expect(page.locator("#split-line")).to_be_visible()
+        split = round(0.25 * w)
+        compared = _canvas_rgb(page).astype(int)
+        np.testing.assert_array_equal(compared[:, :split], alone[:, :split])
+        # Right of the split: B, tone-mapped as the server's PNGs are (within a level).
+        b_display = tone_map(_float_image(farm, b_id)).astype(int)
+        assert np.abs(compared[:, split:] - b_display[:, split:]).max() <= 1
+        assert np.abs(compared[:, split:] - alone[:, split:]).max() > 10  # 1 spp against 4
+        box = _box(page, "#preview")
+        page.mouse.move(box["x"] + box["width"] - 1, box["y"] + 1)
+        expect(page.locator("#probe")).to_contain_text(f"B x {w - 1}, y 0:")
+        page.select_option("#compare", "")
+        expect(page.locator("#split-line")).to_be_hidden()
+        np.testing.assert_array_equal(_canvas_rgb(page), alone)
+
+
 # The image's bounding box within the stage and the viewport, and its corners on screen as on
 # the canvas: a preview cropped by its stage (as square and portrait frames were) fails both.
 @pytest.mark.parametrize("viewport", [(1024, 700), (1440, 900), (1920, 1080)])
@@ -400,7 +435,7 @@ def test_tiles_in_flight_are_drawn_and_the_worker_shows_rendering(
     # Chunks of a few seconds each, so one is in flight long enough to be seen.
     job_id = _submit(
         farm,
-        scene_id=_upload(farm, scene_zip),
+        scene_zip,
         name="slow tiles",
         width=64,
         height=64,
@@ -486,14 +521,8 @@ def test_a_private_farms_preview_and_downloads_send_the_token(
     private_viewer: Page, private_farm: str, scene_zip: Path, tmp_path: Path
 ) -> None:
     page = private_viewer
-    job_id = _submit(
-        private_farm,
-        scene_id=_upload(private_farm, scene_zip),
-        name="private: a/b",
-        width=64,
-        height=64,
-        stop={"spp": 16},
-    )
+    body = {"name": "private: a/b", "width": 64, "height": 64, "stop": {"spp": 16}}
+    job_id = _submit(private_farm, scene_zip, **body)
     assert httpx.get(f"{private_farm}/api/v1/jobs/{job_id}/image.f32").status_code == 401
 
     page.fill("#token", TOKEN)

@@ -2,6 +2,7 @@
 // and polls the farm.
 
 import { setToken } from "./api.js";
+import { offerComparisons } from "./compare.js";
 import { $, setText, setupBanner, showError } from "./dom.js";
 import { plural } from "./format.js";
 import { addJob, allJobs, onJobsChange, refreshJobs, selectedJob, setupJobs, watchJob } from "./jobs.js";
@@ -72,6 +73,7 @@ function start() {
   setupPreview();
   onJobsChange(() => {
     showJob(selectedJob());
+    offerComparisons(selectedJob(), allJobs());
     renderSummary();
   });
   loadScenes().catch((err) => showError("Loading scenes failed", err));

@@ -1,8 +1,10 @@
 // The selected job's image: fetched once per image version as linear float32 and tone-mapped
 // here (exposure and gamma cost no request), shown on a canvas that zooms, fits and pans, with
-// the tiles in flight drawn over it and a probe of the linear values under the cursor.
+// the tiles in flight drawn over it, a probe of the linear values under the cursor, and another
+// job's image right of a split when comparing.
 
 import { fetchFile, fetchFloatImage, fileNameOf, jobUrl } from "./api.js";
+import { comparison, setupCompare } from "./compare.js";
 import { $, setText, showError } from "./dom.js";
 
 const SVG = "http://www.w3.org/2000/svg";
@@ -36,17 +38,9 @@ function toneCurve(gamma) {
   return lut;
 }
 
-function draw() {
-  if (!image.rgb) return;
-  const { exposure, gamma } = tone();
-  const lut = toneCurve(gamma);
-  const k = 2 ** exposure;
-  const canvas = $("preview");
-  const ctx = canvas.getContext("2d");
-  const out = ctx.createImageData(image.width, image.height);
-  const px = out.data;
-  const rgb = image.rgb;
-  for (let i = 0, o = 0; i < rgb.length; i += 3, o += 4) {
+// Tone-maps pixels [from, to) of linear `rgb` into RGBA `px`.
+function toneSpan(rgb, px, from, to, lut, k) {
+  for (let i = from * 3, o = from * 4; i < to * 3; i += 3, o += 4) {
     for (let c = 0; c < 3; c++) {
       const x = rgb[i + c] * k;
       // NaN fails both tests and is black; +inf is white, as on the server.
@@ -54,7 +48,31 @@ function draw() {
     }
     px[o + 3] = 255;
   }
+}
+
+// The column where B starts: the width when not comparing.
+function splitColumn() {
+  const compared = comparison();
+  return compared ? Math.round(compared.split * image.width) : image.width;
+}
+
+function draw() {
+  if (!image.rgb) return;
+  const { exposure, gamma } = tone();
+  const lut = toneCurve(gamma);
+  const k = 2 ** exposure;
+  const ctx = $("preview").getContext("2d");
+  const out = ctx.createImageData(image.width, image.height);
+  const { width, height } = image;
+  const split = splitColumn();
+  for (let y = 0; y < height; y++) {
+    toneSpan(image.rgb, out.data, y * width, y * width + split, lut, k);
+    if (split < width) toneSpan(comparison().rgb, out.data, y * width + split, (y + 1) * width, lut, k);
+  }
   ctx.putImageData(out, 0, 0);
+  const line = $("split-line");
+  line.hidden = split === width;
+  line.style.left = `${(100 * split) / width}%`;
 }
 
 function onToneChange() {
@@ -196,11 +214,15 @@ function showProbe(pixel) {
     return;
   }
   const [x, y] = pixel;
+  const split = splitColumn();
+  const source = x < split ? image.rgb : comparison().rgb;
+  const side = split === image.width ? "" : x < split ? "A " : "B ";
   const i = (y * image.width + x) * 3;
-  const rgb = [...image.rgb.subarray(i, i + 3)];
+  const rgb = [...source.subarray(i, i + 3)];
   probe.dataset.x = String(x);
   probe.dataset.y = String(y);
-  setText(probe, `x ${x}, y ${y}: ` + ["R", "G", "B"].map((c, k) => `${c} ${rgb[k].toPrecision(4)}`).join("  "));
+  const values = ["R", "G", "B"].map((c, k) => `${c} ${rgb[k].toPrecision(4)}`).join("  ");
+  setText(probe, `${side}x ${x}, y ${y}: ${values}`);
 }
 
 function probeAt(event) {
@@ -257,6 +279,7 @@ async function downloadImage(event) {
 // ---------------------------------------------------------------- wiring
 
 export function setupPreview() {
+  setupCompare(draw);
   const stage = $("stage");
   new ResizeObserver(place).observe(stage);
   stage.addEventListener(
