@@ -9,7 +9,7 @@ export function fmtDuration(s) {
 }
 
 export const fmtPercent = (x) => (x == null ? "—" : `${(x * 100).toFixed(x < 0.1 ? 2 : 1)} %`);
-export const fmtNumber = (x) => (Number.isInteger(x) ? String(x) : x.toFixed(1));
+const fmtNumber = (x) => (Number.isInteger(x) ? String(x) : x.toFixed(1));
 export const plural = (n, word) => `${n.toLocaleString()} ${word}${n === 1 ? "" : "s"}`;
 
 export function fmtUnits(x, unit) {

@@ -6,9 +6,13 @@ import { $, el, setText, showError, syncList } from "./dom.js";
 import { followEvents } from "./events.js";
 import { STOP_FORMATS, fmtDuration, fmtPercent, fmtSamples, fmtStopReason, fmtUnits, plural } from "./format.js";
 
-export const TERMINAL = new Set(["finished", "failed", "cancelled"]);
+const TERMINAL = new Set(["finished", "failed", "cancelled"]);
 // A running job's thumbnail is fetched again at most this often; an ended job's once.
 const THUMB_REFRESH_MS = 10_000;
+// What a stat measures, where its name alone does not say.
+const HINTS = {
+  "Error est.": "Relative error (RMS standard error over mean) of the worst tile: noise left, not bias",
+};
 
 const jobs = new Map();
 let selected = null;
@@ -60,7 +64,7 @@ function forget(id) {
   thumbs.delete(id);
 }
 
-export function selectJob(id) {
+function selectJob(id) {
   if (selected === id) return;
   selected = id;
   history.replaceState(null, "", id ? `#${id}` : location.pathname + location.search);
@@ -124,7 +128,9 @@ function updateJobRow(row, job) {
   setText(row.querySelector(".job-state"), job.state);
   row.querySelector("progress").value = job.progress;
   const ended = TERMINAL.has(job.state);
-  const parts = ended ? [fmtStopReason(job), `took ${fmtDuration(job.elapsed)}`] : [fmtSamples(job), `ETA ${fmtDuration(job.eta)}`];
+  const parts = ended
+    ? [fmtStopReason(job), `took ${fmtDuration(job.elapsed)}`]
+    : [fmtSamples(job), `ETA ${fmtDuration(job.eta)}`];
   if (job.error_estimate != null) parts.push(`err ${fmtPercent(job.error_estimate)}`);
   setText(row.querySelector(".job-meta"), parts.join(" · "));
 }
@@ -179,7 +185,9 @@ function renderDetail() {
     ["Priority", String(job.priority)],
   ];
   $("job-stats").replaceChildren(
-    ...stats.map(([k, v]) => el("div", {}, el("dt", { textContent: k }), el("dd", { textContent: v }))),
+    ...stats.map(([k, v]) =>
+      el("div", {}, el("dt", { textContent: k, title: HINTS[k] ?? "" }), el("dd", { textContent: v })),
+    ),
   );
 
   $("job-error").hidden = !job.error;

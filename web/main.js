@@ -16,7 +16,8 @@ const TOKEN_KEY = "fiiray.token";
 
 function renderSummary() {
   const count = (st) => allJobs().filter((j) => j.state === st).length;
-  setText($("summary"), `${count("running")} running · ${count("queued")} queued · ${plural(liveWorkers(), "worker")}`);
+  const workers = plural(liveWorkers(), "worker");
+  setText($("summary"), `${count("running")} running · ${count("queued")} queued · ${workers}`);
 }
 
 function setConnection(ok) {

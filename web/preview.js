@@ -130,8 +130,8 @@ export function showJob(job) {
     image.job = null;
     showProbe(null);
   }
-  const placeholder = !job ? "Select a job to see its image" : job.image_version > 0 ? "Loading…" : "Waiting for the first samples…";
-  setText($("placeholder"), placeholder);
+  const waiting = job?.image_version > 0 ? "Loading…" : "Waiting for the first samples…";
+  setText($("placeholder"), job ? waiting : "Select a job to see its image");
   drawTiles();
   updateDownloads();
   loadWanted();
@@ -151,7 +151,8 @@ function drawTiles() {
   svg.replaceChildren(
     ...tiles.map(({ rect: [x0, y0, x1, y1], worker }) => {
       const r = document.createElementNS(SVG, "rect");
-      for (const [k, v] of Object.entries({ x: x0, y: y0, width: x1 - x0, height: y1 - y0 })) r.setAttribute(k, v);
+      const attributes = { x: x0, y: y0, width: x1 - x0, height: y1 - y0 };
+      for (const [k, v] of Object.entries(attributes)) r.setAttribute(k, v);
       r.classList.add("tile");
       r.classList.toggle("claimed", worker != null);
       const title = document.createElementNS(SVG, "title");
