@@ -689,9 +689,17 @@ class Farm:
 
     @staticmethod
     def _chunks_in_flight(job: Job) -> list[Chunk]:
-        if job.state in FINAL_STATES or job.in_flight == 0:
-            return []  # nothing to look for among the chunks
-        return [c for c in job.chunks.values() if c.state is ChunkState.QUEUED]
+        """The job's queued chunks. They are nearly always the newest issued, so the search
+        goes from the newest and stops when it has them all (a job holds every chunk it ever
+        issued: thousands, for a big frame)."""
+        wanted = 0 if job.state in FINAL_STATES else job.in_flight
+        found: list[Chunk] = []
+        for c in reversed(job.chunks.values()):
+            if len(found) == wanted:
+                break
+            if c.state is ChunkState.QUEUED:
+                found.append(c)
+        return found[::-1]
 
     def _error_estimate(self, job: Job, image: JobImage) -> float | None:
         """The largest relative error of the job's regions: what a target error applies to."""
