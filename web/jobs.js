@@ -77,15 +77,18 @@ function selectJob(id) {
 const thumbs = new Map(); // job id -> {version, at, url}
 let thumbLoading = false;
 
-// One thumbnail at a time, the oldest first: a list of many jobs costs one request per
-// refresh of each, never a burst.
+// One thumbnail at a time: a list of many jobs costs one request after another, never a
+// burst of them.
 async function loadThumbs() {
   if (thumbLoading) return;
   const now = Date.now();
   const due = allJobs().find((job) => {
     const thumb = thumbs.get(job.id);
     if (job.image_version < 1 || thumb?.version === job.image_version) return false;
-    return !thumb || TERMINAL.has(job.state) || now - thumb.at >= THUMB_REFRESH_MS;
+    if (!thumb) return true;
+    // An ended job's final image at once; a running one's, or after a failure (a private
+    // farm before the key is given), not more often than every THUMB_REFRESH_MS.
+    return (TERMINAL.has(job.state) && !thumb.failed) || now - thumb.at >= THUMB_REFRESH_MS;
   });
   if (!due) return;
   thumbLoading = true;
@@ -96,7 +99,7 @@ async function loadThumbs() {
     if (old?.url) URL.revokeObjectURL(old.url);
     if (jobs.has(due.id)) thumbs.set(due.id, { version, at: Date.now(), url: URL.createObjectURL(blob) });
   } catch {
-    thumbs.set(due.id, { ...thumbs.get(due.id), version, at: Date.now() }); // try at the next version
+    if (jobs.has(due.id)) thumbs.set(due.id, { ...thumbs.get(due.id), failed: true, at: Date.now() });
   } finally {
     thumbLoading = false;
   }

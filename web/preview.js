@@ -298,13 +298,14 @@ export function setupPreview() {
     stage.setPointerCapture(e.pointerId);
   });
   stage.addEventListener("pointermove", (e) => {
-    if (drag) {
-      Object.assign(view, { fit: false, x: e.clientX - drag.x, y: e.clientY - drag.y });
+    const [x, y] = drag ? [e.clientX - drag.x, e.clientY - drag.y] : [view.x, view.y];
+    if (x !== view.x || y !== view.y) {
+      Object.assign(view, { fit: false, x, y });
       place();
     }
     probeAt(e);
   });
-  stage.addEventListener("pointerup", () => (drag = null));
+  for (const end of ["pointerup", "pointercancel"]) stage.addEventListener(end, () => (drag = null));
   stage.addEventListener("pointerleave", () => showProbe(null));
   $("zoom-fit").addEventListener("click", () => {
     view.fit = true;
