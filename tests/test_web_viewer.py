@@ -401,6 +401,52 @@ def test_ab_comparison_shows_another_job_right_of_the_split(
         np.testing.assert_array_equal(_canvas_rgb(page), alone)
 
 
+def _pause_and_settle(base: str, job_id: str) -> dict:
+    """Pause the job once it has an image and wait until the chunks it had out merged: its
+    image then stays as it is."""
+    deadline = time.monotonic() + RENDER_TIMEOUT_MS / 1000
+    while _job(base, job_id)["image_version"] < 1:
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    assert httpx.post(f"{base}/api/v1/jobs/{job_id}/pause", headers=AUTH).status_code == 200
+    while (job := _job(base, job_id))["chunks"]["in_flight"] > 0:
+        assert time.monotonic() < deadline
+        time.sleep(0.1)
+    return job
+
+
+def test_ab_comparison_of_two_moments_of_one_job(
+    browser: Browser, farm: str, scene_zip: Path
+) -> None:
+    # Passes of 1 spp: its image changes at every checkpoint until it ends at 4096.
+    body = {"width": 32, "height": 32, "mode": "progressive", "samples_per_chunk": 1}
+    job_id = _submit(farm, scene_zip, name="moments", stop={"spp": 4096}, **body)
+    try:
+        early = _pause_and_settle(farm, job_id)
+        early_linear = _float_image(farm, job_id)
+        with _open_job(browser, farm, early) as page:
+            _shown(page, early)
+            page.select_option("#compare", "snapshot")
+            expect(page.locator("#compare")).to_have_attribute(
+                "data-shown", f"snapshot@{early['image_version']}"
+            )
+            assert httpx.post(f"{farm}/api/v1/jobs/{job_id}/resume", headers=AUTH).is_success
+            time.sleep(1)
+            later = _pause_and_settle(farm, job_id)
+            assert later["samples_done"] > early["samples_done"]
+            _shown(page, later)
+            expect(page.locator("#compare")).to_have_value("snapshot")  # B held
+            compared = _canvas_rgb(page).astype(int)
+            split = 16  # the slider's default: halfway
+            now = tone_map(_float_image(farm, job_id)).astype(int)
+            then = tone_map(early_linear).astype(int)
+            assert np.abs(compared[:, :split] - now[:, :split]).max() <= 1
+            assert np.abs(compared[:, split:] - then[:, split:]).max() <= 1
+            assert np.abs(now - then).max() > 10
+    finally:
+        httpx.post(f"{farm}/api/v1/jobs/{job_id}/cancel", headers=AUTH)
+
+
 # The image's bounding box within the stage and the viewport, and its corners on screen as on
 # the canvas: a preview cropped by its stage (as square and portrait frames were) fails both.
 @pytest.mark.parametrize("viewport", [(1024, 700), (1440, 900), (1920, 1080)])

@@ -1,7 +1,7 @@
 // The selected job's image: fetched once per image version as linear float32 and tone-mapped
 // here (exposure and gamma cost no request), shown on a canvas that zooms, fits and pans, with
-// the tiles in flight drawn over it, a probe of the linear values under the cursor, and another
-// job's image right of a split when comparing.
+// the tiles in flight drawn over it, a probe of the linear values under the cursor, and B (another
+// job, or this one earlier) right of a split when comparing.
 
 import { fetchFile, fetchFloatImage, fileNameOf, jobUrl } from "./api.js";
 import { comparison, setupCompare } from "./compare.js";
@@ -280,7 +280,7 @@ async function downloadImage(event) {
 // ---------------------------------------------------------------- wiring
 
 export function setupPreview() {
-  setupCompare(draw);
+  setupCompare(draw, () => (image.rgb ? image : null));
   const stage = $("stage");
   new ResizeObserver(place).observe(stage);
   stage.addEventListener(
