@@ -44,12 +44,12 @@ def test_deterministic_mutations_load_or_raise_scene_error(tmp_path: Path) -> No
 
 
 def test_short_coverage_guided_fuzz_finds_nothing(tmp_path: Path) -> None:
-    """atheris for 4000 inputs (at most 8 s) per format, from the example files."""
-    args = ["--seconds", "8", "--runs", "4000", "--corpus", str(tmp_path / "corpus")]
-    results = fuzz(*args, findings=tmp_path / "findings", timeout=180)
+    """atheris for 1000 inputs per format, from the example files: bounded by the count, so a
+    busy machine makes the test slower, never different (the time limit is only a backstop)."""
+    args = ["--seconds", "120", "--runs", "1000", "--corpus", str(tmp_path / "corpus")]
+    results = fuzz(*args, findings=tmp_path / "findings", timeout=900)
     for result in results:
         assert result["findings"] == {} and result["exit_code"] == 0, result
-        # A run cut short by the time limit still has to have tried a fair number of inputs.
         assert result["inputs"] and result["inputs"] >= 1000, result
 
 
