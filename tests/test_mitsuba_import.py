@@ -267,6 +267,19 @@ def test_unsupported_plugin_is_refused_by_name(tmp_path: Path) -> None:
     check_error(error.value, path, '<bsdf type="principled"', "principled", "not supported")
 
 
+def test_mesh_attributes_other_than_vertex_colours_are_refused(tmp_path: Path) -> None:
+    body = (
+        '<shape type="rectangle"><bsdf type="diffuse"><texture type="mesh_attribute" '
+        'name="reflectance"><string name="name" value="face_color"/></texture></bsdf></shape>'
+    )
+    path = write(tmp_path, SENSOR + body)
+    with pytest.raises(SceneError) as error:
+        parse_scene(path, parameters={"spp": "4"})
+    check_error(
+        error.value, path, '<texture type="mesh_attribute"', "'face_color' is not supported"
+    )
+
+
 def test_unread_property_is_an_error(tmp_path: Path) -> None:
     path = write(
         tmp_path,

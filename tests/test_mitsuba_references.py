@@ -30,6 +30,7 @@ PASSING = (
     "instancing/test_instancing_path.xml",
     "orthographic_sensor/test_orthographic_path.xml",
     "spot_light/test_spot_direct.xml",
+    "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml",
 )
 _SILHOUETTE = (
     "near the sphere's silhouette the camera sees points whose interpolated normal faces away "
@@ -40,10 +41,6 @@ _SILHOUETTE = (
 DIFFERING = {
     "bsdf_spheres/test_normalmap_path.xml": _SILHOUETTE,
 }
-# Refused until fiiRay has the feature: (scene, text the SceneError must contain).
-REFUSED = {
-    "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml": "'mesh_attribute' is not supported",
-}
 
 
 def test_shared_data_is_there() -> None:
@@ -52,7 +49,7 @@ def test_shared_data_is_there() -> None:
             f"the shared Mitsuba test data is missing: expected {SHARED} (the folder 'shared' "
             "beside the repository, see ../shared/mitsuba-tests/README.md)"
         )
-    listed = set(PASSING) | set(DIFFERING) | set(REFUSED)
+    listed = set(PASSING) | set(DIFFERING)
     found = {
         path.relative_to(SHARED / "tests" / "scenes").as_posix()
         for path in (SHARED / "tests" / "scenes").glob("*/*.xml")
@@ -85,13 +82,3 @@ def test_scene_not_passing_yet(relative: str) -> None:
     except AssertionError:
         pytest.xfail(DIFFERING[relative])
     pytest.fail(f"{relative} passes now: move it to PASSING")
-
-
-@pytest.mark.parametrize("relative", sorted(REFUSED))
-def test_scene_refused_with_the_missing_feature(relative: str) -> None:
-    if not SHARED.is_dir():
-        pytest.fail(f"the shared Mitsuba test data is missing: expected {SHARED}")
-    with pytest.raises(fiiray.SceneError) as error:
-        fiiray.load_scene(SHARED / "tests" / "scenes" / relative, root=SHARED)
-    assert REFUSED[relative] in str(error.value)
-    assert error.value.file is not None and error.value.location is not None

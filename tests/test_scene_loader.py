@@ -907,8 +907,9 @@ class FakeBuilder:
         if what in self.fail:
             raise ValueError(self.fail[what])
 
-    def add_mesh(self, positions, indices, normals=None, uvs=None) -> int:
+    def add_mesh(self, positions, indices, normals=None, uvs=None, colors=None) -> int:
         self._maybe_fail("mesh")
+        assert colors is None or colors.shape == positions.shape
         assert positions.dtype == np.float32 and positions.shape[1] == 3
         assert indices.dtype == np.uint32 and indices.shape[1] == 3
         self.meshes.append((positions, indices, normals, uvs))

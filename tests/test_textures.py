@@ -8,6 +8,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+import plyfile
 import pytest
 from test_scene_lights import write_image
 from test_scene_loader import check_error, write_scene
@@ -16,7 +17,7 @@ from fiiray import _native, load_scene, render
 from fiiray.cli import format_info
 from fiiray.errors import SceneError
 from fiiray.imageio import srgb_eotf
-from fiiray.meshio import MeshData, write_bmsh
+from fiiray.meshio import MeshData, read_ply, write_bmsh, write_ply
 from fiiray.submit import bundle_scene
 
 # An asymmetric 2 x 2 image, row 0 at the top: red, green / blue, white.
@@ -520,3 +521,54 @@ def test_a_masked_emitter_emits_only_where_it_is_there(tmp_path: Path) -> None:
         )  # the lit side is under the opaque half
         full = images[False][integrator]
         assert image.mean() < 0.75 * full.mean()
+
+
+def test_vertex_colours_are_interpolated_across_each_triangle(tmp_path: Path) -> None:
+    # Colours affine in position (red grows with x, green with z), so both triangles of the card
+    # interpolate them to the same field: under a white environment each pixel shows the colour
+    # at its centre. Written as float PLY colours (linear).
+    corners = np.array(QUAD_UV.positions)
+    colors = np.stack([(corners[:, 0] + 1) / 2, (corners[:, 2] + 1) / 2, np.full(4, 0.25)], axis=-1)
+    write_ply(tmp_path / "card.ply", MeshData(QUAD_UV.positions, QUAD_UV.indices, colors=colors))
+    parts = {**CARD_PARTS, "geometry": '  <mesh name="card" path="card.ply"/>'}
+    path = write_scene(
+        tmp_path,
+        **parts,
+        textures='  <textures><texture type="vertexColor" name="paint"/></textures>',
+        materials='  <materials><mat type="diffuse" name="card"><color texture="paint"/></mat>'
+        "</materials>",
+    )
+    img = render(load_scene(path))[..., :3]
+    centre = (np.arange(32) + 0.5) / 32 * 2 - 1  # the orthographic view spans [-1, 1]
+    x, z = np.meshgrid(centre, -centre)  # image rows run down from z = 1, columns along +x
+    expected = np.stack([(x + 1) / 2, (z + 1) / 2, np.full_like(x, 0.25)], axis=-1)
+    inner = (slice(2, 30), slice(2, 30))  # away from the edge the pixel filter blurs
+    np.testing.assert_allclose(img[inner], expected[inner], atol=0.03)
+
+
+def test_ply_vertex_colours_decode_integers_from_srgb_and_refuse_values_outside_one(
+    tmp_path: Path,
+) -> None:
+    vertex = np.array(
+        [(0, 0, 0, 255, 128, 0), (1, 0, 0, 0, 0, 0), (0, 1, 0, 10, 200, 255)],
+        dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
+        + [(c, "u1") for c in ("red", "green", "blue")],
+    )
+    face = np.array([([0, 1, 2],)], dtype=[("vertex_indices", "<i4", (3,))])
+    elements = [
+        plyfile.PlyElement.describe(vertex, "vertex"),
+        plyfile.PlyElement.describe(face, "face"),
+    ]
+    plyfile.PlyData(elements).write(str(tmp_path / "bytes.ply"))
+    colors = read_ply(tmp_path / "bytes.ply").colors
+    assert colors is not None
+    encoded = np.array([[255, 128, 0], [0, 0, 0], [10, 200, 255]]) / 255
+    np.testing.assert_allclose(colors, srgb_eotf(encoded), rtol=1e-6)
+
+    bright = MeshData(
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], colors=[[0, 0, 0], [2, 0, 0], [0, 0, 0]]
+    )
+    write_ply(tmp_path / "bright.ply", bright)
+    with pytest.raises(SceneError) as error:
+        read_ply(tmp_path / "bright.ply")
+    assert "vertex 1 has the colour (2.0, 0.0, 0.0) outside [0, 1]" in str(error.value)

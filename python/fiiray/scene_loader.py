@@ -1334,7 +1334,9 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
             mesh_ids[spec.key] = None
             continue
         with _native_errors(spec.origin, f"mesh '{instance.mesh}' was refused"):
-            mesh_id = builder.add_mesh(mesh.positions, mesh.indices, mesh.normals, mesh.uvs)
+            mesh_id = builder.add_mesh(
+                mesh.positions, mesh.indices, mesh.normals, mesh.uvs, colors=mesh.colors
+            )
         mesh_ids[spec.key] = mesh_id
         dropped = int(builder.mesh_dropped(mesh_id))
         if dropped:

@@ -92,8 +92,11 @@ def _cell(text: str) -> str:
 
 
 def _table(schema: TypeSchema) -> str:
+    heading = f"**`{schema.type}`**: {_cell(schema.doc)}."
+    if not schema.params:
+        return f"{heading} It takes no parameters."
     rows = [
-        f"**`{schema.type}`**: {_cell(schema.doc)}.",
+        heading,
         "",
         "| element | value | default | meaning |",
         "|---|---|---|---|",

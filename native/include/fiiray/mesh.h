@@ -16,15 +16,17 @@ struct alignas(16) TrianglePacket {
 
 class Mesh {
 public:
-    // indices: 3 per triangle. normals and uvs are empty or one per vertex.
-    // Degenerate triangles (zero area or repeated indices) are dropped; dropped_triangles() tells.
+    // indices: 3 per triangle. normals, uvs and colours (linear RGB in [0, 1]) are empty or one
+    // per vertex. Degenerate triangles (zero area or repeated indices) are dropped;
+    // dropped_triangles() tells.
     Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
-         std::vector<Vec2> uvs, int threads);
+         std::vector<Vec2> uvs, int threads, std::vector<Vec3> colors = {});
 
     size_t triangle_count() const { return location_.size(); }
     size_t dropped_triangles() const { return dropped_; }
     bool has_normals() const { return !normals_.empty(); }
     bool has_uvs() const { return !uvs_.empty(); }
+    bool has_colors() const { return !colors_.empty(); }
     const Bounds3& bounds() const { return bvh_.bounds; }
     const Bvh& bvh() const { return bvh_; }
     const std::vector<TrianglePacket>& packets() const { return packets_; }
@@ -41,14 +43,17 @@ public:
     Vec3 shading_normal(uint32_t prim, float b1, float b2) const;
     // The uvs of a triangle's corners; without uvs, (0,0), (1,0), (0,1): uv is then (b1, b2).
     void triangle_uvs(uint32_t prim, Vec2& a, Vec2& b, Vec2& c) const;
+    // Interpolated vertex colour at barycentrics (b1, b2); white without colours.
+    Vec3 vertex_color(uint32_t prim, float b1, float b2) const;
 
 private:
     // Vertex positions live only in the packets; indices are kept only to interpolate normals
     // and uvs. This keeps a mesh well under 100 bytes per triangle.
     std::vector<uint32_t> location_;  // per triangle: packet index * 4 + lane
-    std::vector<uint32_t> indices_;   // 3 per triangle, when normals or uvs exist
+    std::vector<uint32_t> indices_;   // 3 per triangle, when normals, uvs or colours exist
     std::vector<Vec3> normals_;
     std::vector<Vec2> uvs_;
+    std::vector<Vec3> colors_;
     Bvh bvh_;  // leaf children index packets_
     std::vector<TrianglePacket> packets_;
     size_t dropped_ = 0;

@@ -37,6 +37,7 @@ struct SurfaceInteraction {
     Frame shading;  // shading frame around the (interpolated) shading normal, on ng's side
     Vec2 uv;
     Vec3 p_object;          // p in the mesh's own space, for projected texture mappings
+    Spectrum vertex_color{1.0f};  // interpolated vertex colour (white on meshes without)
     Vec3 dpdu, dpdv;        // world-space; only for materials that need tangents (else zero)
     float bitangent_sign = 1;  // see BSDFContext
     float uv_density = 0;   // uv units per unit of world length on this triangle
@@ -44,7 +45,9 @@ struct SurfaceInteraction {
     int light = -1;
 
     // Texture lookups at this point for a footprint `width` wide in world units (0: finest).
-    TextureEvalContext texture_context(float width = 0) const { return {uv, width, width * uv_density, p_object}; }
+    TextureEvalContext texture_context(float width = 0) const {
+        return {uv, width, width * uv_density, p_object, vertex_color};
+    }
     // The BSDF's context here for a texture footprint `width` wide (world units).
     BSDFContext bsdf_context(TransportMode mode, float width = 0) const {
         return {mode, texture_context(width), shading.to_local(dpdu), shading.to_local(dpdv), bitangent_sign};

@@ -14,7 +14,7 @@ class SceneBuilder {
 public:
     SceneBuilder();
     uint32_t add_mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
-                      std::vector<Vec2> uvs, int threads);
+                      std::vector<Vec2> uvs, int threads, std::vector<Vec3> colors = {});
     size_t mesh_dropped(uint32_t mesh) const;
     uint32_t add_material(const std::string& type, const ParamMap& params);
     // A texture for materials' parameters; the scene keeps it for its memory figures.

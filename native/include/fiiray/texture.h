@@ -14,6 +14,7 @@ struct TextureEvalContext {
     // for the finest detail.
     float width = 0, uv_width = 0;
     Vec3 p;  // object-space position, for the projected mappings (spherical, cylindrical, planar)
+    Spectrum vertex_color{1.0f};  // the mesh's interpolated vertex colour; white without one
 };
 
 class Texture {

@@ -18,6 +18,7 @@ const TextureType& image_texture();         // texture_image.cpp
 const TextureType& checkerboard_texture();  // texture_checkerboard.cpp
 const TextureType& constant_texture();      // texture_constant.cpp
 const TextureType& scale_texture();         // texture_scale.cpp
+const TextureType& vertex_color_texture();  // texture_vertex_color.cpp
 // Every texture type, in the order the docs list them.
 const std::vector<const TextureType*>& texture_types();
 

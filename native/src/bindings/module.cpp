@@ -494,7 +494,7 @@ PYBIND11_MODULE(_native, m) {
         .def(
             "add_mesh",
             [](SceneBuilder& b, const FloatArray& positions, const py::array& indices_in, std::optional<FloatArray> normals,
-               std::optional<FloatArray> uvs, int threads) {
+               std::optional<FloatArray> uvs, int threads, std::optional<FloatArray> colors) {
                 IndexArray indices = IndexArray::ensure(indices_in);
                 if (!indices) throw std::invalid_argument("indices must be an integer array of shape (m, 3)");
                 auto pos = rows<Vec3, 3>(positions, "positions");
@@ -505,11 +505,12 @@ PYBIND11_MODULE(_native, m) {
                 std::vector<uint32_t> idx(indices.data(), indices.data() + indices.size());
                 std::vector<Vec3> nrm = normals ? rows<Vec3, 3>(*normals, "normals") : std::vector<Vec3>();
                 std::vector<Vec2> uv = uvs ? rows<Vec2, 2>(*uvs, "uvs") : std::vector<Vec2>();
+                std::vector<Vec3> rgb = colors ? rows<Vec3, 3>(*colors, "colors") : std::vector<Vec3>();
                 py::gil_scoped_release release;
-                return b.add_mesh(std::move(pos), std::move(idx), std::move(nrm), std::move(uv), threads);
+                return b.add_mesh(std::move(pos), std::move(idx), std::move(nrm), std::move(uv), threads, std::move(rgb));
             },
             py::arg("positions"), py::arg("indices"), py::arg("normals") = py::none(), py::arg("uvs") = py::none(),
-            py::arg("threads") = 0)
+            py::arg("threads") = 0, py::arg("colors") = py::none())
         .def("mesh_dropped", &SceneBuilder::mesh_dropped)
         .def(
             "add_texture",

@@ -245,6 +245,7 @@ SurfaceInteraction Scene::interaction(const Ray& ray, const Hit& hit) const {
     si.material = &materials_[inst.material];
     if (si.material->tangents) tangent_frame(si, b - a, c - a, tb - ta, tc - ta);
     si.uv = ta * (1 - hit.b1 - hit.b2) + tb * hit.b1 + tc * hit.b2;
+    if (mesh.has_colors()) si.vertex_color = mesh.vertex_color(hit.prim, hit.b1, hit.b2);
     if (textured) {
         // Both areas are doubled; their ratio is the uv area per world area.
         float uv_area = std::fabs((tb.x - ta.x) * (tc.y - ta.y) - (tc.x - ta.x) * (tb.y - ta.y));

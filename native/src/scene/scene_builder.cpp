@@ -18,9 +18,9 @@ SceneBuilder::SceneBuilder() {
 }
 
 uint32_t SceneBuilder::add_mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
-                                std::vector<Vec2> uvs, int threads) {
-    meshes_.push_back(
-        std::make_shared<const Mesh>(std::move(positions), std::move(indices), std::move(normals), std::move(uvs), threads));
+                                std::vector<Vec2> uvs, int threads, std::vector<Vec3> colors) {
+    meshes_.push_back(std::make_shared<const Mesh>(std::move(positions), std::move(indices), std::move(normals),
+                                                   std::move(uvs), threads, std::move(colors)));
     return static_cast<uint32_t>(meshes_.size() - 1);
 }
 

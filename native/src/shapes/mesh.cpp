@@ -4,13 +4,18 @@
 namespace fiiray {
 
 Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
-           std::vector<Vec2> uvs, int threads)
-    : normals_(std::move(normals)), uvs_(std::move(uvs)) {
+           std::vector<Vec2> uvs, int threads, std::vector<Vec3> colors)
+    : normals_(std::move(normals)), uvs_(std::move(uvs)), colors_(std::move(colors)) {
     if (indices.size() % 3 != 0) throw std::invalid_argument("index count is not a multiple of 3");
     if (!normals_.empty() && normals_.size() != positions.size())
         throw std::invalid_argument("normals must be given per vertex");
     if (!uvs_.empty() && uvs_.size() != positions.size())
         throw std::invalid_argument("uvs must be given per vertex");
+    if (!colors_.empty() && colors_.size() != positions.size())
+        throw std::invalid_argument("vertex colours must be given per vertex");
+    for (const Vec3& c : colors_)
+        if (!(c.x >= 0 && c.y >= 0 && c.z >= 0 && c.x <= 1 && c.y <= 1 && c.z <= 1))
+            throw std::invalid_argument("a vertex colour lies outside [0, 1] (or is NaN); colours are reflectances");
     for (const Vec3& p : positions)
         if (!is_finite(p)) throw std::invalid_argument("vertex position is NaN or infinite");
     for (Vec3& n : normals_) {
@@ -67,7 +72,7 @@ Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vect
     packets_.shrink_to_fit();
     bvh_.prim_order.clear();
     bvh_.prim_order.shrink_to_fit();
-    if (normals_.empty() && uvs_.empty()) {
+    if (normals_.empty() && uvs_.empty() && colors_.empty()) {
         indices_.clear();
         indices_.shrink_to_fit();
     }
@@ -75,7 +80,8 @@ Mesh::Mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vect
 
 size_t Mesh::memory_bytes() const {
     return location_.capacity() * 4 + indices_.capacity() * 4 +
-           normals_.capacity() * sizeof(Vec3) + uvs_.capacity() * sizeof(Vec2) + bvh_.memory_bytes() +
+           (normals_.capacity() + colors_.capacity()) * sizeof(Vec3) + uvs_.capacity() * sizeof(Vec2) +
+           bvh_.memory_bytes() +
            packets_.capacity() * sizeof(TrianglePacket);
 }
 
@@ -83,6 +89,12 @@ Vec3 Mesh::shading_normal(uint32_t prim, float b1, float b2) const {
     const uint32_t* i = &indices_[3 * prim];
     Vec3 n = normals_[i[0]] * (1 - b1 - b2) + normals_[i[1]] * b1 + normals_[i[2]] * b2;
     return n;
+}
+
+Vec3 Mesh::vertex_color(uint32_t prim, float b1, float b2) const {
+    if (colors_.empty()) return Vec3(1.0f);
+    const uint32_t* i = &indices_[3 * prim];
+    return colors_[i[0]] * (1 - b1 - b2) + colors_[i[1]] * b1 + colors_[i[2]] * b2;
 }
 
 void Mesh::triangle_uvs(uint32_t prim, Vec2& a, Vec2& b, Vec2& c) const {

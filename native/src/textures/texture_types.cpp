@@ -5,7 +5,8 @@ namespace fiiray {
 
 const std::vector<const TextureType*>& texture_types() {
     static const std::vector<const TextureType*> types = {&image_texture(), &checkerboard_texture(),
-                                                          &constant_texture(), &scale_texture()};
+                                                          &constant_texture(), &scale_texture(),
+                                                          &vertex_color_texture()};
     return types;
 }
 

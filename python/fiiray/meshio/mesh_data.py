@@ -19,8 +19,9 @@ class MeshData:
     """A triangle mesh as the native SceneBuilder takes it.
 
     positions: float32 (N, 3); indices: uint32 (M, 3), counter-clockwise seen from the front;
-    normals: float32 (N, 3) or None; uvs: float32 (N, 2) or None; name: the mesh's name;
-    material: the name of its default material, or None.
+    normals: float32 (N, 3) or None; uvs: float32 (N, 2) or None; colors: float32 (N, 3) linear
+    RGB in [0, 1], or None; name: the mesh's name; material: the name of its default material,
+    or None.
 
     Arrays are made C-contiguous in their dtype on construction (no copy when they already are),
     and shapes are checked; values are checked by :func:`check_mesh`.
@@ -31,6 +32,7 @@ class MeshData:
     normals: np.ndarray | None = None
     uvs: np.ndarray | None = None
     name: str = ""
+    colors: np.ndarray | None = None
     material: str | None = None
 
     def __post_init__(self) -> None:
@@ -41,6 +43,8 @@ class MeshData:
             self.normals = _array(self.normals, np.float32, 3, "normals", vertex_count)
         if self.uvs is not None:
             self.uvs = _array(self.uvs, np.float32, 2, "uvs", vertex_count)
+        if self.colors is not None:
+            self.colors = _array(self.colors, np.float32, 3, "colors", vertex_count)
 
     @property
     def vertex_count(self) -> int:
@@ -85,7 +89,8 @@ def check_mesh(mesh: MeshData, file: str | os.PathLike[str], location: str | Non
     """
     if location is None and mesh.name:
         location = f"mesh '{mesh.name}'"
-    for what, values in (("position", mesh.positions), ("normal", mesh.normals), ("uv", mesh.uvs)):
+    attributes = (("position", mesh.positions), ("normal", mesh.normals), ("uv", mesh.uvs))
+    for what, values in (*attributes, ("colour", mesh.colors)):
         if values is None:
             continue
         bad_rows = ~np.isfinite(values).all(axis=1)
@@ -95,6 +100,17 @@ def check_mesh(mesh: MeshData, file: str | os.PathLike[str], location: str | Non
                 f"vertex {vertex} has a NaN or infinite {what} "
                 f"{tuple(float(v) for v in values[vertex])} (bad vertices: {int(bad_rows.sum())}); "
                 "fix or remove them in the program that wrote the file",
+                file=file,
+                location=location,
+            )
+    if mesh.colors is not None:
+        outside = ((mesh.colors < 0) | (mesh.colors > 1)).any(axis=1)
+        if outside.any():
+            vertex = int(np.flatnonzero(outside)[0])
+            raise SceneError(
+                f"vertex {vertex} has the colour {tuple(float(v) for v in mesh.colors[vertex])} "
+                f"outside [0, 1] (such vertices: {int(outside.sum())}); vertex colours are "
+                "reflectances: scale them into [0, 1]",
                 file=file,
                 location=location,
             )

@@ -1,9 +1,11 @@
 """PLY meshes (ASCII and binary) through plyfile; polygons are fanned into triangles.
 
-Read: element ``vertex`` with x, y, z, optional nx, ny, nz and a uv pair (u/v, s/t,
-texture_u/texture_v or texture_s/texture_t); element ``face`` with the list property
-``vertex_indices`` (or ``vertex_index``). Other elements and properties are ignored, as PLY
-intends (they carry data for other programs).
+Read: element ``vertex`` with x, y, z, optional nx, ny, nz, a uv pair (u/v, s/t,
+texture_u/texture_v or texture_s/texture_t) and a colour (red/green/blue, r/g/b or
+color_0/color_1/color_2: 8- and 16-bit integers are sRGB-encoded, as Blender and scanners
+write them, and decoded to linear; floats are linear, as Mitsuba reads them); element ``face``
+with the list property ``vertex_indices`` (or ``vertex_index``). Other elements and properties
+are ignored, as PLY intends (they carry data for other programs).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 import plyfile
 
 from fiiray.errors import SceneError
+from fiiray.imageio import srgb_eotf
 from fiiray.meshio.mesh_data import MeshData, check_mesh, index_problem
 from fiiray.meshio.polygons import fan_triangulate
 
@@ -24,6 +27,7 @@ __all__ = ["read_ply", "write_ply"]
 
 _FACE_LISTS = ("vertex_indices", "vertex_index")
 _UV_NAMES = (("u", "v"), ("s", "t"), ("texture_u", "texture_v"), ("texture_s", "texture_t"))
+_COLOR_NAMES = (("red", "green", "blue"), ("r", "g", "b"), ("color_0", "color_1", "color_2"))
 
 
 def read_ply(path: str | os.PathLike[str]) -> MeshData:
@@ -46,15 +50,26 @@ def read_ply(path: str | os.PathLike[str]) -> MeshData:
     normals = _columns(vertex, ("nx", "ny", "nz")) if {"nx", "ny", "nz"} <= names else None
     uv_names = next((pair for pair in _UV_NAMES if set(pair) <= names), None)
     uvs = _columns(vertex, uv_names) if uv_names else None
+    color_names = next((names3 for names3 in _COLOR_NAMES if set(names3) <= names), None)
+    colors = _colors(vertex, color_names) if color_names else None
 
     indices = _triangles(path, ply)
     location = "element 'face'"
     problem = index_problem(indices, positions.shape[0])
     if problem:
         raise SceneError(problem, file=path, location=location)
-    mesh = MeshData(positions, indices, normals, uvs, name=Path(path).stem)
+    mesh = MeshData(positions, indices, normals, uvs, name=Path(path).stem, colors=colors)
     check_mesh(mesh, path, "element 'vertex'")
     return mesh
+
+
+def _colors(vertex: np.ndarray, names: tuple[str, str, str]) -> np.ndarray:
+    """Linear RGB colours: integer channels are sRGB-encoded fractions of their type's maximum."""
+    dtype = vertex.dtype[names[0]]
+    if not np.issubdtype(dtype, np.integer):
+        return _columns(vertex, names)
+    encoded = _columns(vertex, names) / float(np.iinfo(dtype).max)
+    return srgb_eotf(np.clip(encoded, 0.0, 1.0)).astype(np.float32)
 
 
 def _read(path: str | os.PathLike[str]) -> plyfile.PlyData:
@@ -172,6 +187,9 @@ def write_ply(path: str | os.PathLike[str], mesh: MeshData, *, binary: bool = Tr
     if mesh.uvs is not None:
         fields += [("u", "<f4"), ("v", "<f4")]
         columns.append(mesh.uvs)
+    if mesh.colors is not None:
+        fields += [("red", "<f4"), ("green", "<f4"), ("blue", "<f4")]  # floats: linear
+        columns.append(mesh.colors)
     vertex = np.empty(mesh.vertex_count, dtype=fields)
     for name, column in zip((name for name, _ in fields), np.hstack(columns).T, strict=True):
         vertex[name] = column

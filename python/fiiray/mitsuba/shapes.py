@@ -119,7 +119,7 @@ def _file_mesh(imp: MitsubaImporter, plugin: Plugin) -> tuple[MeshData, tuple[ob
         mesh = _flip_v(read_ply(candidate))
     else:
         serialized = read_serialized(candidate, index)
-        mesh = _flip_v(serialized.mesh)
+        mesh = _flip_v(dataclasses.replace(serialized.mesh, colors=serialized.colors))
         face_normals = face_normals or serialized.face_normals
     if face_normals:
         mesh = dataclasses.replace(mesh, normals=None)

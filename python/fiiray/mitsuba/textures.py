@@ -10,7 +10,9 @@
 - ``to_uv`` (Mitsuba's 2D affine map of uvs) becomes fiiRay's scaleU/scaleV/rotation/offset,
   after conjugating with the v flip between the two conventions (Mitsuba's v runs down the
   image, fiiRay's up); maps with shear are refused.
-- ``mesh_attribute`` is refused: fiiRay has no per-vertex attributes yet.
+- ``mesh_attribute`` named ``vertex_color`` -> ``vertexColor`` (the mesh's colours: PLY
+  red/green/blue, r/g/b or color_0..2, serialized vertex colours); other attributes (face
+  colours, custom vertex attributes) are refused.
 """
 
 from __future__ import annotations
@@ -38,9 +40,9 @@ __all__ = [
     "texture_ref",
 ]
 
-TEXTURE_TYPES = ("bitmap", "checkerboard")
+TEXTURE_TYPES = ("bitmap", "checkerboard", "mesh_attribute")
+_FIIRAY_TYPES = {"bitmap": "image", "checkerboard": "checkerboard", "mesh_attribute": "vertexColor"}
 _UNSUPPORTED = {
-    "mesh_attribute": "fiiRay meshes carry no per-vertex or per-face attributes (colours) yet",
     "volume": "volume textures are not supported by fiiRay",
     "rgb": "",
 }
@@ -166,6 +168,16 @@ def _checkerboard(imp: MitsubaImporter, plugin: Plugin, spec: TextureSpec) -> No
     plugin.finish(("color0", "color1", "to_uv"))
 
 
+def _mesh_attribute(plugin: Plugin) -> None:
+    attribute = plugin.string("name", "")
+    if attribute != "vertex_color":
+        raise plugin.node.error(
+            f"the mesh attribute '{attribute}' is not supported: fiiRay meshes carry vertex "
+            'colours only (name="vertex_color"), no face or custom attributes'
+        )
+    plugin.finish(("name",))
+
+
 def texture_ref(imp: MitsubaImporter, node: Node, *, as_number: bool) -> TextureRef:
     """The fiiRay texture of a ``<texture>`` (or a ``<ref>`` to one), made once."""
     node = imp.resolve(node)
@@ -183,11 +195,13 @@ def texture_ref(imp: MitsubaImporter, node: Node, *, as_number: bool) -> Texture
             f"unknown texture type '{kind}'; fiiRay imports: {', '.join(TEXTURE_TYPES)}"
         )
     name = imp.unique_name(node, f"{kind}-{node.line}")
-    spec = TextureSpec(name, "image" if kind == "bitmap" else kind, {}, imp.origin(node))
+    spec = TextureSpec(name, _FIIRAY_TYPES[kind], {}, imp.origin(node))
     if kind == "bitmap":
         _bitmap(imp, plugin, spec)
-    else:
+    elif kind == "checkerboard":
         _checkerboard(imp, plugin, spec)
+    else:
+        _mesh_attribute(plugin)
     imp.textures[name] = spec
     imp.texture_of[(id(node), "any")] = name
     return TextureRef(name)
