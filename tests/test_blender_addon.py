@@ -4,6 +4,7 @@ and compared; every mapping is checked in the written scene file."""
 
 from __future__ import annotations
 
+import itertools
 import math
 import subprocess
 import sys
@@ -29,6 +30,7 @@ from blender_harness import (
 from farm_harness import TOKEN, FarmHarness, reference_image
 
 import fiiray
+from fiiray.meshio import read_bmsh
 
 REPO = Path(__file__).resolve().parents[1]
 EXTENSION_SCRIPT = Path(__file__).resolve().parent / "blender" / "bpy_extension.py"
@@ -306,6 +308,13 @@ def test_material_nodes_textures_lamps_world_and_orthographic_camera_map_as_docu
     assert tinted.get("type") == "scale"
     assert [tinted.find("scale").get(c) for c in "rgb"] == ["0.5", "0.25", "1.0"]
     assert texs[tinted.find("texture").get("texture")].get("colorSpace") == "srgb"
+    # A Color Attribute node reads the mesh's render colours, exported with the mesh, clamped.
+    assert texture_of("painted", "color").get("type") == "vertexColor"
+    (painted,) = [p for p in root.iter("prim") if p.get("material") == "painted"]
+    (path,) = [m.get("path") for m in root.iter("mesh") if m.get("name") == painted.get("name")]
+    colours = read_bmsh(folder / path).colors
+    assert colours is not None
+    assert {tuple(c) for c in colours.tolist()} == set(itertools.product((0.0, 1.0), repeat=3))
     # A packed image is written out into the bundle.
     assert texture_of("packed", "baseColor").get("path") == "textures/packed.png"
     assert (folder / "textures" / "packed.png").stat().st_size > 0

@@ -179,7 +179,7 @@ def test_bmsh_writer_produces_the_documented_bytes(tmp_path: Path) -> None:
     [
         (lambda d: b"NOTBMSH\0" + d[8:], ["header", "magic"]),
         (lambda d: d[:8] + struct.pack("<I", 2) + d[12:], ["header", "version 2"]),
-        (lambda d: d[:12] + struct.pack("<I", 7) + d[16:], ["header", "flags 0x7"]),
+        (lambda d: d[:12] + struct.pack("<I", 9) + d[16:], ["header", "flags 0x9"]),
         (lambda d: d[:-4], ["header", "truncated"]),
         (lambda d: d + b"\0\0\0\0", ["header", "bytes"]),
         (lambda d: d[:20], ["header", "shorter than the 32-byte"]),

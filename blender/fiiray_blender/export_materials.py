@@ -117,6 +117,8 @@ class MaterialExporter:
             return texture if texture is not None else constant(socket)
         if kind in ("ShaderNodeRGB", "ShaderNodeValue"):
             return constant(source)
+        if kind == "ShaderNodeVertexColor" and source.name == "Color":
+            return self.textures.vertex_color()
         if kind == "ShaderNodeSeparateColor" and node.mode == "RGB":
             channel = {"Red": "r", "Green": "g", "Blue": "b"}[source.name]
             inner = linked_output(node.inputs["Color"])

@@ -1,8 +1,10 @@
 """An evaluated Blender mesh as fiiRay mesh files: one .bmsh per material slot in use.
 
 Blender stores normals and uvs per face corner; fiiRay per vertex. Corners are merged into one
-vertex where position, normal and uv all agree, so smooth surfaces share vertices, while flat
-faces, sharp edges, custom split normals and uv seams keep their own."""
+vertex where position, normal, uv and colour all agree, so smooth surfaces share vertices, while
+flat faces, sharp edges, custom split normals, uv seams and colour seams keep their own. The
+render colour attribute (point or corner domain, read in scene-linear) is clamped to [0, 1],
+fiiRay's range for colours that are reflectances."""
 
 from __future__ import annotations
 
@@ -23,6 +25,17 @@ class MeshPart:
     path: str  # relative to the scene folder
     slot: int  # material index in the Blender mesh
     triangles: int
+
+
+def _corner_colors(mesh: bpy.types.Mesh, corner_vertex: np.ndarray) -> np.ndarray | None:
+    index = mesh.color_attributes.render_color_index
+    if index < 0:
+        return None
+    attribute = mesh.color_attributes[index]
+    rgba = np.empty(len(attribute.data) * 4, np.float32)
+    attribute.data.foreach_get("color", rgba)  # scene-linear for byte and float colours alike
+    rgb = np.clip(rgba.reshape(-1, 4)[:, :3], 0.0, 1.0)
+    return rgb[corner_vertex] if attribute.domain == "POINT" else rgb
 
 
 def _corner_arrays(mesh: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -58,12 +71,16 @@ def export_mesh(mesh: bpy.types.Mesh, folder: Path, base_name: str) -> list[Mesh
     positions = positions.reshape(-1, 3)
 
     corner_vertex, corner_normal, corner_uv = _corner_arrays(mesh)
+    corner_color = _corner_colors(mesh, corner_vertex)
     # One record per corner; equal records become one vertex.
     fields = [("v", "<i4"), ("n", "<f4", 3)] + ([("uv", "<f4", 2)] if corner_uv is not None else [])
+    fields += [("rgb", "<f4", 3)] if corner_color is not None else []
     record = np.empty(len(corner_vertex), dtype=fields)
     record["v"], record["n"] = corner_vertex, corner_normal
     if corner_uv is not None:
         record["uv"] = corner_uv
+    if corner_color is not None:
+        record["rgb"] = corner_color
     unique, corner_to_vertex = np.unique(record.view(np.void(record.itemsize)), return_inverse=True)
     unique = unique.view(record.dtype).reshape(-1)
     triangles = corner_to_vertex.reshape(-1)[tri_corners].reshape(-1, 3)
@@ -83,6 +100,7 @@ def export_mesh(mesh: bpy.types.Mesh, folder: Path, base_name: str) -> list[Mesh
             local.reshape(-1, 3).astype(np.uint32),
             vertices["n"],
             vertices["uv"] if corner_uv is not None else None,
+            vertices["rgb"] if corner_color is not None else None,
         )
         parts.append(MeshPart(name, path, int(slot), len(tris)))
     return parts

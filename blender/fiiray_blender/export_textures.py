@@ -55,6 +55,7 @@ class TextureExporter:
         self._files: dict[str, str] = {}  # image name -> path in the scene folder
         self._textures: dict[tuple, str] = {}
         self._names = UniqueNames()
+        self._vertex_color: TextureRef | None = None
 
     def image_file(self, image: bpy.types.Image, where: str) -> str | None:
         """The image's path inside the scene folder, copying or writing it there once."""
@@ -98,6 +99,16 @@ class TextureExporter:
 
     def unique_name(self, name: str) -> str:
         return self._names(safe_name(name))
+
+    def vertex_color(self) -> TextureRef:
+        """The scene's one `vertexColor` texture: each mesh's render colour attribute."""
+        if self._vertex_color is None:
+            name = self.unique_name("vertex-color")
+            ET.SubElement(
+                self.document.section("textures"), "texture", type="vertexColor", name=name
+            )
+            self._vertex_color = TextureRef(name)
+        return self._vertex_color
 
     def image_texture(self, node: bpy.types.Node, channel: str, where: str) -> TextureRef | None:
         """The Image Texture node `node`, read as `channel` (rgb, r, g, b or a)."""

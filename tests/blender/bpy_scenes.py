@@ -496,9 +496,24 @@ def build_materials(scene: bpy.types.Scene, texture_dir: Path, hdri: Path) -> No
     )
     materials.append(material)
 
+    material, nodes, links = _shader_material("painted")
+    diffuse, paint = nodes.new("ShaderNodeBsdfDiffuse"), nodes.new("ShaderNodeVertexColor")
+    links.new(paint.outputs["Color"], diffuse.inputs["Color"])
+    links.new(diffuse.outputs[0], nodes["Material Output"].inputs["Surface"])
+    materials.append(material)
+
     for i, material in enumerate(materials):
         bpy.ops.mesh.primitive_cube_add(size=0.5, location=(i, 0, 0))
-        bpy.context.object.data.materials.append(material)
+        mesh = bpy.context.object.data
+        mesh.materials.append(material)
+        if material.name == "painted":
+            # Each corner of the cube coloured by its position (0 or 1 per axis), 2 over the top
+            # in red so that clamping shows.
+            colours = mesh.color_attributes.new("paint", "FLOAT_COLOR", "POINT")
+            for vertex, value in zip(mesh.vertices, colours.data, strict=True):
+                x, y, z = (float(c > 0) for c in vertex.co)
+                value.color = (2.0 * x, y, z, 1.0)
+            mesh.color_attributes.render_color_index = mesh.color_attributes.find("paint")
     _light("AREA", (0, 0, 3), shape="SQUARE", size=0.5, energy=10.0)
     _light("AREA", (1, 0, 3), shape="DISK", size=0.5, energy=10.0)
     _light("AREA", (2, 0, 3), shape="ELLIPSE", size=0.5, size_y=0.25, energy=10.0)

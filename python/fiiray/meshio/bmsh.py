@@ -5,12 +5,13 @@ Layout, version 1, all little-endian (docs/scene-format.md has the byte table):
     offset  size   field
     0       8      magic b"FIIBMSH\\0"
     8       4      uint32 version = 1
-    12      4      uint32 flags: bit 0 normals present, bit 1 uvs present, others 0
+    12      4      uint32 flags: bit 0 normals, bit 1 uvs, bit 2 colours present; others 0
     16      8      uint64 vertex_count N
     24      8      uint64 triangle_count M
     32      12N    float32 positions, x y z per vertex
     ...     12N    float32 normals (if bit 0)
     ...     8N     float32 uvs (if bit 1)
+    ...     12N    float32 vertex colours, linear RGB in [0, 1] (if bit 2)
     ...     12M    uint32 indices, 3 per triangle, counter-clockwise = front
 
 The file size must match the header exactly, which catches truncation and trailing garbage.
@@ -28,12 +29,14 @@ import numpy as np
 from fiiray.errors import SceneError
 from fiiray.meshio.mesh_data import MeshData, check_mesh
 
-__all__ = ["FLAG_NORMALS", "FLAG_UVS", "MAGIC", "VERSION", "read_bmsh", "write_bmsh"]
+__all__ = ["FLAG_COLORS", "FLAG_NORMALS", "FLAG_UVS", "MAGIC", "VERSION", "read_bmsh", "write_bmsh"]
 
 MAGIC = b"FIIBMSH\0"
 VERSION = 1
 FLAG_NORMALS = 1
 FLAG_UVS = 2
+FLAG_COLORS = 4
+_KNOWN_FLAGS = FLAG_NORMALS | FLAG_UVS | FLAG_COLORS
 _HEADER = struct.Struct("<8sIIQQ")  # 32 bytes
 
 
@@ -44,6 +47,8 @@ def _layout(flags: int, vertices: int, triangles: int) -> list[tuple[str, str, i
         arrays.append(("normals", "<f4", 3, vertices))
     if flags & FLAG_UVS:
         arrays.append(("uvs", "<f4", 2, vertices))
+    if flags & FLAG_COLORS:
+        arrays.append(("colors", "<f4", 3, vertices))
     arrays.append(("indices", "<u4", 3, triangles))
     return arrays
 
@@ -84,6 +89,7 @@ def read_bmsh(path: str | os.PathLike[str]) -> MeshData:
         normals=arrays["normals"].astype(np.float32, copy=False) if "normals" in arrays else None,
         uvs=arrays["uvs"].astype(np.float32, copy=False) if "uvs" in arrays else None,
         name=Path(path).stem,
+        colors=arrays["colors"].astype(np.float32, copy=False) if "colors" in arrays else None,
     )
     check_mesh(mesh, path, None)
     return mesh
@@ -111,9 +117,10 @@ def _check_header(
             f".bmsh version {version} is not supported (this fiiRay reads version {VERSION}); "
             "re-export the mesh or update fiiRay"
         )
-    if flags & ~(FLAG_NORMALS | FLAG_UVS):
+    if flags & ~_KNOWN_FLAGS:
         raise fail(
-            f"flags 0x{flags:x} set unknown bits (only bit 0 = normals and bit 1 = uvs exist); "
+            f"flags 0x{flags:x} set unknown bits (only bit 0 = normals, bit 1 = uvs and bit 2 = "
+            "colours exist); "
             "the file is damaged or needs a newer fiiRay"
         )
     if vertices >= 2**32:
@@ -132,8 +139,10 @@ def _check_header(
 
 def write_bmsh(path: str | os.PathLike[str], mesh: MeshData) -> None:
     """Write ``mesh`` as .bmsh version 1 (name and material are not stored)."""
-    flags = (FLAG_NORMALS if mesh.normals is not None else 0) | (
-        FLAG_UVS if mesh.uvs is not None else 0
+    flags = (
+        (FLAG_NORMALS if mesh.normals is not None else 0)
+        | (FLAG_UVS if mesh.uvs is not None else 0)
+        | (FLAG_COLORS if mesh.colors is not None else 0)
     )
     with open(path, "wb") as stream:
         stream.write(_HEADER.pack(MAGIC, VERSION, flags, mesh.vertex_count, mesh.triangle_count))
@@ -141,6 +150,7 @@ def write_bmsh(path: str | os.PathLike[str], mesh: MeshData) -> None:
             (mesh.positions, "<f4"),
             (mesh.normals, "<f4"),
             (mesh.uvs, "<f4"),
+            (mesh.colors, "<f4"),
             (mesh.indices, "<u4"),
         ):
             if array is not None:
