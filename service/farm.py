@@ -88,6 +88,9 @@ class Farm:
         self._needs_restore = True
         self._error_cache: dict[str, tuple[int, float | None]] = {}
         self.denoiser = FarmDenoiser(self)
+        # Chunk stream entries delivered to a worker and not yet acknowledged -> that worker, as
+        # of the last timeout check: who renders what, fresher than the workers' heartbeats.
+        self._delivered: dict[str, str] = {}
 
     # --- paths --------------------------------------------------------------------------------
     def job_dir(self, job_id: str) -> Path:
@@ -453,10 +456,9 @@ class Farm:
     # --- timeouts -----------------------------------------------------------------------------
     def check_timeouts(self, now: float) -> int:
         """Re-queue the chunks of gone workers and of entries idle past the visibility timeout."""
-        if now - self.started_at < self.policy.startup_grace:
-            return 0
         pending = self.redis.xpending_range(fp.CHUNK_STREAM, fp.CHUNK_GROUP, "-", "+", 10_000)
-        if not pending:
+        self._delivered = {p["message_id"].decode(): p["consumer"].decode() for p in pending}
+        if not pending or now - self.started_at < self.policy.startup_grace:
             return 0
         entries = [
             PendingEntry(
@@ -706,6 +708,7 @@ class Farm:
         return {
             "id": job.job_id,
             "name": spec.name,
+            "owner": spec.owner,
             "scene_id": spec.scene_id,
             "state": job.state,
             "priority": spec.priority,
@@ -713,6 +716,13 @@ class Farm:
             "started_at": job.started_at,
             "finished_at": job.finished_at,
             "settings": spec.settings,
+            "from_scene": list(spec.from_scene),
+            "cost": {
+                "pixels": spec.pixels,
+                "spp_cap": spec.spp_cap,
+                "pixel_samples": spec.pixel_samples,
+                "memory_bytes": spec.memory_bytes,
+            },
             "mode": spec.mode,
             "tile_size": spec.tile_size,
             "samples_per_chunk": spec.samples_per_chunk,
@@ -738,6 +748,11 @@ class Farm:
             "denoise": spec.denoise,
             "denoised_version": self._denoised_version(job),
             "denoise_error": self.denoiser.error(job.job_id) if spec.denoise else None,
+            "stop_reason": self._stop_reason(job, elapsed, error),
+            "tiles_in_flight": [
+                {"rect": list(c.rect), "worker": self._delivered.get(c.entry_id)}
+                for c in self._chunks_in_flight(job)
+            ],
         }
 
     def _denoised_version(self, job: Job) -> int | None:
@@ -748,6 +763,32 @@ class Farm:
         if preview is not None:
             return preview.version
         return job.image_version if self._final_denoised(job.job_id) is not None else None
+
+    @staticmethod
+    def _stop_reason(job: Job, elapsed: float, error: float | None) -> str | None:
+        """Why an ended job ended: the stop rule it reached first, or its cancel or failure."""
+        if job.state != "finished":
+            return job.state if job.state in FINAL_STATES else None
+        spec = job.spec
+        if spec.time_limit is not None and elapsed >= spec.time_limit:
+            return "time_limit"
+        if spec.target_error is not None and error is not None and error <= spec.target_error:
+            return "target_error"
+        return "spp"
+
+    @staticmethod
+    def _chunks_in_flight(job: Job) -> list[Chunk]:
+        """The job's queued chunks. They are nearly always the newest issued, so the search
+        goes from the newest and stops when it has them all (a job holds every chunk it ever
+        issued: thousands, for a big frame)."""
+        wanted = 0 if job.state in FINAL_STATES else job.in_flight
+        found: list[Chunk] = []
+        for c in reversed(job.chunks.values()):
+            if len(found) == wanted:
+                break
+            if c.state is ChunkState.QUEUED:
+                found.append(c)
+        return found[::-1]
 
     def _error_estimate(self, job: Job, image: JobImage) -> float | None:
         """The largest relative error of the job's regions: what a target error applies to."""
@@ -765,14 +806,26 @@ class Farm:
         pipe = self.redis.pipeline(transaction=False)
         for w in ids:
             pipe.hgetall(fp.worker_key(w))
+        raws = pipe.execute()
+        # A chunk is a worker's from its claim on, though its heartbeat (every few seconds)
+        # may not tell of it yet: short chunks would otherwise show it idle while it renders.
+        rendering: dict[str, Chunk] = {}
+        with self.lock:
+            for job in self.jobs.values():
+                for c in self._chunks_in_flight(job):
+                    worker = self._delivered.get(c.entry_id)
+                    if worker is not None:
+                        rendering.setdefault(worker, c)
         out = []
-        for w, raw in zip(ids, pipe.execute(), strict=True):
+        for w, raw in zip(ids, raws, strict=True):
             f = {k.decode(): v.decode() for k, v in raw.items()}
             if not f:
                 continue
             last_seen = float(f.get("last_seen", 0))
             gone = now - last_seen > self.policy.worker_timeout
-            current = f.get("current_chunk") or None
+            claimed = rendering.get(w)
+            current = claimed.chunk_id if claimed else f.get("current_chunk") or None
+            current_job = claimed.job_id if claimed else f.get("current_job") or None
             out.append(
                 {
                     "id": w,
@@ -783,7 +836,7 @@ class Farm:
                     "started_at": float(f.get("started_at", 0)),
                     "last_seen": last_seen,
                     "current_chunk": None if gone else current,
-                    "current_job": None if gone else (f.get("current_job") or None),
+                    "current_job": None if gone else current_job,
                     "samples_per_second": float(f.get("samples_per_second", 0)),
                 }
             )

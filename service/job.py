@@ -12,6 +12,8 @@ from typing import Any
 
 from fiiray.service.chunk_plan import ChunkPlan, RoundRobinIssuer
 from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
+from fiiray.service.keys import TOKEN_NAME
+from fiiray.service.merger import buffer_bytes
 
 # A worker that failed this many chunks of a job gets no more of that job's chunks.
 BLOCKLIST_AFTER_FAILURES = 3
@@ -47,13 +49,32 @@ class JobSpec:
     splatting: bool
     # Denoise previews and the final image (service/denoiser.py); the raw ones stay.
     denoise: bool = False
+    # The key that submitted it (jobs stored before there were keys were the token's).
+    owner: str = TOKEN_NAME
+    # The settings the body left out, taken from the scene file.
+    from_scene: tuple[str, ...] = ()
+
+    @property
+    def pixels(self) -> int:
+        return self.settings["width"] * self.settings["height"]
+
+    @property
+    def pixel_samples(self) -> int:
+        """The most samples the job may take: pixels x its spp cap."""
+        return self.pixels * self.spp_cap
+
+    @property
+    def memory_bytes(self) -> int:
+        """What its merged sums hold in the service while it is active."""
+        s = self.settings
+        return buffer_bytes(s["width"], s["height"], self.splatting, s.get("aovs", ()))
 
     def to_record(self) -> dict[str, Any]:
         return asdict(self)
 
     @classmethod
     def from_record(cls, record: dict[str, Any]) -> JobSpec:
-        return cls(**record)
+        return cls(**{**record, "from_scene": tuple(record.get("from_scene", ()))})
 
     @property
     def plan(self) -> ChunkPlan:
@@ -256,6 +277,9 @@ class Job:
         self._errors.extend(sorted(errors, key=lambda e: e["at"]))
         self.chunks_done = sum(1 for c in chunks if c.state is ChunkState.DONE)
         self.chunks_failed = sum(1 for c in chunks if c.state is ChunkState.FAILED)
+        # It grows by one a merged chunk; a restarted service that started it from 0 would say
+        # a finished job had nothing to show.
+        self.image_version = self.chunks_done
         self.issuer.restore(
             [(c.round, c.region) for c in chunks],
             [c.region for c in chunks if c.state is ChunkState.DONE],

@@ -142,9 +142,32 @@ class ChunkError(BaseModel):
     at: float
 
 
+class JobCost(BaseModel):
+    """What a job may take: its work at most, and the memory it holds in the service."""
+
+    pixels: int
+    spp_cap: int = Field(description="The most samples per pixel it takes")
+    pixel_samples: int = Field(description="pixels x spp_cap (quota FIIRAY_MAX_JOB_PIXEL_SAMPLES)")
+    memory_bytes: int = Field(
+        description="Its merged sums, held in the service while it is active "
+        "(budget FIIRAY_MAX_MERGE_MEMORY_BYTES)"
+    )
+
+
+class TileInFlight(BaseModel):
+    rect: list[int] = Field(
+        min_length=4, max_length=4, description="Pixels [x0, y0, x1, y1), y from the top"
+    )
+    worker: str | None = Field(description="The worker rendering it; null: not claimed yet")
+
+
+StopReason = Literal["spp", "time_limit", "target_error", "cancelled", "failed"]
+
+
 class JobStatus(BaseModel):
     id: str
     name: str
+    owner: str = Field(description="The name of the key that submitted it")
     scene_id: str
     state: JobState
     priority: int
@@ -152,6 +175,10 @@ class JobStatus(BaseModel):
     started_at: float | None
     finished_at: float | None
     settings: dict[str, Any] = Field(description="The render settings every chunk uses")
+    from_scene: list[str] = Field(
+        description="Settings the request left out, which the scene file gave (e.g. width, spp)"
+    )
+    cost: JobCost
     mode: Literal["tiles", "progressive"]
     tile_size: int
     samples_per_chunk: int
@@ -172,6 +199,14 @@ class JobStatus(BaseModel):
         None, description="The image_version the denoised image shows; none yet: null"
     )
     denoise_error: str | None = Field(None, description="Why the last denoising failed")
+    stop_reason: StopReason | None = Field(
+        description="Why the job ended: the stop rule reached first, or cancelled or failed; "
+        "null while it is active"
+    )
+    tiles_in_flight: list[TileInFlight] = Field(
+        description="Chunks issued and not yet merged (one whole-frame rect each in "
+        "progressive mode)"
+    )
 
 
 class ImageEvent(BaseModel):

@@ -122,12 +122,17 @@ def test_a_denoised_job_serves_the_denoised_and_the_raw_image(shared, cornell_id
     assert done["denoise"] and done["denoise_error"] is None
     r = shared.client.get(f"/api/v1/jobs/{job['id']}/image.exr?denoised=true")
     assert r.status_code == 200, r.text
+    assert ".denoised.exr" in r.headers["content-disposition"]
     (tmp_path / "denoised.exr").write_bytes(r.content)
     channels = read_channels(tmp_path / "denoised.exr")
     raw = np.stack([channels[f"Raw.{c}"] for c in "RGB"], axis=-1)
     denoised = np.stack([channels[c] for c in "RGB"], axis=-1)
     assert_same_image(raw, reference_image(CORNELL_FILE, done))
     np.testing.assert_array_equal(shared.image(job["id"])[..., :3], raw)
+    # The viewer's float image of it is the EXR's beauty.
+    f32 = shared.client.get(f"/api/v1/jobs/{job['id']}/image.f32?denoised=true")
+    assert f32.status_code == 200, f32.text
+    np.testing.assert_array_equal(np.frombuffer(f32.content, "<f4").reshape(32, 48, 3), denoised)
     # Denoised: closer than the raw image to a converged one (128 spp, another seed).
     settings = {k: v for k, v in done["settings"].items() if k != "threads"}
     converged = fiiray.render(
@@ -183,10 +188,10 @@ def test_auth_is_required_to_change_anything(shared, cornell_id):
     anonymous = {"Authorization": ""}
     wrong = {"Authorization": "Bearer not-the-token"}
     body = {"scene_id": cornell_id, "stop": {"spp": 1}}
-    for headers, status in ((anonymous, 401), (wrong, 403)):
+    for headers, status in ((anonymous, 401), (wrong, 401)):
         r = shared.client.post("/api/v1/jobs", json=body, headers=headers)
         assert r.status_code == status, r.text
-        assert "token" in r.json()["detail"]
+        assert "API key" in r.json()["detail"]
         files = {"file": ("c.zip", zip_folder(CORNELL))}
         assert (
             shared.client.post("/api/v1/scenes", files=files, headers=headers).status_code == status
@@ -396,6 +401,10 @@ def test_submit_command_waits_and_writes_the_image(shared, tmp_path):
         timeout=120,
     )
     assert result.returncode == 0, result.stderr
+    # What the job renders and costs, and what it took from the scene file.
+    assert "32x24, path, up to 8 spp = 6,144 pixel samples" in result.stdout, result.stdout
+    assert "from the scene file: integrator, max_depth, seed" not in result.stdout
+    assert "from the scene file: integrator, max_depth" in result.stdout, result.stdout
     import fiiray
 
     image = fiiray.read_image(out)

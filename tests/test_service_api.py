@@ -6,34 +6,21 @@ from __future__ import annotations
 import io
 import stat
 import zipfile
-from pathlib import Path
 
+import numpy as np
 import pytest
 import redis
+from app_harness import AUTH, client_for, upload
 from farm_harness import SCENES, zip_folder
-from fastapi.testclient import TestClient
 from jsonschema import Draft202012Validator
 
-from fiiray.service.app import create_app
+from fiiray.imageio import read_image
+from fiiray.render import ChunkBuffers
 from fiiray.service.auth import resolve_token
+from fiiray.service.keys import KeyStore, Role
 from fiiray.service.openapi import openapi_document
 from fiiray.service.settings import ServiceSettings
 from fiiray.service.store import JOBS_SET
-
-TOKEN = "in-process-token"
-AUTH = {"Authorization": f"Bearer {TOKEN}"}
-
-
-def client_for(tmp_path: Path, redis_url: str, **settings: object) -> TestClient:
-    s = ServiceSettings(data_dir=tmp_path / "data", api_token=TOKEN, **settings)
-    return TestClient(create_app(s, redis_url))
-
-
-def upload(client: TestClient) -> str:
-    files = {"file": ("cornell.zip", zip_folder(SCENES / "cornell-box"))}
-    r = client.post("/api/v1/scenes", files=files, headers=AUTH)
-    assert r.status_code in (200, 201), r.text
-    return r.json()["id"]
 
 
 def test_reads_can_require_the_token(tmp_path, redis_url):
@@ -248,6 +235,8 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
             [error] = r.json()["detail"]
             assert error["loc"] == loc and mentioned in error["msg"], (body, error)
         job = client.post("/api/v1/jobs", json=small, headers=AUTH).json()
+        read_key = KeyStore(client.app.state.settings.keys_file()).create("reader", Role.READ)
+        reader = {"Authorization": f"Bearer {read_key}"}
         answers = [
             ("create_job", client.post("/api/v1/jobs", json=small), 401),
             (
@@ -257,6 +246,16 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
                     json=small,
                     headers={"Authorization": "Bearer wrong"},
                 ),
+                401,
+            ),
+            (
+                "create_job",
+                client.post("/api/v1/jobs", json=small, headers=reader),
+                403,
+            ),
+            (
+                "cancel_job",
+                client.post(f"/api/v1/jobs/{job['id']}/cancel", headers=reader),
                 403,
             ),
             (
@@ -270,6 +269,11 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
             (
                 "image_exr",
                 client.get(f"/api/v1/jobs/{job['id']}/image.exr?denoised=true"),
+                409,
+            ),
+            (
+                "image_float",
+                client.get(f"/api/v1/jobs/{job['id']}/image.f32?denoised=true"),
                 409,
             ),
             ("job_events", client.get("/api/v1/jobs/nope/events"), 404),
@@ -298,3 +302,34 @@ def test_unrouted_methods_on_api_paths_answer_405_naming_the_allowed_ones(tmp_pa
         # The viewer and the document are still where they were.
         assert client.get("/").status_code == 200
         assert client.get("/openapi.json").json() == openapi_document()
+
+
+def test_the_float_image_holds_the_exr_pixels_and_downloads_are_named_after_the_job(
+    tmp_path, redis_url
+):
+    with client_for(tmp_path, redis_url) as client:
+        body = {"scene_id": upload(client), "name": "a/b: ünï", "width": 5, "height": 3}
+        job_id = client.post("/api/v1/jobs", json=body, headers=AUTH).json()["id"]
+        assert client.get(f"/api/v1/jobs/{job_id}/image.f32").status_code == 404
+        # Merged samples without a worker: a ramp, so rows and columns cannot be swapped.
+        farm = client.app.state.farm
+        ramp = np.arange(5 * 3 * 3, dtype=np.float64).reshape(3, 5, 3) / 7
+        with farm.lock:
+            farm.images[job_id].add(
+                "x", ChunkBuffers(ramp, np.ones((3, 5)), ramp**2, (0, 0, 5, 3), (0, 1))
+            )
+        r = client.get(f"/api/v1/jobs/{job_id}/image.f32")
+        assert r.status_code == 200 and r.headers["content-type"] == "application/octet-stream"
+        assert (r.headers["x-image-width"], r.headers["x-image-height"]) == ("5", "3")
+        pixels = np.frombuffer(r.content, "<f4").reshape(3, 5, 3)
+        exr = client.get(f"/api/v1/jobs/{job_id}/image.exr")
+        path = tmp_path / "image.exr"
+        path.write_bytes(exr.content)
+        np.testing.assert_array_equal(pixels, read_image(path)[..., :3])
+        np.testing.assert_allclose(pixels, ramp, rtol=1e-6)
+        # Path characters replaced; the exact name in filename*, an ASCII one beside it.
+        assert exr.headers["content-disposition"] == (
+            "attachment; filename=\"a_b_ _n_.exr\"; filename*=UTF-8''a_b_%20%C3%BCn%C3%AF.exr"
+        )
+        png = client.get(f"/api/v1/jobs/{job_id}/image.png")
+        assert png.headers["content-disposition"].startswith('inline; filename="a_b_ _n_.png"')

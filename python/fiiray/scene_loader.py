@@ -1334,7 +1334,9 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
             mesh_ids[spec.key] = None
             continue
         with _native_errors(spec.origin, f"mesh '{instance.mesh}' was refused"):
-            mesh_id = builder.add_mesh(mesh.positions, mesh.indices, mesh.normals, mesh.uvs)
+            mesh_id = builder.add_mesh(
+                mesh.positions, mesh.indices, mesh.normals, mesh.uvs, colors=mesh.colors
+            )
         mesh_ids[spec.key] = mesh_id
         dropped = int(builder.mesh_dropped(mesh_id))
         if dropped:
@@ -1396,7 +1398,7 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
             )
     for light in description.lights:
         with _native_errors(light.origin, f"the {light.type} light was refused"):
-            builder.add_light(light.type, dict(light.params))
+            builder.add_light(light.type, resolved(light.params))
     with _native_errors(Origin(os.fspath(description.path)), "the scene could not be built"):
         native_scene = builder.build(description.settings.threads)
     return Scene(

@@ -8,16 +8,21 @@ import secrets
 from collections.abc import AsyncIterator, Callable
 from typing import Annotated, Any, TypeVar
 
+import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response, status
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
 from fiiray.denoise import DenoiseError, check_available, guided
 from fiiray.imageio import encode_image
 from fiiray.service.api_document import binary, errors
-from fiiray.service.auth import Reader, Writer
+from fiiray.service.auth import READ, SUBMIT
 from fiiray.service.farm import Farm
 from fiiray.service.job import FINAL_STATES, JobSpec, JobStateError
+from fiiray.service.keys import Principal, Role
+from fiiray.service.merger import buffer_bytes, buffer_bytes_per_pixel
 from fiiray.service.models import ImageEvent, JobCreate, JobStatus
+from fiiray.service.names import content_disposition, file_name
+from fiiray.service.settings import MIB, ServiceSettings
 from fiiray.service.validation_errors import unprocessable
 from fiiray.settings import SPLATTING_INTEGRATORS, RenderSettings
 
@@ -33,7 +38,27 @@ def _farm(request: Request) -> Farm:
     return request.app.state.farm
 
 
-def _spec(request: Request, body: JobCreate) -> JobSpec:
+def _check_memory(settings: ServiceSettings, render: RenderSettings, splatting: bool) -> None:
+    """A frame whose merged sums alone exceed the memory budget can never run here."""
+    width, height, aovs = render.width, render.height, render.aovs
+    needed = buffer_bytes(width, height, splatting, aovs)
+    budget = settings.max_merge_memory_bytes
+    if needed <= budget:
+        return
+    per_pixel = buffer_bytes_per_pixel(splatting, aovs)
+    side = int((budget // per_pixel) ** 0.5)
+    raise unprocessable(
+        ("width" if width >= height else "height",),
+        f"a {width}x{height} frame needs {needed / MIB:,.1f} MiB of merge buffers in the service "
+        f"({per_pixel} bytes a pixel: the float64 sums of radiance, its square and weights, and "
+        f"sample counts{', and splats' if splatting else ''}"
+        f"{', and AOVs ' + ', '.join(aovs) if aovs else ''}), above this farm's budget of "
+        f"{budget / MIB:,.1f} MiB (FIIRAY_MAX_MERGE_MEMORY_BYTES): the largest square frame "
+        f"that fits is {side}x{side}",
+    )
+
+
+def _spec(request: Request, body: JobCreate, owner: str) -> JobSpec:
     settings = request.app.state.settings
     info = request.app.state.scenes.get(body.scene_id)
     if info is None:
@@ -43,15 +68,22 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
     scene_settings = info["info"].get("settings", {})
     stop = body.stop
     spp_default = None if (stop.time_limit or stop.target_error) else scene_settings.get("spp")
-    overrides = {
+    requested = {
         "width": body.width,
         "height": body.height,
         "integrator": body.integrator,
         "max_depth": body.max_depth,
         "seed": body.seed,
-        "spp": stop.spp or spp_default,
-        "aovs": body.aovs,
+        "spp": stop.spp,
     }
+    # AOVs are the job's alone: a scene file has none to give.
+    overrides = {**requested, "spp": stop.spp or spp_default, "aovs": body.aovs}
+    # Said in the answer, so that a body of just a scene id shows what it renders.
+    from_scene = tuple(
+        k
+        for k, v in requested.items()
+        if v is None and k in scene_settings and not (k == "spp" and spp_default is None)
+    )
     if body.pssmlt is not None:
         overrides.update(
             pssmlt_integrator=body.pssmlt.integrator,
@@ -90,6 +122,7 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
             f"stop.spp {spp_cap} is above this farm's limit {settings.max_spp} (FIIRAY_MAX_SPP)",
         )
     splatting = render.integrator in SPLATTING_INTEGRATORS
+    _check_memory(settings, render, splatting)
     if stop.target_error is not None and splatting:
         raise unprocessable(
             ("stop", "target_error"),
@@ -125,33 +158,73 @@ def _spec(request: Request, body: JobCreate) -> JobSpec:
         created_at=_farm(request).clock(),
         splatting=splatting,
         denoise=body.denoise,
+        owner=owner,
+        from_scene=from_scene,
     )
+
+
+def _refuse_over_quota(
+    farm: Farm, settings: ServiceSettings, spec: JobSpec, principal: Principal
+) -> None:
+    """The key's quotas and the farm's limits on active jobs; under the farm's lock."""
+    quota = settings.max_job_pixel_samples
+    if spec.pixel_samples > quota:
+        most = quota // spec.pixels
+        unbounded = " (no stop.spp: up to FIIRAY_MAX_SPP)" if spec.spp_requested is None else ""
+        fix = f"give stop.spp {most:,} or fewer" if most else "render a smaller frame"
+        raise HTTPException(
+            status.HTTP_403_FORBIDDEN,
+            f"this job may take {spec.pixel_samples:,} pixel samples "
+            f"({spec.settings['width']}x{spec.settings['height']} x {spec.spp_cap:,} spp"
+            f"{unbounded}), above the quota of {quota:,} a job per key "
+            f"(FIIRAY_MAX_JOB_PIXEL_SAMPLES): {fix}",
+        )
+    active = [j for j in farm.jobs.values() if j.state not in FINAL_STATES]
+    mine = sum(1 for j in active if j.spec.owner == principal.name)
+    if mine >= settings.max_active_jobs_per_key:
+        raise HTTPException(
+            status.HTTP_429_TOO_MANY_REQUESTS,
+            f"key '{principal.name}' has {mine} active jobs, its quota "
+            f"(FIIRAY_MAX_ACTIVE_JOBS_PER_KEY={settings.max_active_jobs_per_key}); "
+            "wait for one to finish or cancel one",
+        )
+    if len(active) >= settings.max_active_jobs:
+        raise HTTPException(
+            status.HTTP_429_TOO_MANY_REQUESTS,
+            f"{len(active)} jobs are active, this farm's limit (FIIRAY_MAX_ACTIVE_JOBS); "
+            "wait for one to finish or cancel one",
+        )
+    held = sum(j.spec.memory_bytes for j in active)
+    budget = settings.max_merge_memory_bytes
+    if held + spec.memory_bytes > budget:
+        raise HTTPException(
+            status.HTTP_429_TOO_MANY_REQUESTS,
+            f"the active jobs' merge buffers hold {held / MIB:,.1f} MiB and this job needs "
+            f"{spec.memory_bytes / MIB:,.1f} MiB more, above this farm's budget of "
+            f"{budget / MIB:,.1f} MiB (FIIRAY_MAX_MERGE_MEMORY_BYTES): wait for a job to finish",
+        )
 
 
 @router.post(
     "",
     response_model=JobStatus,
     status_code=status.HTTP_201_CREATED,
-    dependencies=[Writer],
     responses=errors(400, 413, 429),
 )
-def create_job(request: Request, body: JobCreate) -> JobStatus:
+def create_job(
+    request: Request, body: JobCreate, principal: Annotated[Principal, SUBMIT.depends]
+) -> JobStatus:
+    """Omitted settings are the scene file's (the answer lists them in `from_scene`); the
+    answer's `cost` says what the job may take."""
     farm = _farm(request)
-    spec = _spec(request, body)
+    spec = _spec(request, body, principal.name)
     with farm.lock:
-        active = sum(1 for j in farm.jobs.values() if j.state not in FINAL_STATES)
-        limit = request.app.state.settings.max_active_jobs
-        if active >= limit:
-            raise HTTPException(
-                status.HTTP_429_TOO_MANY_REQUESTS,
-                f"{active} jobs are active, this farm's limit (FIIRAY_MAX_ACTIVE_JOBS); "
-                "wait for one to finish or cancel one",
-            )
+        _refuse_over_quota(farm, request.app.state.settings, spec, principal)
         job = farm.submit(spec)
         return JobStatus(**farm.status(job))
 
 
-@router.get("", response_model=list[JobStatus], dependencies=[Reader])
+@router.get("", response_model=list[JobStatus], dependencies=[READ.depends])
 def list_jobs(request: Request) -> list[JobStatus]:
     farm = _farm(request)
     with farm.lock:
@@ -167,16 +240,30 @@ def _job_status(farm: Farm, job_id: str) -> dict[str, Any]:
         return farm.status(job)
 
 
-@router.get("/{job_id}", response_model=JobStatus, dependencies=[Reader], responses=errors(404))
+@router.get(
+    "/{job_id}", response_model=JobStatus, dependencies=[READ.depends], responses=errors(404)
+)
 def get_job(request: Request, job_id: str) -> JobStatus:
     return JobStatus(**_job_status(_farm(request), job_id))
 
 
-def _act(request: Request, job_id: str, action: str) -> JobStatus:
+def _check_owner(farm: Farm, job_id: str, principal: Principal, action: str) -> None:
+    """404 for an unknown job, 403 unless the key owns it or is an admin; under the lock."""
+    job = farm.jobs.get(job_id)
+    if job is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+    if principal.role is not Role.ADMIN and job.spec.owner != principal.name:
+        raise HTTPException(
+            status.HTTP_403_FORBIDDEN,
+            f"job {job_id} is '{job.spec.owner}'s: only its owner or an admin may {action} it "
+            f"(this is key '{principal.name}')",
+        )
+
+
+def _act(request: Request, job_id: str, action: str, principal: Principal) -> JobStatus:
     farm = _farm(request)
     with farm.lock:
-        if job_id not in farm.jobs:
-            raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+        _check_owner(farm, job_id, principal, action)
         try:
             job = getattr(farm, action)(job_id)
         except JobStateError as e:
@@ -187,47 +274,50 @@ def _act(request: Request, job_id: str, action: str) -> JobStatus:
 @router.post(
     "/{job_id}/cancel",
     response_model=JobStatus,
-    dependencies=[Writer],
     responses=errors(404, 409),
 )
-def cancel_job(request: Request, job_id: str) -> JobStatus:
+def cancel_job(
+    request: Request, job_id: str, principal: Annotated[Principal, SUBMIT.depends]
+) -> JobStatus:
     """Stop issuing chunks; workers abort the job's chunks within a few seconds."""
-    return _act(request, job_id, "cancel")
+    return _act(request, job_id, "cancel", principal)
 
 
 @router.post(
     "/{job_id}/pause",
     response_model=JobStatus,
-    dependencies=[Writer],
     responses=errors(404, 409),
 )
-def pause_job(request: Request, job_id: str) -> JobStatus:
+def pause_job(
+    request: Request, job_id: str, principal: Annotated[Principal, SUBMIT.depends]
+) -> JobStatus:
     """Stop issuing chunks; the ones already out finish and merge."""
-    return _act(request, job_id, "pause")
+    return _act(request, job_id, "pause", principal)
 
 
 @router.post(
     "/{job_id}/resume",
     response_model=JobStatus,
-    dependencies=[Writer],
     responses=errors(404, 409),
 )
-def resume_job(request: Request, job_id: str) -> JobStatus:
-    return _act(request, job_id, "resume")
+def resume_job(
+    request: Request, job_id: str, principal: Annotated[Principal, SUBMIT.depends]
+) -> JobStatus:
+    return _act(request, job_id, "resume", principal)
 
 
 @router.delete(
     "/{job_id}",
     status_code=status.HTTP_204_NO_CONTENT,
-    dependencies=[Writer],
     responses=errors(404),
 )
-def delete_job(request: Request, job_id: str) -> Response:
+def delete_job(
+    request: Request, job_id: str, principal: Annotated[Principal, SUBMIT.depends]
+) -> Response:
     """Cancel the job if it is active, then remove it and its images."""
     farm = _farm(request)
     with farm.lock:
-        if job_id not in farm.jobs:
-            raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+        _check_owner(farm, job_id, principal, "delete")
         farm.delete(job_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
@@ -243,10 +333,10 @@ def _merged(
     job_id: str,
     views: tuple[Callable[[Farm, str], T | None], Callable[[Farm, str], T | None]],
     denoised: bool,
-) -> T:
-    """What views[denoised] shows of a job's merged samples: 404 for an unknown job or none
-    merged (or denoised) yet, 409 for a denoised image of a job without denoise, 503 when the
-    denoiser failed."""
+) -> tuple[str, T]:
+    """The job's name and what views[denoised] shows of its merged samples: 404 for an unknown
+    job or none merged (or denoised) yet, 409 for a denoised image of a job without denoise, 503
+    when the denoiser failed."""
     farm = _farm(request)
     job = _job_status(farm, job_id)
     if denoised and not job["denoise"]:
@@ -256,7 +346,7 @@ def _merged(
         )
     value = views[denoised](farm, job_id)
     if value is not None:
-        return value
+        return job["name"], value
     if not denoised:
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"job {job_id} has no merged samples yet")
     if job["denoise_error"]:
@@ -270,43 +360,90 @@ def _merged(
     )
 
 
+IMAGES = (Farm.image, Farm.denoised_image)
+
+
+def _download_name(name: str, extension: str, denoised: bool) -> str:
+    # NAME.denoised.EXT, as the farm stores it: both downloads of a job can sit side by side.
+    return file_name(name, f"denoised.{extension}" if denoised else extension)
+
+
 @router.get(
     "/{job_id}/image.png",
-    dependencies=[Reader],
+    dependencies=[READ.depends],
     response_class=Response,
     responses={**binary("image/png", "8-bit sRGB PNG"), **errors(404, 409, 503)},
 )
 def image_png(
     request: Request,
     job_id: str,
-    exposure: Annotated[float, Query(ge=-30, le=30, description="Stops")] = 0.0,
+    exposure: Annotated[float, Query(ge=-20, le=20, description="Exposure in stops")] = 0.0,
     gamma: Annotated[
         float | None, Query(gt=0, le=10, description="Display gamma; omitted: the sRGB curve")
     ] = None,
     denoised: Denoised = False,
 ) -> Response:
-    """The image so far, tone-mapped to 8 bits; denoised on request."""
-    rgb = _merged(request, job_id, (Farm.image, Farm.denoised_image), denoised)
-    data = encode_image(rgb, ".png", exposure, gamma)
-    return Response(data, media_type="image/png", headers={"Cache-Control": "no-store"})
+    """The image so far, tone-mapped to 8 bits; denoised on request; named after the job."""
+    name, rgb = _merged(request, job_id, IMAGES, denoised)
+    headers = {
+        "Cache-Control": "no-store",
+        "Content-Disposition": content_disposition(_download_name(name, "png", denoised), "inline"),
+    }
+    return Response(
+        encode_image(rgb, ".png", exposure, gamma), media_type="image/png", headers=headers
+    )
 
 
 @router.get(
     "/{job_id}/image.exr",
-    dependencies=[Reader],
+    dependencies=[READ.depends],
     response_class=Response,
     responses={**binary("image/x-exr", "Linear float32 OpenEXR"), **errors(404, 409, 503)},
 )
 def image_exr(request: Request, job_id: str, denoised: Denoised = False) -> Response:
     """The image so far as linear float32 OpenEXR, with the job's AOVs as layers (Albedo.R/G/B,
     Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B); denoised on request, the raw image then
-    kept as the Raw.R/G/B layer."""
-    data = _merged(request, job_id, (Farm.exr, Farm.denoised_exr), denoised)
-    return Response(
-        data,
-        media_type="image/x-exr",
-        headers={"Content-Disposition": f'attachment; filename="{job_id}.exr"'},
-    )
+    kept as the Raw.R/G/B layer; named after the job."""
+    name, data = _merged(request, job_id, (Farm.exr, Farm.denoised_exr), denoised)
+    headers = {"Content-Disposition": content_disposition(_download_name(name, "exr", denoised))}
+    return Response(data, media_type="image/x-exr", headers=headers)
+
+
+FLOAT_HEADERS = {
+    "X-Image-Width": "Pixels per row",
+    "X-Image-Height": "Rows",
+}
+
+
+@router.get(
+    "/{job_id}/image.f32",
+    dependencies=[READ.depends],
+    response_class=Response,
+    responses={
+        **binary(
+            "application/octet-stream",
+            "Linear RGB as little-endian float32, 12 bytes a pixel, rows from the top; "
+            "the size is in the headers",
+            headers={
+                name: {"description": text, "schema": {"type": "integer", "minimum": 1}}
+                for name, text in FLOAT_HEADERS.items()
+            },
+        ),
+        **errors(404, 409, 503),
+    },
+)
+def image_float(request: Request, job_id: str, denoised: Denoised = False) -> Response:
+    """The image so far as raw linear float32 RGB, for a viewer that tone-maps it itself (one
+    request per image version, none per exposure or gamma change); denoised on request."""
+    _, rgb = _merged(request, job_id, IMAGES, denoised)
+    height, width = rgb.shape[:2]
+    data = np.ascontiguousarray(rgb[..., :3], dtype="<f4").tobytes()
+    headers = {
+        "Cache-Control": "no-store",
+        "X-Image-Width": str(width),
+        "X-Image-Height": str(height),
+    }
+    return Response(data, media_type="application/octet-stream", headers=headers)
 
 
 # One event of the stream. OpenAPI 3.1 has no schema for a stream's items (3.2's itemSchema),
@@ -342,7 +479,7 @@ def _known_job(request: Request, job_id: str) -> None:
 @router.get(
     "/{job_id}/events",
     response_class=EventSourceResponse,
-    dependencies=[Reader, Depends(_known_job)],
+    dependencies=[READ.depends, Depends(_known_job)],
     responses={
         200: {
             "description": "A text/event-stream",

@@ -18,9 +18,9 @@ SceneBuilder::SceneBuilder() {
 }
 
 uint32_t SceneBuilder::add_mesh(std::vector<Vec3> positions, std::vector<uint32_t> indices, std::vector<Vec3> normals,
-                                std::vector<Vec2> uvs, int threads) {
-    meshes_.push_back(
-        std::make_shared<const Mesh>(std::move(positions), std::move(indices), std::move(normals), std::move(uvs), threads));
+                                std::vector<Vec2> uvs, int threads, std::vector<Vec3> colors) {
+    meshes_.push_back(std::make_shared<const Mesh>(std::move(positions), std::move(indices), std::move(normals),
+                                                   std::move(uvs), threads, std::move(colors)));
     return static_cast<uint32_t>(meshes_.size() - 1);
 }
 
@@ -36,10 +36,14 @@ TexturePtr SceneBuilder::add_texture(const std::string& type, const ParamMap& pa
 
 uint32_t SceneBuilder::add_material(const std::string& type, const ParamMap& params) {
     materials_.push_back(make_material(type, params, materials_));
+    keep_textures(params);
+    return static_cast<uint32_t>(materials_.size() - 1);
+}
+
+void SceneBuilder::keep_textures(const ParamMap& params) {
     // Textures made outside this builder count too: for the memory figures and the features.
     for (const TexturePtr& t : params.textures())
         if (std::find(textures_.begin(), textures_.end(), t) == textures_.end()) textures_.push_back(t);
-    return static_cast<uint32_t>(materials_.size() - 1);
 }
 
 uint32_t SceneBuilder::add_instance(uint32_t mesh, const double m[16], uint32_t material) {
@@ -80,6 +84,7 @@ void SceneBuilder::add_light(const std::string& type, const ParamMap& params) {
     LightFactory make = declared.make;
     make(params);  // validates now, where the caller can still say which element was wrong
     params.reject_unknown(declared.schema);
+    keep_textures(params);
     lights_.push_back([make, params] { return make(params); });
 }
 
