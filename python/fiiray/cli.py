@@ -143,6 +143,29 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--json", action="store_true", help="machine-readable JSON output")
     i.set_defaults(func=cmd_info)
 
+    c = sub.add_parser(
+        "convert",
+        help="write a scene (a Mitsuba 3 file, or a fiiRay one) as a fiiRay scene folder",
+    )
+    c.add_argument("scene", type=Path, help="scene file")
+    c.add_argument(
+        "-o", "--output", type=Path, required=True, metavar="DIR", help="a new or empty folder"
+    )
+    c.add_argument(
+        "--root",
+        type=Path,
+        help="the folder every file the scene reads must lie in (default: the scene's folder)",
+    )
+    c.add_argument(
+        "-D",
+        dest="defines",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a Mitsuba scene's $NAME parameter (its <default>s otherwise); repeatable",
+    )
+    c.set_defaults(func=cmd_convert)
+
     # The farm's commands import their heavy dependencies only when run.
     from fiiray import submit
     from fiiray.service import cli as service_cli
@@ -432,6 +455,29 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(json.dumps(info, indent=2))
     else:
         print(format_info(info))
+    return EXIT_OK
+
+
+def cmd_convert(args: argparse.Namespace) -> int:
+    from fiiray.scene_loader import parse_scene
+    from fiiray.scene_writer import write_scene_folder
+
+    defines = {}
+    for define in args.defines:
+        name, equals, value = define.partition("=")
+        if not equals or not name:
+            raise CliError(f"-D '{define}' is not NAME=VALUE (e.g. -D spp=64)")
+        defines[name] = value
+    if not args.scene.is_file():
+        raise CliError(f"scene file '{args.scene}' does not exist or is not a file")
+    if args.output.exists() and (not args.output.is_dir() or any(args.output.iterdir())):
+        raise CliError(f"'{args.output}' is not a new or empty folder; choose one")
+    try:
+        description = parse_scene(args.scene, root=args.root, parameters=defines)
+        written = write_scene_folder(description, args.output)
+    except (ValueError, OSError) as e:  # SceneError is a ValueError
+        raise CliError(_one_line(e)) from e
+    print(written)
     return EXIT_OK
 
 

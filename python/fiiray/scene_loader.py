@@ -37,10 +37,12 @@ from fiiray.scene_paths import PathProblem, confined_file
 from fiiray.schema import ParamSpec, TypeSchema, types_of
 from fiiray.settings import (
     INTEGRATORS,
+    LIGHT_SAMPLERS,
     MAX_IMAGE_SIDE,
     MAX_SAMPLES,
     MAX_THREADS,
     RENDERING_TYPES,
+    SAMPLERS,
     RenderSettings,
     resolution_problem,
 )
@@ -107,6 +109,8 @@ _SETTINGS_ELEMENTS = (
     "integrator",
     "filter",
     "seed",
+    "sampler",
+    "lightSampler",
 )
 _TRANSFORMS = ("translate", "rotate", "scale", "matrix")
 _SINGLE_MESH_EXTENSIONS = (".ply", ".obj", ".bmsh")
@@ -714,7 +718,13 @@ class _SceneParser:
             elif tag == "threads":
                 values["threads"] = self.integer(child, 0, MAX_THREADS)
             elif tag == "maxDepth":
-                values["max_depth"] = self.integer(child, 1, 1024)
+                values["max_depth"] = self.max_depth(child)
+            elif tag == "sampler":
+                values["sampler"] = self.choice(child, self.text_of(child), SAMPLERS, "sampler")
+            elif tag == "lightSampler":
+                values["light_sampler"] = self.choice(
+                    child, self.text_of(child), LIGHT_SAMPLERS, "light sampler"
+                )
             elif tag == "seed":
                 values["seed"] = self.integer(child, 0, 2**64 - 1)
             elif tag == "renderingType":
@@ -736,6 +746,12 @@ class _SceneParser:
                 "<imageHeight> and <resolutionPercentage> to the size wanted",
             )
         return RenderSettings(**values)
+
+    def max_depth(self, element: XmlElement) -> int:
+        # -1 (unbounded, Russian roulette after three bounces) as jobs and the viewer accept it.
+        if self.text_of(element) == "-1":
+            return -1
+        return self.integer(element, 1, 1024)
 
     def image_side(self, element: XmlElement) -> int:
         text = self.text_of(element)
@@ -794,7 +810,7 @@ class _SceneParser:
     def environment_image(self, element: XmlElement) -> EnvironmentImage:
         self.check(
             element,
-            attributes=("type", "path", "scale"),
+            attributes=("type", "path", "scale", "rows"),
             required=("path",),
             children=("type", "rotate", "matrix"),
             repeated=("rotate", "matrix"),
@@ -820,7 +836,11 @@ class _SceneParser:
                             "scale, mirror or shear); use <rotate> or fix the matrix",
                         )
                 rotation = rotation @ m[:3, :3]
-        return EnvironmentImage(texels, scale, rotation, candidate, self.origin(element))
+        rows = element.attrib.get("rows", "centres")
+        self.choice(element, rows, ("centres", "poles"), "row placement (rows)")
+        return EnvironmentImage(
+            texels, scale, rotation, candidate, self.origin(element), rows_at_poles=rows == "poles"
+        )
 
     def sky(self, element: XmlElement) -> SkySpec:
         environments = types_of("environment")
