@@ -1202,3 +1202,21 @@ def test_degenerate_triangles_are_reported_by_the_real_builder(tmp_path: Path) -
     scene = load_scene(path)
     assert any("2 of the 3 triangles of mesh 'tri'" in w for w in scene.warnings), scene.warnings
     assert os.fspath(tmp_path / "meshes.msh") in scene.warnings[0]
+
+
+def test_sampler_light_sampler_and_unbounded_depth_are_scene_settings(tmp_path: Path) -> None:
+    settings = """  <renderSettings><maxDepth>-1</maxDepth><sampler>independent</sampler>
+    <lightSampler>power</lightSampler></renderSettings>"""
+    s = parse_scene(write_scene(tmp_path, settings=settings)).settings
+    assert (s.max_depth, s.sampler, s.light_sampler) == (-1, "independent", "power")
+    bad = write_scene(
+        tmp_path / "bad", settings="  <renderSettings><sampler>sobl</sampler></renderSettings>"
+    )
+    with pytest.raises(SceneError) as error:
+        parse_scene(bad)
+    check_error(error.value, bad, "<sampler>", "unknown sampler 'sobl'", "did you mean 'sobol'")
+    zero = write_scene(
+        tmp_path / "zero", settings="  <renderSettings><maxDepth>0</maxDepth></renderSettings>"
+    )
+    with pytest.raises(SceneError, match="must be between 1 and 1024"):
+        parse_scene(zero)
