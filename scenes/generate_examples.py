@@ -225,7 +225,9 @@ def facing_quad(
     """A width x height rectangle (metres in, millimetres out) whose front faces `normal`."""
     n = np.array(normal, dtype=np.float64)
     n /= np.linalg.norm(n)
-    helper = np.array([0.0, 1.0, 0.0]) if abs(n[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    # The world axis least aligned with the normal: one rule for every quad, so quads of similar
+    # normals are oriented alike (the Veach plates all run 4 m along x).
+    helper = np.eye(3)[int(np.argmin(np.abs(n)))]
     u = np.cross(helper, n)
     u /= np.linalg.norm(u)
     v = np.cross(n, u)

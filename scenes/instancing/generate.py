@@ -15,15 +15,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parents[1] / "python"))  # run from a checkout without installing
+from fiiray.meshio import MeshData, write_bmsh, write_msh
 
-from fiiray.meshio import MeshData, write_bmsh, write_msh  # noqa: E402
+HERE = Path(__file__).resolve().parent
 
 
 def torus(segments: int, major: float = 0.4, minor: float = 0.15) -> MeshData:
