@@ -1220,3 +1220,33 @@ def test_sampler_light_sampler_and_unbounded_depth_are_scene_settings(tmp_path: 
     )
     with pytest.raises(SceneError, match="must be between 1 and 1024"):
         parse_scene(zero)
+
+
+def test_names_from_other_renderers_and_web_colours_get_a_hint(tmp_path: Path) -> None:
+    metal = write_scene(
+        tmp_path / "metal",
+        materials='  <materials><mat type="metal" name="m"/></materials>',
+        objects=None,
+    )
+    with pytest.raises(SceneError) as error:
+        parse_scene(metal)
+    check_error(error.value, metal, 'type="metal"', "conductor", "roughconductor", "phong")
+    web = write_scene(
+        tmp_path / "web",
+        materials='  <materials><mat type="diffuse" name="m"><color>#ff8000</color></mat>'
+        "</materials>",
+        objects=None,
+    )
+    with pytest.raises(SceneError) as error:
+        parse_scene(web)
+    # ff -> 1, 80 -> 128/255 decoded from sRGB = 0.2159, 00 -> 0.
+    check_error(error.value, web, "<color>#ff8000", 'write <color r="1" g="0.2159" b="0"/>')
+
+
+def test_a_scene_without_a_version_is_read_as_the_original_format_with_a_warning(
+    tmp_path: Path,
+) -> None:
+    path = write_scene(tmp_path, version=None, lights=None)
+    warnings = parse_scene(path).warnings
+    assert any("the scene has no version: it is read as version 1" in w for w in warnings)
+    assert not any("no version" in w for w in parse_scene(write_scene(tmp_path / "v2")).warnings)

@@ -18,6 +18,7 @@ import importlib
 import logging
 import math
 import os
+import re
 import time
 from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
@@ -30,6 +31,7 @@ import numpy as np
 
 from fiiray.errors import SceneError, did_you_mean
 from fiiray.image_input import ImageInputError, read_environment_map, read_texture_image
+from fiiray.imageio import srgb_eotf
 from fiiray.meshio import MeshData, read_meshes
 from fiiray.meshio.msh import read_msh_located
 from fiiray.safe_xml import XmlElement, parse_xml_file
@@ -96,6 +98,15 @@ FILTER_NAMES = {
 }
 # Integrators of the original under their names here (the original's MLT was Kelemen's).
 _ORIGINAL_INTEGRATORS = {"mlt": "pssmlt"}
+# Material names other renderers use, and what fiiRay calls them.
+_MATERIAL_HINTS = {
+    "metal": "conductor (polished) or roughconductor (brushed), with a material preset such as "
+    "<material>Au</material>; the original's look is phong with <specularReflection>",
+    "glossy": "roughconductor or roughplastic",
+    "dielectric": "glass (smooth) or roughdielectric",
+    "lambert": "diffuse",
+    "light": "emitter",
+}
 
 _SETTINGS_ELEMENTS = (
     "imageWidth",
@@ -505,6 +516,17 @@ class _SceneParser:
         )
 
     def color(self, element: XmlElement, bounds: _Range) -> tuple[float, float, float]:
+        hex_colour = re.fullmatch(r"#?([0-9a-fA-F]{6})", element.text.strip() or "")
+        if hex_colour and not element.attrib:
+            # A web colour is sRGB-encoded; fiiRay's colours are linear.
+            encoded = np.array([int(hex_colour[1][i : i + 2], 16) / 255 for i in (0, 2, 4)])
+            r, g, b = (f"{v:.4g}" for v in srgb_eotf(encoded))
+            raise self.error(
+                element,
+                f"<{element.tag}> is the hex colour '{element.text.strip()}'; colours are linear "
+                f'r, g, b attributes: write <{element.tag} r="{r}" g="{g}" b="{b}"/> (the same '
+                "colour, decoded from sRGB)",
+            )
         r, g, b = self.vector(element, ("r", "g", "b"), bounds)
         return (r, g, b)
 
@@ -538,6 +560,12 @@ class _SceneParser:
                 f'<scene version="{_CURRENT_VERSION}">',
             )
         version = root.attrib.get("version", "1")
+        if "version" not in root.attrib:
+            self.warn(
+                self.origin(root),
+                "the scene has no version: it is read as version 1, the original fiiRay's; "
+                f'write <scene version="{_CURRENT_VERSION}"> if it is in today\'s format',
+            )
         if version not in SCENE_VERSIONS:
             raise self.error(
                 root,
@@ -936,6 +964,10 @@ class _SceneParser:
             raise self.error(
                 element,
                 f"the material has no type; add <type>...</type> with one of: {_one_of(materials)}",
+            )
+        if kind not in materials and kind in _MATERIAL_HINTS:
+            raise self.error(
+                element, f"unknown material type '{kind}'; fiiRay's is {_MATERIAL_HINTS[kind]}"
             )
         kind = self.choice(element, kind, materials, "material type")
         name = self.field_of(element, "name")
