@@ -135,8 +135,9 @@ def test_environment_orientation_follows_the_documented_mapping() -> None:
         ("directional", {"direction": (0.2, 0.1, -1), "irradiance": (1, 1, 1), "angle": 10.0}),
         ("image", {}),
         ("constant", {}),
+        ("projector", {"position": (0, 0, 2), "target": (0.2, 0, 0), "fov": 50.0, "aspect": 1.5}),
     ],
-    ids=["point", "spot", "directional", "sun", "image", "constant"],
+    ids=["point", "spot", "directional", "sun", "image", "constant", "projector"],
 )
 def test_emission_densities_match_pdf_le(kind: str, params: dict) -> None:
     b = lit_by(kind, **params)
@@ -272,41 +273,79 @@ def test_lamp_irradiance_matches_inverse_square_law(
     np.testing.assert_allclose(blocks(img), blocks(expected), rtol=0.06, atol=2e-3)
 
 
-@pytest.mark.parametrize("integrator", ["path", "light"])
-def test_a_spot_projects_its_pattern_upright_as_seen_from_the_lamp(integrator: str) -> None:
-    # A 4 x 4 slide of distinct texels, nearest-filtered, thrown on the far wall of a closed box
-    # by a spot looking +z with up +y: seen from the lamp (and so from the camera beside it,
-    # which looks the same way) texel (row r from the top, column c) lights the part of the
-    # cone at v = 1 - (r + 0.5) / 4 up and u = (c + 0.5) / 4 to the right, where
-    # (u, v) = 1/2 + (x, y) / (2 z tan cutoff) in the lamp's frame (x right, y up).
-    cutoff = np.radians(40)
-    slide = np.arange(1, 17, dtype=np.float32).reshape(4, 4) / 8
+SLIDE = np.arange(1, 17, dtype=np.float32).reshape(4, 4) / 8  # distinct texels, row 0 on top
+
+
+def slide_scene(kind: str, params: dict) -> _native.Scene:
+    """The closed box of the irradiance tests, lit by a `kind` lamp at LAMP looking +z with up
+    +y that projects SLIDE (nearest-filtered) on the far wall."""
     b = _native.SceneBuilder()
     wall = b.add_material("diffuse", {"color": (0.5, 0.5, 0.5)})
     b.add_instance(b.add_mesh(*inward_cube()), np.eye(4), wall)
     b.set_camera("pinhole", {"pos": (0, 0, 0), "lookAt": (0, 0, 1), "up": (0, 1, 0), "fov": 90})
-    pattern = b.add_texture("image", {"filter": "nearest"}, np.repeat(slide[..., None], 3, -1))
-    spot = {"position": tuple(LAMP), "direction": (0, 0, 1), "up": (0, 1, 0), "cutoffAngle": 40.0}
-    b.add_light("spot", {**spot, "beamWidth": 40.0, "intensity": (2, 2, 2), "pattern": pattern})
-    scene = b.build()
+    pattern = b.add_texture("image", {"filter": "nearest"}, np.repeat(SLIDE[..., None], 3, -1))
+    aim = {"position": tuple(LAMP), "direction": (0, 0, 1), "up": (0, 1, 0), "pattern": pattern}
+    b.add_light(kind, {**aim, **params})
+    return b.build()
 
-    p = wall_points() - LAMP
-    d = np.linalg.norm(p, axis=-1)
-    right, up = np.cross([0, 0, 1], [0, 1, 0]), np.array([0, 1, 0])
-    scale = 0.5 / (p[..., 2] * np.tan(cutoff))
-    u, v = 0.5 + (p @ right) * scale, 0.5 + (p @ up) * scale
-    inside = p[..., 2] / d > np.cos(cutoff)
+
+def slide_texels(u: np.ndarray, v: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """SLIDE at uv (v up, nearest), zero outside the lamp's beam."""
     row = np.clip(((1 - v) * 4).astype(int), 0, 3)
     col = np.clip((u * 4).astype(int), 0, 3)
-    texel = np.where(inside, slide[row, col], 0)
-    expected = pixel_means(texel * (p[..., 2] / d) / d**2)[..., None] * np.full(3, 2 * 0.5 / np.pi)
-    img = render_image(scene, integrator, {"path": 64, "light": 1024}[integrator])
+    return np.where(inside, SLIDE[row, col], 0)
+
+
+# Sample points per pixel side: fine enough that a beam's straight edges cut pixels as they do.
+SLIDE_SUB = 32
+
+
+def assert_wall_shows(img: np.ndarray, irradiance: np.ndarray) -> None:
+    """The far wall's image against irradiance at wall_points(SLIDE_SUB): L = albedo / pi * E."""
+    expected = pixel_means(irradiance, SLIDE_SUB)[..., None] * np.full(3, 0.5 / np.pi)
     # wall_points start at (-x, -y); the camera's image starts top left, at (+x, +y) (looking
     # +z with up +y, its right is -x).
     expected = expected[::-1, ::-1]
     assert abs(img.sum() / expected.sum() - 1) < 0.01
     blocks = lambda a: a.reshape(4, 4, 4, 4, 3).mean(axis=(1, 3))  # noqa: E731
     np.testing.assert_allclose(blocks(img), blocks(expected), rtol=0.06, atol=2e-3)
+
+
+# Seen from the lamp (and so from the camera beside it, which looks the same way) texel (row r
+# from the top, column c) lights the part of the beam at v = 1 - (r + 0.5) / 4 up and
+# u = (c + 0.5) / 4 to the right; the lamp's frame has x right (-x in the world), y up.
+RIGHT, UP = np.cross([0, 0, 1], [0, 1, 0]), np.array([0, 1, 0])
+
+
+@pytest.mark.parametrize("integrator", ["path", "light"])
+def test_a_spot_projects_its_pattern_upright_as_seen_from_the_lamp(integrator: str) -> None:
+    # (u, v) = 1/2 + (x, y) / (2 z tan cutoff) in the lamp's frame; intensity 2, no falloff.
+    cutoff = np.radians(40)
+    spot = {"cutoffAngle": 40.0, "beamWidth": 40.0, "intensity": (2, 2, 2)}
+    scene = slide_scene("spot", spot)
+    p = wall_points(SLIDE_SUB) - LAMP
+    d = np.linalg.norm(p, axis=-1)
+    scale = 0.5 / (p[..., 2] * np.tan(cutoff))
+    u, v = 0.5 + (p @ RIGHT) * scale, 0.5 + (p @ UP) * scale
+    texel = slide_texels(u, v, p[..., 2] / d > np.cos(cutoff))
+    img = render_image(scene, integrator, {"path": 64, "light": 1024}[integrator])
+    assert_wall_shows(img, 2 * texel * (p[..., 2] / d) / d**2)
+
+
+@pytest.mark.parametrize("integrator", ["path", "light"])
+def test_a_projector_throws_its_pattern_evenly_over_its_frame(integrator: str) -> None:
+    # A plane facing the projector at depth z receives irradiance * pattern / z^2 inside the
+    # frame: 60 degrees wide, aspect 1.5; uv = 1/2 + (x/z / w, y/z / h) / 2 with w, h the
+    # frame's half sizes at unit distance.
+    half_w = np.tan(np.radians(30))
+    half_h = half_w / 1.5
+    scene = slide_scene("projector", {"fov": 60.0, "aspect": 1.5, "irradiance": (3, 3, 3)})
+    p = wall_points(SLIDE_SUB) - LAMP
+    qx, qy = (p @ RIGHT) / p[..., 2], (p @ UP) / p[..., 2]
+    inside = (np.abs(qx) < half_w) & (np.abs(qy) < half_h)
+    texel = slide_texels(0.5 + 0.5 * qx / half_w, 0.5 + 0.5 * qy / half_h, inside)
+    img = render_image(scene, integrator, {"path": 64, "light": 1024}[integrator])
+    assert_wall_shows(img, 3 * texel / p[..., 2] ** 2)
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
@@ -392,12 +431,18 @@ AGREEMENT_LIGHTS = [
     ("directional", {"direction": (-0.4, 0.6, -1), "irradiance": (2, 2, 2)}),
     ("directional", {"direction": (-0.4, 0.6, -1), "irradiance": (2, 2, 2), "angle": 8.0}),
     ("image", {"rotation": rotation((0, 0, 1), 70)}),
+    (
+        "projector",
+        {"position": (-1, -1, 2.5), "target": (0, 0, 0), "fov": 60.0, "irradiance": (30,) * 3},
+    ),
 ]
 
 
 @pytest.mark.parametrize("candidate", ["bidir", "light", "pssmlt"])
 @pytest.mark.parametrize(
-    "kind,params", AGREEMENT_LIGHTS, ids=["point", "spot", "directional", "sun", "image"]
+    "kind,params",
+    AGREEMENT_LIGHTS,
+    ids=["point", "spot", "directional", "sun", "image", "projector"],
 )
 def test_integrators_agree_with_path_under_each_light(
     kind: str, params: dict, candidate: str

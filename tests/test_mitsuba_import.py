@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from fiiray import SceneError
+from fiiray.imageio import write_image
 from fiiray.meshio.serialized import read_serialized
 from fiiray.mitsuba.spectra import emitter_spectrum_to_rgb, spectrum_to_rgb
 from fiiray.scene_loader import parse_scene
@@ -248,6 +249,29 @@ def test_lights(tmp_path: Path) -> None:
     assert sun.params["direction"] == (0.0, 0.0, -1.0)
     emitter = d.materials[d.instances[0].material]
     assert emitter.type == "emitter" and emitter.params["color"] == (0.0, 0.0, 0.0)
+
+
+def test_a_projector_keeps_its_frame_image_shape_and_irradiance(tmp_path: Path) -> None:
+    # A 4 x 2 slide: the frame's aspect is the image's; fov 40 along x (Mitsuba's default);
+    # irradiance at unit distance pi * scale * texture.
+    write_image(tmp_path / "slide.png", np.full((2, 4, 3), 0.5, np.float32))
+    d = scene(
+        tmp_path,
+        """<emitter type="projector"><float name="scale" value="2"/><float name="fov" value="40"/>
+             <texture name="irradiance" type="bitmap"><string name="filename" value="slide.png"/>
+             </texture>
+             <transform name="to_world"><lookat origin="0,0,3" target="0,0,0" up="0,1,0"/>
+             </transform></emitter>
+           <shape type="rectangle"/>""",
+    )
+    (projector,) = d.lights
+    p = projector.params
+    assert projector.type == "projector"
+    assert p["fov"] == pytest.approx(40) and p["aspect"] == 2
+    assert p["irradiance"] == pytest.approx((2 * math.pi,) * 3)
+    np.testing.assert_allclose(p["direction"], (0, 0, -1), atol=1e-12)
+    np.testing.assert_allclose(p["up"], (0, 1, 0), atol=1e-12)
+    assert d.textures[p["pattern"].name].type == "image"
 
 
 # --------------------------------------------------------------------------- errors

@@ -16,6 +16,7 @@ using DeclaredLight = DeclaredType<LightFactory>;
 const DeclaredLight& point_light();        // light_point.cpp
 const DeclaredLight& spot_light();         // light_spot.cpp
 const DeclaredLight& directional_light();  // light_directional.cpp
+const DeclaredLight& projector_light();    // light_projector.cpp
 
 // Every light type, in the order the docs list them.
 const std::vector<const DeclaredLight*>& light_types();
@@ -25,5 +26,12 @@ ParamSpec light_position_param();
 ParamSpec intensity_param();
 // An optional vector: when missing, derived as `how` says.
 ParamSpec optional_vector_param(std::string name, std::string doc, std::string how);
+
+// A lamp that points (lamp_aim.cpp): `direction` or `target`, and `up` for its image. The frame
+// is as seen from the lamp: s to the right, t up, n along the axis. `lamp` names it in errors.
+const ParamSpec& aim_direction_param();
+const ParamSpec& aim_target_param();
+const ParamSpec& aim_up_param();
+Frame lamp_aim(const ParamMap& p, const Vec3& position, const std::string& lamp);
 
 }  // namespace fiiray

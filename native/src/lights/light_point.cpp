@@ -82,7 +82,7 @@ const DeclaredLight& point_light() {
 }
 
 const std::vector<const DeclaredLight*>& light_types() {
-    static const std::vector<const DeclaredLight*> types = {&point_light(), &spot_light(), &directional_light()};
+    static const std::vector<const DeclaredLight*> types = {&point_light(), &spot_light(), &directional_light(), &projector_light()};
     return types;
 }
 

@@ -122,14 +122,6 @@ private:
 
 namespace {
 
-const ParamSpec& direction_param() {
-    static const ParamSpec p = optional_vector_param("direction", "the cone's axis", "toward target, else straight down (0 0 -1)");
-    return p;
-}
-const ParamSpec& target_param() {
-    static const ParamSpec p = optional_vector_param("target", "a point the axis passes through", "unset: direction decides");
-    return p;
-}
 const ParamSpec& cutoff_param() {
     static const ParamSpec p = number_param("cutoffAngle", 20.0, 1e-3, 90.0, "half-angle of the cone, degrees");
     return p;
@@ -145,11 +137,6 @@ const ParamSpec& texture_param() {
             .textured();
     return p;
 }
-const ParamSpec& up_param() {
-    static const ParamSpec p =
-        optional_vector_param("up", "the projected image's up, seen from the lamp", "+z, or +y for a vertical axis");
-    return p;
-}
 const ParamSpec& blend_param() {
     static const ParamSpec p = number_param("blend", 0.0, 0.0, 1.0, "Blender's spot blend: a smoothstep over this share of the cone")
                                    .derived("unset: Mitsuba's falloff (beamWidth)");
@@ -158,27 +145,13 @@ const ParamSpec& blend_param() {
 
 std::shared_ptr<Light> make_spot(const ParamMap& p) {
     Vec3 position = p.vector(light_position_param());
-    Vec3 axis(0, 0, -1);
-    if (p.has("target")) {
-        if (p.has("direction")) throw std::invalid_argument("spot light: give 'direction' or 'target', not both");
-        axis = p.vector(target_param()) - position;
-    } else if (p.has("direction")) {
-        axis = p.vector(direction_param());
-    }
-    if (!(length(axis) > 0)) throw std::invalid_argument("spot light: its direction is zero (or its target is its position)");
+    Frame frame = lamp_aim(p, position, "spot light");
     float cutoff = float(p.number(cutoff_param())) * kDegrees;
     std::optional<double> beam = p.number_if_given(beam_param()), blend = p.number_if_given(blend_param());
     if (beam && blend)
         throw std::invalid_argument("spot light: 'beamWidth' (Mitsuba's falloff) and 'blend' (Blender's) exclude each other");
     float beam_rad = beam ? float(*beam) * kDegrees : 0.75f * cutoff;
     if (beam_rad > cutoff) throw std::invalid_argument("spot light: 'beamWidth' must not exceed 'cutoffAngle'");
-    Vec3 n = normalize(axis);
-    Vec3 up = p.has("up") ? p.vector(up_param()) : std::fabs(n.z) < 0.999f ? Vec3(0, 0, 1) : Vec3(0, 1, 0);
-    up = up - n * dot(up, n);
-    if (!(length(up) > 1e-6f)) throw std::invalid_argument("spot light: 'up' must not be parallel to the axis");
-    up = normalize(up);
-    // Seen from the lamp: x to the right, y up, z along the axis.
-    Frame frame(cross(n, up), up, n);
     return std::make_shared<SpotLight>(position, frame, p.colour(intensity_param()), p.colour_input(texture_param()),
                                        cutoff, beam_rad, blend ? float(*blend) : -1.0f);
 }
@@ -188,8 +161,8 @@ std::shared_ptr<Light> make_spot(const ParamMap& p) {
 const DeclaredLight& spot_light() {
     static const DeclaredLight type{
         {"light", "spot", "a point lamp whose light is confined to a cone",
-         {light_position_param(), direction_param(), target_param(), intensity_param(), cutoff_param(), beam_param(),
-          blend_param(), texture_param(), up_param()}},
+         {light_position_param(), aim_direction_param(), aim_target_param(), intensity_param(), cutoff_param(),
+          beam_param(), blend_param(), texture_param(), aim_up_param()}},
         make_spot};
     return type;
 }

@@ -11,8 +11,11 @@
   frame to fiiRay's.
 
 Colours given as spectra are converted as emissions (see :mod:`fiiray.mitsuba.spectra`).
-A spot's ``texture`` becomes the fiiRay spot's projected ``pattern``, turned upright by ``up``;
-``projector`` and textured area emitters are refused.
+A spot's ``texture`` becomes the fiiRay spot's projected ``pattern``, turned upright by ``up``.
+``projector`` (irradiance texture, scale, fov / focal_length as the perspective sensor reads
+them, to_world) becomes fiiRay's projector: both show the image upright as seen from the lamp,
+with to_world's +y up; Mitsuba's irradiance on the plane at unit distance is pi * scale *
+texture, so fiiRay's ``irradiance`` is pi * scale. Textured area emitters are refused.
 
 Environment maps: Mitsuba's lat-long map has its top row at +y, u = 0.25 toward +x and
 u = 0.5 toward +z (before ``to_world``); fiiRay's (Blender's) has its top row at +z, its
@@ -22,27 +25,27 @@ axes in fiiRay's map frame, so fiiRay's rotation is ``to_world @ MITSUBA_ENVMAP_
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fiiray.errors import did_you_mean
 from fiiray.image_input import ImageInputError, read_environment_map
-from fiiray.mitsuba import textures
+from fiiray.mitsuba import sensors, textures
 from fiiray.mitsuba.plugin import Plugin
 from fiiray.mitsuba.xml_reader import Node
-from fiiray.scene_loader import EnvironmentImage, LightSpec, MaterialSpec
+from fiiray.scene_loader import EnvironmentImage, LightSpec, MaterialSpec, TextureRef
 
 if TYPE_CHECKING:
     from fiiray.mitsuba.importer import MitsubaImporter
 
 __all__ = ["EMITTER_TYPES", "MITSUBA_ENVMAP_FRAME", "area_material", "import_emitter"]
 
-EMITTER_TYPES = ("area", "point", "spot", "directional", "constant", "envmap")
+EMITTER_TYPES = ("area", "point", "spot", "directional", "constant", "envmap", "projector")
 # Mitsuba's envmap axes (columns: its x, y, z) in fiiRay's environment-map frame.
 MITSUBA_ENVMAP_FRAME = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 _UNSUPPORTED = {
-    "projector": "fiiRay has no projector light",
     "sunsky": "fiiRay's sky is its own model (use a fiiRay scene's <environment type=\"sky\">)",
     "skysun": "fiiRay's sky is its own model (use a fiiRay scene's <environment type=\"sky\">)",
     "directionalarea": "fiiRay has no directional area emitter",
@@ -109,6 +112,36 @@ def _position_direction(
     if not np.linalg.norm(axis) > 0:
         raise plugin.node.error("the emitter's direction is zero")
     return origin, axis / np.linalg.norm(axis)
+
+
+def _projector(imp: MitsubaImporter, plugin: Plugin) -> dict[str, object]:
+    pattern = textures.color_param(imp, plugin, "irradiance", 1.0, emitter=True)
+    width = height = 1  # a constant: Mitsuba's one-texel resolution
+    if isinstance(pattern, TextureRef):
+        pixels = imp.textures[pattern.name].pixels
+        if pixels is not None:
+            height, width = pixels.shape[:2]
+    half_height = math.tan(math.radians(sensors.vertical_fov(plugin, width, height)) / 2)
+    fov = math.degrees(2 * math.atan(half_height * width / height))
+    scale = plugin.float("scale", 1.0)
+    if not scale >= 0:
+        raise plugin.node.error("a projector's scale must be >= 0")
+    frame = plugin.transform("to_world")
+    if np.linalg.det(frame[:3, :3]) < 0:
+        raise (plugin.property_node("to_world") or plugin.node).error(
+            "a projector's to_world mirrors its frame; fiiRay's projection cannot: use a rotation"
+        )
+    axis, up = frame[:3, 2], frame[:3, 1]
+    plugin.finish(("irradiance", "scale", "to_world", "fov", "fov_axis", "focal_length"))
+    return {
+        "position": tuple(frame[:3, 3]),
+        "direction": tuple(axis / np.linalg.norm(axis)),
+        "up": tuple(up / np.linalg.norm(up)),
+        "irradiance": (math.pi * scale,) * 3,
+        "pattern": pattern,
+        "fov": fov,
+        "aspect": width / height,
+    }
 
 
 def _spot_texture_up(plugin: Plugin) -> np.ndarray:
@@ -202,6 +235,8 @@ def import_emitter(imp: MitsubaImporter, node: Node) -> None:
             params["up"] = tuple(_spot_texture_up(plugin))
         plugin.finish(("to_world", "intensity", "cutoff_angle", "beam_width", "texture"))
         imp.lights.append(LightSpec("spot", params, origin))
+    elif kind == "projector":
+        imp.lights.append(LightSpec("projector", _projector(imp, plugin), origin))
     elif kind == "directional":
         _, axis = _position_direction(plugin, position=False, direction=True)
         irradiance = _emitted(imp, plugin, "irradiance")

@@ -158,7 +158,7 @@ def _sampler(imp: MitsubaImporter, sensor: Plugin) -> None:
     imp.settings_values.update(spp=spp, seed=seed, sampler=sampler)
 
 
-def _vertical_fov(plugin: Plugin, width: int, height: int) -> float:
+def vertical_fov(plugin: Plugin, width: int, height: int) -> float:
     aspect = width / height
     if plugin.has("fov"):
         if plugin.has("focal_length"):
@@ -257,7 +257,7 @@ def import_sensor(imp: MitsubaImporter, node: Node | None, root: Node) -> Camera
         params["scale"] = scale * height / width
         native = "orthographic"
     else:
-        params["fov"] = _vertical_fov(plugin, width, height)
+        params["fov"] = vertical_fov(plugin, width, height)
         reads += ["fov", "fov_axis", "focal_length"]
         native = "pinhole"
         if kind == "thinlens":
