@@ -571,4 +571,4 @@ def test_ply_vertex_colours_decode_integers_from_srgb_and_refuse_values_outside_
     write_ply(tmp_path / "bright.ply", bright)
     with pytest.raises(SceneError) as error:
         read_ply(tmp_path / "bright.ply")
-    assert "vertex 1 has the colour (2.0, 0.0, 0.0) outside [0, 1]" in str(error.value)
+    assert "vertex 1 has a colour outside [0, 1] (2.0, 0.0, 0.0)" in str(error.value)

@@ -2,7 +2,9 @@
 // beside its implementation (src/lights/light_*.cpp). Environments and emissive meshes are set
 // up by the scene builder and need no declaration here.
 #pragma once
+#include <cmath>
 #include <memory>
+#include <optional>
 #include <vector>
 #include "fiiray/light.h"
 #include "fiiray/param_schema.h"
@@ -20,6 +22,26 @@ const DeclaredLight& projector_light();    // light_projector.cpp
 
 // Every light type, in the order the docs list them.
 const std::vector<const DeclaredLight*>& light_types();
+
+// Light arriving at ctx.p from a point lamp at `position`; `intensity(w)` is its radiant
+// intensity toward unit direction w (away from the lamp). Nothing where that is black or the
+// two points coincide.
+template <class Intensity>
+std::optional<LightLiSample> point_lamp_li(const Vec3& position, const LightSampleContext& ctx,
+                                           const Intensity& intensity) {
+    Vec3 d = position - ctx.p;
+    float dist2 = length_squared(d);
+    if (!(dist2 > 0)) return std::nullopt;
+    Vec3 wi = d / std::sqrt(dist2);
+    Spectrum i = intensity(-wi);
+    if (is_black(i)) return std::nullopt;
+    LightLiSample s;
+    s.wi = wi;
+    s.radiance = i / dist2;
+    s.pdf = 1;
+    s.p = position;
+    return s;
+}
 
 // Parameters several types share.
 ParamSpec light_position_param();

@@ -13,15 +13,7 @@ public:
     const char* name() const override { return "point"; }
 
     std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU&) const override {
-        Vec3 d = p_ - ctx.p;
-        float dist2 = length_squared(d);
-        if (!(dist2 > 0)) return std::nullopt;
-        LightLiSample s;
-        s.wi = d / std::sqrt(dist2);
-        s.radiance = intensity_ / dist2;
-        s.pdf = 1;
-        s.p = p_;
-        return s;
+        return point_lamp_li(p_, ctx, [&](const Vec3&) { return intensity_; });
     }
 
     float pdf_li(const LightSampleContext&, const Vec3&, const Vec3&, const Vec3&) const override { return 0; }

@@ -59,18 +59,10 @@ public:
     }
 
     std::optional<LightLiSample> sample_li(const LightSampleContext& ctx, const LightU&) const override {
-        Vec3 d = p_ - ctx.p;
-        float dist2 = length_squared(d);
-        if (!(dist2 > 0)) return std::nullopt;
-        Vec3 wi = d / std::sqrt(dist2);
-        float f = falloff(-wi);
-        if (f == 0) return std::nullopt;
-        LightLiSample s;
-        s.wi = wi;
-        s.radiance = emitted(-wi, f / dist2);
-        s.pdf = 1;
-        s.p = p_;
-        return s;
+        return point_lamp_li(p_, ctx, [&](const Vec3& w) {
+            float f = falloff(w);
+            return f == 0 ? Spectrum() : emitted(w, f);
+        });
     }
 
     float pdf_li(const LightSampleContext&, const Vec3&, const Vec3&, const Vec3&) const override { return 0; }

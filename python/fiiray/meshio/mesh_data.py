@@ -89,31 +89,33 @@ def check_mesh(mesh: MeshData, file: str | os.PathLike[str], location: str | Non
     """
     if location is None and mesh.name:
         location = f"mesh '{mesh.name}'"
-    attributes = (("position", mesh.positions), ("normal", mesh.normals), ("uv", mesh.uvs))
-    for what, values in (*attributes, ("colour", mesh.colors)):
-        if values is None:
-            continue
-        bad_rows = ~np.isfinite(values).all(axis=1)
+
+    def refuse_rows(bad_rows: np.ndarray, values: np.ndarray, what: str, fix: str) -> None:
         if bad_rows.any():
             vertex = int(np.flatnonzero(bad_rows)[0])
             raise SceneError(
-                f"vertex {vertex} has a NaN or infinite {what} "
-                f"{tuple(float(v) for v in values[vertex])} (bad vertices: {int(bad_rows.sum())}); "
-                "fix or remove them in the program that wrote the file",
+                f"vertex {vertex} has {what} {tuple(float(v) for v in values[vertex])} "
+                f"(such vertices: {int(bad_rows.sum())}); {fix}",
                 file=file,
                 location=location,
+            )
+
+    attributes = (("position", mesh.positions), ("normal", mesh.normals), ("uv", mesh.uvs))
+    for what, values in (*attributes, ("colour", mesh.colors)):
+        if values is not None:
+            refuse_rows(
+                ~np.isfinite(values).all(axis=1),
+                values,
+                f"a NaN or infinite {what}",
+                "fix or remove them in the program that wrote the file",
             )
     if mesh.colors is not None:
-        outside = ((mesh.colors < 0) | (mesh.colors > 1)).any(axis=1)
-        if outside.any():
-            vertex = int(np.flatnonzero(outside)[0])
-            raise SceneError(
-                f"vertex {vertex} has the colour {tuple(float(v) for v in mesh.colors[vertex])} "
-                f"outside [0, 1] (such vertices: {int(outside.sum())}); vertex colours are "
-                "reflectances: scale them into [0, 1]",
-                file=file,
-                location=location,
-            )
+        refuse_rows(
+            ((mesh.colors < 0) | (mesh.colors > 1)).any(axis=1),
+            mesh.colors,
+            "a colour outside [0, 1]",
+            "vertex colours are reflectances: scale them into [0, 1]",
+        )
     problem = index_problem(mesh.indices, mesh.vertex_count)
     if problem:
         raise SceneError(problem, file=file, location=location)
