@@ -21,6 +21,7 @@ from fiiray.service.keys import KeyStore
 from fiiray.service.request_gate import BodyLimit, RequestGate
 from fiiray.service.routers import jobs, scenes, workers
 from fiiray.service.scene_store import SceneStore
+from fiiray.service.security_headers import SecurityHeaders
 from fiiray.service.settings import ServiceSettings
 from fiiray.service.unrouted import fallback_route
 from fiiray.service.validation_errors import request_validation_error
@@ -91,6 +92,8 @@ def create_app(
             allow_methods=["*"],
             allow_headers=["Authorization", "Content-Type"],
         )
+    # Outermost, so that every answer carries them, the gate's refusals included.
+    app.add_middleware(SecurityHeaders)
     for router in ROUTERS:
         app.include_router(router)
     app.router.routes.append(fallback_route(ROUTERS))

@@ -19,6 +19,7 @@ from fiiray.render import ChunkBuffers
 from fiiray.service.auth import resolve_token
 from fiiray.service.keys import KeyStore, Role
 from fiiray.service.openapi import openapi_document
+from fiiray.service.security_headers import CONTENT_SECURITY_POLICY
 from fiiray.service.settings import ServiceSettings
 from fiiray.service.store import JOBS_SET
 
@@ -333,3 +334,22 @@ def test_the_float_image_holds_the_exr_pixels_and_downloads_are_named_after_the_
         )
         png = client.get(f"/api/v1/jobs/{job_id}/image.png")
         assert png.headers["content-disposition"].startswith('inline; filename="a_b_ _n_.png"')
+
+
+def test_every_answer_keeps_the_viewer_to_its_own_files(tmp_path, redis_url):
+    # The viewer, an API read, a refusal by the request gate (no token) and a 404 alike; the
+    # viewer's browser tests fail on any script error, so the policy is known to suit it.
+    client = client_for(tmp_path, redis_url, public_read=False)
+    answers = [
+        client.get("/"),
+        client.get("/api/v1/jobs", headers=AUTH),
+        client.post("/api/v1/jobs", json={}),
+        client.get("/api/v1/jobs/nope", headers=AUTH),
+    ]
+    assert [a.status_code for a in answers] == [200, 200, 401, 404]
+    for answer in answers:
+        assert answer.headers["content-security-policy"] == CONTENT_SECURITY_POLICY
+        assert answer.headers["x-content-type-options"] == "nosniff"
+    assert (
+        "script-src 'self';" in CONTENT_SECURITY_POLICY and "unsafe" not in CONTENT_SECURITY_POLICY
+    )
