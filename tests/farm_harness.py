@@ -9,6 +9,8 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +39,17 @@ def error_message(response: httpx.Response) -> str:
     if isinstance(detail, list):
         return "; ".join(error["msg"] for error in detail)
     return detail
+
+
+@contextmanager
+def served_farm(tmp_path: Path, redis_url: str, **env: str) -> Iterator[FarmHarness]:
+    """A harness whose `fiiray serve` is running (with `env` set), closed afterwards."""
+    harness = FarmHarness(tmp_path, redis_url, **env)
+    try:
+        harness.start_service()
+        yield harness
+    finally:
+        harness.close()
 
 
 class FarmHarness:

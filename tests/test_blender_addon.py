@@ -27,7 +27,7 @@ from blender_harness import (
     run_bpy,
     scene_xml,
 )
-from farm_harness import TOKEN, FarmHarness, reference_image
+from farm_harness import TOKEN, FarmHarness, reference_image, served_farm
 
 import fiiray
 from fiiray.meshio import read_bmsh
@@ -41,13 +41,9 @@ MUSEUM = REPO.parent / "shared" / "mitsuba-tests" / "common" / "textures" / "mus
 @pytest.fixture
 def farm(tmp_path: Path, redis_url: str) -> Iterator[FarmHarness]:
     """`fiiray serve` with one two-thread worker, around the test's own Redis."""
-    harness = FarmHarness(tmp_path, redis_url)
-    try:
-        harness.start_service()
+    with served_farm(tmp_path, redis_url) as harness:
         harness.start_worker(threads=2)
         yield harness
-    finally:
-        harness.close()
 
 
 def _cli_render(tmp_path: Path, blend: Path, spp: int) -> np.ndarray:

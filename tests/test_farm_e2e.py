@@ -27,6 +27,7 @@ from farm_harness import (
     FarmHarness,
     error_message,
     reference_image,
+    served_farm,
     zip_folder,
 )
 
@@ -428,12 +429,8 @@ def test_submit_command_denoises_and_keeps_the_raw_image(shared, tmp_path):
 
 @pytest.fixture
 def farm(tmp_path: Path, redis_url: str) -> Iterator[FarmHarness]:
-    harness = FarmHarness(tmp_path, redis_url)
-    try:
-        harness.start_service()
+    with served_farm(tmp_path, redis_url) as harness:
         yield harness
-    finally:
-        harness.close()
 
 
 def test_killed_worker_mid_chunk_loses_nothing(farm):

@@ -507,3 +507,15 @@ def test_scene_info_lists_the_lights() -> None:
     assert info["light_types"] == {"point": 1, "spot": 1, "image": 1}
     assert {"environment", "delta_lights"} <= set(info["features"])
     assert info["memory_bytes"] >= 64 * 32 * 3 * 4  # the map's texels are counted
+
+
+def test_a_constant_pattern_scales_a_spot_like_its_intensity() -> None:
+    # A pattern given as a constant, not a texture, multiplies the intensity all the same.
+    spot = {"position": tuple(LAMP), "direction": (0, 0, 1), "cutoffAngle": 40.0}
+    plain = render_image(cube_lit_by("spot", {**spot, "intensity": (1, 1, 1)}), "path", 16)
+    halved = render_image(
+        cube_lit_by("spot", {**spot, "intensity": (2, 2, 2), "pattern": (0.25, 0.25, 0.25)}),
+        "path",
+        16,
+    )
+    np.testing.assert_allclose(halved, 0.5 * plain, rtol=1e-5)

@@ -11,7 +11,7 @@ import subprocess
 import sys
 
 import pytest
-from farm_harness import REPO, SCENES, TOKEN, FarmHarness
+from farm_harness import REPO, SCENES, TOKEN, served_farm
 
 CONFIG = REPO / "tests" / "schemathesis.toml"
 # Examples per operation: bounded by count, not time, so every run tries the same requests.
@@ -20,12 +20,8 @@ EXAMPLES = 5
 
 @pytest.fixture
 def farm(tmp_path, redis_url):
-    harness = FarmHarness(tmp_path, redis_url)
-    try:
-        harness.start_service()
+    with served_farm(tmp_path, redis_url) as harness:
         yield harness
-    finally:
-        harness.close()
 
 
 def test_the_live_farm_answers_as_its_document_says(farm, tmp_path):

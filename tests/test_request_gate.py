@@ -12,7 +12,7 @@ from pathlib import Path
 
 import httpx
 import pytest
-from farm_harness import TOKEN, FarmHarness
+from farm_harness import TOKEN, FarmHarness, served_farm
 
 from fiiray.service.keys import KeyStore, Role
 from fiiray.service.openapi import openapi_document
@@ -30,12 +30,8 @@ MULTIPART_HEAD = (
 
 @pytest.fixture
 def farm(tmp_path: Path, redis_url: str) -> Iterator[FarmHarness]:
-    harness = FarmHarness(tmp_path, redis_url, FIIRAY_MAX_UPLOAD_BYTES=str(UPLOAD_LIMIT))
-    try:
-        harness.start_service()
+    with served_farm(tmp_path, redis_url, FIIRAY_MAX_UPLOAD_BYTES=str(UPLOAD_LIMIT)) as harness:
         yield harness
-    finally:
-        harness.close()
 
 
 def _rss_bytes(pid: int) -> int:

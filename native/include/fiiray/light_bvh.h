@@ -55,7 +55,9 @@ private:
     };
     // `known`: the bounds of the lights in [begin, end), when the caller has them. Returns the
     // subtree's root, an index into `out`.
-    int build(Build& b, Tree& out, int begin, int end, uint64_t bits, int depth, const LightBounds* known);
+    // `scratch`: the building thread's buffer for partitioning.
+    int build(Build& b, Tree& out, std::vector<BuildItem>& scratch, int begin, int end, uint64_t bits, int depth,
+              const LightBounds* known);
     int make_leaf(Build& b, Tree& out, int begin, int end, const LightBounds& bounds, uint64_t bits, int depth);
     // Appends `sub` to `out`, renumbering its indices; returns where its root `root` landed.
     static int splice(Tree& out, Tree&& sub, int root);

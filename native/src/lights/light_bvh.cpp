@@ -95,11 +95,10 @@ void fill_buckets(const Item* items, int count, int axis, float lo, float extent
     }
 }
 
-// std::stable_partition of items[begin, end), through a scratch buffer kept per thread rather
-// than one allocated per node. Returns the first item that is not `below`.
+// std::stable_partition of items[begin, end), through one scratch buffer per building thread
+// rather than one allocated per node. Returns the first item that is not `below`.
 template <class Item, class Pred>
-int stable_partition(std::vector<Item>& items, int begin, int end, const Pred& below) {
-    thread_local std::vector<Item> rest;
+int stable_partition(std::vector<Item>& items, int begin, int end, const Pred& below, std::vector<Item>& rest) {
     rest.clear();
     int mid = begin;
     for (int i = begin; i < end; ++i) {
@@ -125,7 +124,8 @@ LightBvh::LightBvh(const std::vector<LightBounds>& bounds, const std::vector<int
     if (b.items.empty()) return;
     Tree tree;
     tree.nodes.reserve(2 * b.items.size());
-    build(b, tree, 0, int(b.items.size()), 0, 0, nullptr);
+    std::vector<BuildItem> scratch;
+    build(b, tree, scratch, 0, int(b.items.size()), 0, 0, nullptr);
     nodes_ = std::move(tree.nodes);
     leaf_lights_ = std::move(tree.leaf_lights);
     leaf_cdf_ = std::move(tree.leaf_cdf);
@@ -165,7 +165,8 @@ int LightBvh::make_leaf(Build& b, Tree& out, int begin, int end, const LightBoun
     return int(out.nodes.size() - 1);
 }
 
-int LightBvh::build(Build& b, Tree& out, int begin, int end, uint64_t bits, int depth, const LightBounds* known) {
+int LightBvh::build(Build& b, Tree& out, std::vector<BuildItem>& scratch, int begin, int end, uint64_t bits,
+                    int depth, const LightBounds* known) {
     // The bounds of the node's lights: known from the parent's split when it split by buckets.
     LightBounds node_bounds;
     Bounds3 centroids;
@@ -228,7 +229,7 @@ int LightBvh::build(Build& b, Tree& out, int begin, int end, uint64_t bits, int 
             float c = item.centroid[best_axis];
             return std::min(kBuckets - 1, int(kBuckets * ((c - lo) / extent))) <= best_bucket;
         };
-        mid = stable_partition(b.items, begin, end, below);
+        mid = stable_partition(b.items, begin, end, below, scratch);
         by_buckets = mid != begin && mid != end;
         if (!by_buckets) mid = (begin + end) / 2;
     }
@@ -243,13 +244,16 @@ int LightBvh::build(Build& b, Tree& out, int begin, int end, uint64_t bits, int 
         // The two halves of `items` are disjoint, so the subtrees build side by side.
         Tree second_tree;
         int second_root = 0;
-        std::thread worker([&] { second_root = build(b, second_tree, mid, end, second_bits, depth + 1, above); });
-        build(b, out, begin, mid, bits, depth + 1, below);
+        std::thread worker([&] {
+            std::vector<BuildItem> own_scratch;
+            second_root = build(b, second_tree, own_scratch, mid, end, second_bits, depth + 1, above);
+        });
+        build(b, out, scratch, begin, mid, bits, depth + 1, below);
         worker.join();
         second = splice(out, std::move(second_tree), second_root);
     } else {
-        build(b, out, begin, mid, bits, depth + 1, below);
-        second = build(b, out, mid, end, second_bits, depth + 1, above);
+        build(b, out, scratch, begin, mid, bits, depth + 1, below);
+        second = build(b, out, scratch, mid, end, second_bits, depth + 1, above);
     }
     out.nodes[size_t(index)].bounds = node_bounds;
     out.nodes[size_t(index)].second_child = second;

@@ -51,7 +51,7 @@ public:
 
     // Radiant intensity toward unit direction w inside the cone.
     Spectrum emitted(const Vec3& w, float falloff) const {
-        if (texture_.is_constant()) return intensity_ * falloff;
+        if (texture_.is_constant()) return intensity_ * texture_.max_value() * falloff;
         Vec3 local = frame_.to_local(w);
         float scale = 0.5f * inv_tan_cutoff_ / local.z;
         TextureEvalContext ctx{{0.5f + local.x * scale, 0.5f + local.y * scale}, 0, 0, local};
