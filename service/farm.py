@@ -1,8 +1,13 @@
 """The farm loop: reads worker reports, merges results, queues chunks, re-queues lost ones.
 
 One Farm per service process is the only writer of job and chunk state (in Redis and in the
-data directory); API handlers call its methods under the same lock as the loop. Any Redis error
-makes the loop rebuild its state from Redis and the checkpoints, the same path as a restart.
+data directory). Its state lock (`lock`) guards the jobs, their chunks and the bookkeeping of
+what is unsaved, and is held only for that: API handlers read and steer under it, and never
+wait for pixels. Sums are added, checkpointed and turned into images under each job's own
+frame lock (service/merged_frame.py), which the state lock's holders never take; the loop
+thread alone adds and writes them. A job that ends (cancelled, failed, finished) has its final
+images written by the loop after the end was answered. Any Redis error makes the loop rebuild
+its state from Redis and the checkpoints, the same path as a restart.
 """
 
 from __future__ import annotations
@@ -19,14 +24,14 @@ import numpy as np
 import redis
 
 from fiiray import farm_protocol as fp
-from fiiray.aov_layers import aov_layers
-from fiiray.imageio import ImageLayer, encode_image, read_image, write_image
+from fiiray.imageio import encode_image, read_image, write_image
 from fiiray.service import store
 from fiiray.service.chunk_plan import MIN_ROUNDS_BEFORE_CONVERGED
 from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
 from fiiray.service.denoiser import DenoiseInput, FarmDenoiser, denoised_path
 from fiiray.service.eventbus import Event, EventBus
 from fiiray.service.job import FINAL_STATES, Job, JobSpec
+from fiiray.service.merged_frame import MergedFrame
 from fiiray.service.merger import JobImage
 from fiiray.service.settings import ServiceSettings
 from fiiray.service.timeout_checker import PendingEntry, TimeoutPolicy, gone_workers, lost_entries
@@ -43,10 +48,6 @@ def _empty_image(spec: JobSpec) -> JobImage:
     """A job's frame before any chunk merged: its size, splats and AOVs as its settings say."""
     s = spec.settings
     return JobImage(s["width"], s["height"], spec.splatting, s.get("aovs", ()))
-
-
-def _layers(image: JobImage) -> list[ImageLayer]:
-    return aov_layers({name: image.aov_image(name) for name in image.aovs})
 
 
 def _acknowledge(pipe: Any, stream: str, group: str, entry_ids: list[str]) -> None:
@@ -66,10 +67,13 @@ class Farm:
         self.settings = settings
         self.redis = client
         self.clock = clock
-        self.lock = threading.RLock()
+        self.lock = threading.RLock()  # the state lock: held for bookkeeping only
         self.events = EventBus()
         self.jobs: dict[str, Job] = {}
-        self.images: dict[str, JobImage] = {}
+        # Active jobs' merged sums, and ended ones' until their final images are written.
+        self.frames: dict[str, MergedFrame] = {}
+        # Jobs that ended and whose final images the loop is still to write.
+        self._ended: list[str] = []
         self.started_at = clock()
         self.policy = TimeoutPolicy(
             settings.worker_timeout, settings.visibility_timeout, settings.startup_grace
@@ -86,7 +90,6 @@ class Farm:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._needs_restore = True
-        self._error_cache: dict[str, tuple[int, float | None]] = {}
         self.denoiser = FarmDenoiser(self)
         # Chunk stream entries delivered to a worker and not yet acknowledged -> that worker, as
         # of the last timeout check: who renders what, fresher than the workers' heartbeats.
@@ -113,11 +116,11 @@ class Farm:
         self.denoiser.stop()
         if self._thread is not None:
             self._thread.join(timeout=30)
-        with self.lock:
-            try:
-                self.checkpoint(force=True)
-            except redis.RedisError:
-                log.warning("Redis unreachable at shutdown; the last second of results is re-read")
+        try:
+            self._write_ended()
+            self.checkpoint(force=True)
+        except redis.RedisError:
+            log.warning("Redis unreachable at shutdown; the last second of results is re-read")
 
     def run(self) -> None:
         while not self._stop.is_set():
@@ -137,12 +140,12 @@ class Farm:
             with self.lock:
                 self.restore()
         reports = self._read_reports(">", block_ms)
+        now = self.clock()
+        for entry_id, fields in reports:
+            self._handle_report(entry_id, fields, now)
+        if reports:
+            self.denoiser.wake()  # a preview may have changed: no need to wait for its poll
         with self.lock:
-            now = self.clock()
-            for entry_id, fields in reports:
-                self._handle_report(entry_id, fields, now)
-            if reports:
-                self.denoiser.wake()  # a preview may have changed: no need to wait for its poll
             if now - self._last_timeout_check >= TIMEOUT_CHECK_INTERVAL:
                 self._last_timeout_check = now
                 self.check_timeouts(now)
@@ -150,8 +153,9 @@ class Farm:
             for job in list(self.jobs.values()):
                 if job.maybe_finish(now):
                     self._job_ended(job)
-            if now - self._last_checkpoint >= self.settings.checkpoint_interval:
-                self.checkpoint()
+        self._write_ended()
+        if now - self._last_checkpoint >= self.settings.checkpoint_interval:
+            self.checkpoint()
 
     def _read_reports(self, last_id: str, block_ms: int) -> list[tuple[str, dict[Any, Any]]]:
         answer = self.redis.xreadgroup(
@@ -182,7 +186,8 @@ class Farm:
         self._ensure_groups()
         now = self.clock()
         self.jobs.clear()
-        self.images.clear()
+        self.frames.clear()
+        self._ended.clear()
         self._unsaved_reports.clear()
         self._unsaved_entries.clear()
         self._dirty_jobs.clear()
@@ -194,8 +199,13 @@ class Farm:
             if record["state"] in FINAL_STATES:
                 job.restore_state(record, chunks, now)
                 self.jobs[spec.job_id] = job
+                checkpoint = self._checkpoint_path(spec.job_id)
                 final_png = self.final_image_path(spec.job_id, "png")
-                if spec.denoise and not denoised_path(final_png).exists():
+                if checkpoint.exists():  # ended before its final images were written
+                    image = JobImage.load(checkpoint)
+                    self.frames[spec.job_id] = MergedFrame(image, job.regions, merged_before=True)
+                    self._ended.append(spec.job_id)
+                elif spec.denoise and not denoised_path(final_png).exists():
                     self.denoiser.job_ended(spec.job_id)  # ended before its final denoise
                 continue
             image = self._load_image(job)
@@ -211,9 +221,9 @@ class Farm:
                 elif c.state is ChunkState.DONE:
                     c.state = ChunkState.QUEUED  # counted in Redis, lost from the checkpoint
             job.restore_state(record, chunks, now)
+            frame = MergedFrame(image, job.regions, merged_before=True)
             if spec.target_error is not None:
-                errors = image.region_errors(job.regions)
-                for region, err in enumerate(errors):
+                for region, err in enumerate(frame.region_errors):
                     if (
                         job.issuer.done_rounds[region] >= MIN_ROUNDS_BEFORE_CONVERGED
                         and err is not None
@@ -222,7 +232,7 @@ class Farm:
                         job.issuer.converged[region] = True
             self.jobs[spec.job_id] = job
             if job.state not in FINAL_STATES:
-                self.images[spec.job_id] = image
+                self.frames[spec.job_id] = frame
                 for c in chunks:
                     if c.state is ChunkState.QUEUED:
                         entry = entries.pop(c.chunk_id, None)
@@ -373,16 +383,25 @@ class Farm:
             log.warning("dropping malformed report %s: %s", report_id, e)
             self._ack_reports([report_id])
             return
-        job = self.jobs.get(report.job_id)
-        chunk = job.chunks.get(report.chunk_id) if job else None
-        current = chunk is not None and chunk.entry_id == report.entry_id
-        if job is None or chunk is None or chunk.state is not ChunkState.QUEUED:
-            self._ack_reports([report_id])
-            self._retire_entries([report.entry_id])
-            return
-        if report.type == fp.REPORT_DONE:
-            self._merge(job, chunk, report, report_id, now)
-            return
+        with self.lock:
+            job = self.jobs.get(report.job_id)
+            chunk = job.chunks.get(report.chunk_id) if job else None
+            frame = self.frames.get(report.job_id)
+            if job is None or chunk is None or chunk.state is not ChunkState.QUEUED or not frame:
+                self._ack_reports([report_id])
+                self._retire_entries([report.entry_id])
+                return
+            if report.type != fp.REPORT_DONE:
+                self._handle_unmerged(job, chunk, report, report_id, now)
+                return
+        # Outside the state lock: adding a big frame's sums takes long.
+        self._merge(job, chunk, frame, report, report_id, now)
+
+    def _handle_unmerged(
+        self, job: Job, chunk: Chunk, report: fp.ChunkReport, report_id: str, now: float
+    ) -> None:
+        """A report without sums (failed, declined, handed back, aborted); under the lock."""
+        current = chunk.entry_id == report.entry_id
         self._ack_reports([report_id])
         if report.type == fp.REPORT_FAILED:
             outcome = job.chunk_failed(chunk, report.worker_id, report.attempt, report.error, now)
@@ -414,8 +433,17 @@ class Farm:
         self._queue(job, chunk, now, new_attempt=True)
 
     def _merge(
-        self, job: Job, chunk: Chunk, report: fp.ChunkReport, report_id: str, now: float
+        self,
+        job: Job,
+        chunk: Chunk,
+        frame: MergedFrame,
+        report: fp.ChunkReport,
+        report_id: str,
+        now: float,
     ) -> None:
+        """Add a report's sums under the frame's lock, then count them under the state lock.
+        Only this thread changes a chunk that is queued, but for an API thread ending or
+        deleting its job meanwhile."""
         try:
             buffers = fp.decode_buffers(report.buffers)
             if buffers.rect != chunk.rect or buffers.samples != chunk.samples:
@@ -423,8 +451,7 @@ class Farm:
                     f"buffers cover rect {buffers.rect}, samples {buffers.samples}; the chunk is "
                     f"rect {chunk.rect}, samples {chunk.samples}"
                 )
-            image = self.images[job.job_id]
-            image.add(chunk.chunk_id, buffers)
+            error = frame.add(chunk.chunk_id, buffers, chunk.region)
         except ValueError as e:
             failed = fp.ChunkReport(
                 fp.REPORT_FAILED,
@@ -437,15 +464,19 @@ class Farm:
             )
             self._handle_report(report_id, failed.to_fields(), now)
             return
-        chunk.complete(now)
-        error = image.relative_error(chunk.rect) if job.spec.target_error else None
-        job.chunk_done(chunk, error, now, self._in_flight_cap(job, now))
-        self._mark_chunk(chunk)
-        self._unsaved_images.add(job.job_id)
-        self._unsaved_reports.append(report_id)
-        self._unsaved_entries.append(report.entry_id)
-        if chunk.entry_id != report.entry_id:
-            self._unsaved_entries.append(chunk.entry_id)
+        with self.lock:
+            if self.jobs.get(job.job_id) is not job:  # deleted while its sums were added
+                self._ack_reports([report_id])
+                self._retire_entries([report.entry_id])
+                return
+            target = error if job.spec.target_error else None
+            job.chunk_done(chunk, target, now, self._in_flight_cap(job, now))
+            self._mark_chunk(chunk)
+            self._unsaved_images.add(job.job_id)
+            self._unsaved_reports.append(report_id)
+            self._unsaved_entries.append(report.entry_id)
+            if chunk.entry_id != report.entry_id:
+                self._unsaved_entries.append(chunk.entry_id)
 
     def _ack_reports(self, report_ids: list[str]) -> None:
         if report_ids:
@@ -489,46 +520,62 @@ class Farm:
 
     # --- checkpoints and events ---------------------------------------------------------------
     def checkpoint(self, force: bool = False) -> None:
-        """Persist dirty images, then acknowledge what they hold, then save state to Redis."""
-        if not (force or self._dirty_jobs or self._unsaved_reports):
-            return
-        for job_id in sorted(self._unsaved_images):
-            image = self.images.get(job_id)
-            if image is not None:
+        """Persist dirty images, then acknowledge what they hold, then save state to Redis.
+
+        The images are written under their frames' locks only (the loop thread, which calls
+        this, is the only one that adds to them, so they hold exactly the reports taken here);
+        the acknowledgements and job records go to Redis under the state lock, so that they
+        are ordered with the API's own writes of job state.
+        """
+        with self.lock:
+            if not (force or self._dirty_jobs or self._unsaved_reports):
+                return
+            reports, self._unsaved_reports = self._unsaved_reports, []
+            entries, self._unsaved_entries = self._unsaved_entries, []
+            changed_images, self._unsaved_images = self._unsaved_images, set()
+            frames = [(j, self.frames[j]) for j in sorted(changed_images) if j in self.frames]
+        try:
+            for job_id, frame in frames:
                 self.job_dir(job_id).mkdir(parents=True, exist_ok=True)
-                image.save(self._checkpoint_path(job_id))
-        pipe = self.redis.pipeline(transaction=True)
-        _acknowledge(pipe, fp.REPORT_STREAM, fp.REPORT_GROUP, self._unsaved_reports)
-        _acknowledge(pipe, fp.CHUNK_STREAM, fp.CHUNK_GROUP, self._unsaved_entries)
-        for job_id, chunks in self._dirty_chunks.items():
-            store.save_chunks(pipe, job_id, list(chunks.values()))
-        for job_id in self._dirty_jobs:
-            if job_id in self.jobs:
-                store.save_job(pipe, self.jobs[job_id])
-        pipe.execute()
-        dirty = sorted(self._dirty_jobs)
-        changed_images = set(self._unsaved_images)
-        if self._unsaved_reports:
-            # The interval counts from the last checkpoint that merged something, so the first
-            # result after a quiet spell shows at once.
-            self._last_checkpoint = self.clock()
-        self._unsaved_reports.clear()
-        self._unsaved_entries.clear()
-        self._dirty_chunks.clear()
-        self._dirty_jobs.clear()
-        self._unsaved_images.clear()
-        for job_id in dirty:
-            job = self.jobs.get(job_id)
-            if job is None or not self.events.has_subscribers(job_id):
-                continue
-            status = self.status(job)
-            self.events.publish(Event(job_id, "progress", status))
-            if job_id in changed_images:
-                image_event = {
-                    "image_version": job.image_version,
-                    "samples_done": status["samples_done"],
-                }
-                self.events.publish(Event(job_id, "image", image_event))
+                frame.save(self._checkpoint_path(job_id))
+        except BaseException:
+            with self.lock:  # tried again at the next checkpoint
+                self._unsaved_reports[:0] = reports
+                self._unsaved_entries[:0] = entries
+                self._unsaved_images |= changed_images
+            raise
+        with self.lock:
+            for job_id, _ in frames:
+                if job_id not in self.jobs:  # deleted while its checkpoint was written
+                    shutil.rmtree(self.job_dir(job_id), ignore_errors=True)
+            pipe = self.redis.pipeline(transaction=True)
+            _acknowledge(pipe, fp.REPORT_STREAM, fp.REPORT_GROUP, reports)
+            _acknowledge(pipe, fp.CHUNK_STREAM, fp.CHUNK_GROUP, entries)
+            for job_id, chunks in self._dirty_chunks.items():
+                store.save_chunks(pipe, job_id, list(chunks.values()))
+            for job_id in self._dirty_jobs:
+                if job_id in self.jobs:
+                    store.save_job(pipe, self.jobs[job_id])
+            pipe.execute()
+            dirty = sorted(self._dirty_jobs)
+            if reports:
+                # The interval counts from the last checkpoint that merged something, so the
+                # first result after a quiet spell shows at once.
+                self._last_checkpoint = self.clock()
+            self._dirty_chunks.clear()
+            self._dirty_jobs.clear()
+            for job_id in dirty:
+                job = self.jobs.get(job_id)
+                if job is None or not self.events.has_subscribers(job_id):
+                    continue
+                status = self.status(job)
+                self.events.publish(Event(job_id, "progress", status))
+                if job_id in changed_images:
+                    image_event = {
+                        "image_version": job.image_version,
+                        "samples_done": status["samples_done"],
+                    }
+                    self.events.publish(Event(job_id, "image", image_event))
 
     def _fail_job(self, job: Job, now: float, error: str) -> None:
         log.warning("job %s failed: %s", job.job_id, error)
@@ -542,30 +589,52 @@ class Farm:
         self._job_ended(job)
 
     def _job_ended(self, job: Job) -> None:
-        """Write the final images and tell the subscribers; the merged sums stay on disk."""
-        image = self.images.get(job.job_id)
-        if image is not None:
-            job.final_error_estimate = self._error_estimate(job, image)
+        """Note the job's end (under the lock); the loop writes its final images next."""
+        frame = self.frames.get(job.job_id)
+        if frame is not None:
+            job.final_error_estimate = frame.error_estimate()
         self._dirty_jobs.add(job.job_id)
-        self._unsaved_images.add(job.job_id)
+        self._ended.append(job.job_id)
+
+    def _write_ended(self) -> None:
+        """Write the final images of the jobs that ended and tell their subscribers; the
+        merged sums stay on disk until then, so a restart writes them if this did not."""
+        with self.lock:
+            ended, self._ended = self._ended, []
+        if not ended:
+            return
+        # Their final state and sums on record first: a restart then finds them ended.
         self.checkpoint(force=True)
-        self.images.pop(job.job_id, None)
-        if image is not None and image.pixel_samples > 0:
-            rgb = image.image()
-            write_image(self.final_image_path(job.job_id, "exr"), rgb, layers=_layers(image))
-            write_image(self.final_image_path(job.job_id, "png"), rgb)
-        if job.spec.denoise:
-            self.denoiser.job_ended(job.job_id)
-        # The job is over: its final images replace the sums (which only a running job needs).
-        self._checkpoint_path(job.job_id).unlink(missing_ok=True)
-        self.events.publish(Event(job.job_id, job.state, self.status(job)))
+        for job_id in ended:
+            with self.lock:
+                job, frame = self.jobs.get(job_id), self.frames.get(job_id)
+            if job is None:  # deleted
+                continue
+            picture = frame.rgb_and_layers() if frame is not None else None
+            if picture is not None:
+                rgb, layers = picture
+                write_image(self.final_image_path(job_id, "exr"), rgb, layers=layers)
+                write_image(self.final_image_path(job_id, "png"), rgb)
+            with self.lock:
+                if self.jobs.get(job_id) is not job:  # deleted while its images were written
+                    shutil.rmtree(self.job_dir(job_id), ignore_errors=True)
+                    continue
+                # The job is over: its final images replace the sums (which only a running
+                # job needs).
+                self.frames.pop(job_id, None)
+                self._checkpoint_path(job_id).unlink(missing_ok=True)
+                if job.spec.denoise:
+                    self.denoiser.job_ended(job_id)
+                self.events.publish(Event(job_id, job.state, self.status(job)))
 
     # --- API-facing actions -------------------------------------------------------------------
     def submit(self, spec: JobSpec) -> Job:
         with self.lock:
             job = Job(spec)
             self.jobs[spec.job_id] = job
-            self.images[spec.job_id] = _empty_image(spec)
+            self.frames[spec.job_id] = MergedFrame(
+                _empty_image(spec), job.regions, merged_before=False
+            )
             pipe = self.redis.pipeline(transaction=True)
             store.save_job(pipe, job, with_spec=True)
             pipe.execute()
@@ -603,7 +672,10 @@ class Farm:
             store.delete_job(pipe, job_id)
             pipe.execute()
             del self.jobs[job_id]
-            self.images.pop(job_id, None)
+            self.frames.pop(job_id, None)
+            self._dirty_chunks.pop(job_id, None)
+            self._dirty_jobs.discard(job_id)
+            self._unsaved_images.discard(job_id)
             self.denoiser.forget(job_id)
             shutil.rmtree(self.job_dir(job_id), ignore_errors=True)
 
@@ -617,9 +689,9 @@ class Farm:
     def image(self, job_id: str) -> np.ndarray | None:
         """The job's current image (linear float32), or None before anything merged."""
         with self.lock:
-            image = self.images.get(job_id)
-            if image is not None:
-                return image.image() if image.pixel_samples > 0 else None
+            frame = self.frames.get(job_id)
+        if frame is not None:  # computed under the frame's lock only
+            return frame.rgb()
         path = self.final_image_path(job_id, "exr")
         if not path.exists():
             return None
@@ -629,12 +701,12 @@ class Farm:
         """The job's image so far as an EXR with its AOV layers (once it ended, the final file),
         or None before anything merged."""
         with self.lock:
-            image = self.images.get(job_id)
-            if image is not None:
-                if image.pixel_samples == 0:
-                    return None
-                rgb, layers = image.image(), _layers(image)
-        if image is not None:  # encoded outside the lock: the merger must not wait for it
+            frame = self.frames.get(job_id)
+        if frame is not None:
+            picture = frame.rgb_and_layers()
+            if picture is None:
+                return None
+            rgb, layers = picture
             return encode_image(rgb, ".exr", layers=layers)
         path = self.final_image_path(job_id, "exr")
         return path.read_bytes() if path.exists() else None
@@ -659,7 +731,7 @@ class Farm:
         """The ended job's denoised EXR, once the denoiser wrote it (its PNG comes last)."""
         png = denoised_path(self.final_image_path(job_id, "png"))
         with self.lock:
-            ended = job_id not in self.images
+            ended = job_id not in self.frames
         exr = denoised_path(self.final_image_path(job_id, "exr"))
         return exr if ended and png.exists() else None
 
@@ -668,32 +740,31 @@ class Farm:
         """Image versions of the running jobs that want denoising and have samples."""
         with self.lock:
             return {
-                job_id: self.jobs[job_id].image_version
-                for job_id, image in self.images.items()
-                if self.jobs[job_id].spec.denoise and image.pixel_samples > 0
+                job_id: job.image_version
+                for job_id, frame in self.frames.items()
+                if (job := self.jobs[job_id]).spec.denoise
+                and job.state not in FINAL_STATES
+                and frame.pixel_samples > 0
             }
 
     def denoise_input(self, job_id: str) -> DenoiseInput | None:
         with self.lock:
-            image, job = self.images.get(job_id), self.jobs.get(job_id)
-            if image is None or job is None or image.pixel_samples == 0:
+            frame, job = self.frames.get(job_id), self.jobs.get(job_id)
+            if frame is None or job is None:
                 return None
-            aovs = {name: image.aov_image(name) for name in image.aovs}
-            return DenoiseInput(job.image_version, image.image(), aovs)
+            version = job.image_version
+        return frame.denoise_input(version)
 
     def status(self, job: Job) -> dict[str, Any]:
         now = self.clock()
         spec = job.spec
-        image = self.images.get(job.job_id)
-        if image is None:
-            done_samples = sum(
-                c.pixel_samples for c in job.chunks.values() if c.state is ChunkState.DONE
-            )
-            mean_samples = done_samples / (spec.settings["width"] * spec.settings["height"])
+        frame = self.frames.get(job.job_id)
+        if frame is None:
+            mean_samples = job.pixel_samples_done / spec.pixels
             error = job.final_error_estimate
         else:
-            mean_samples = image.mean_samples
-            error = self._error_estimate(job, image)
+            mean_samples = frame.mean_samples
+            error = frame.error_estimate()
         progress = min(1.0, mean_samples / spec.spp_cap)
         if spec.time_limit:
             progress = max(progress, min(1.0, job.elapsed(now) / spec.time_limit))
@@ -789,16 +860,6 @@ class Farm:
             if c.state is ChunkState.QUEUED:
                 found.append(c)
         return found[::-1]
-
-    def _error_estimate(self, job: Job, image: JobImage) -> float | None:
-        """The largest relative error of the job's regions: what a target error applies to."""
-        cached = self._error_cache.get(job.job_id)
-        if cached is not None and cached[0] == job.image_version:
-            return cached[1]
-        errors = image.region_errors(job.regions)
-        error = None if any(e is None for e in errors) else max(errors, default=None)
-        self._error_cache[job.job_id] = (job.image_version, error)
-        return error
 
     def workers(self) -> list[dict[str, Any]]:
         now = self.clock()

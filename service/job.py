@@ -105,6 +105,10 @@ class Job:
         self.image_version = 0
         self.chunks_done = 0
         self.chunks_failed = 0
+        # Counted as they change, so that a status costs nothing per chunk (a big frame's job
+        # holds every chunk it ever issued: hundreds of thousands).
+        self.chunks_cancelled = 0
+        self.pixel_samples_done = 0
         self.final_error_estimate: float | None = None
         # The latest chunk errors, for the API (every error stays in its chunk's record).
         self._errors: deque[dict[str, Any]] = deque(maxlen=ERRORS_SHOWN)
@@ -160,17 +164,13 @@ class Job:
         pending = [c for c in self.chunks.values() if c.state is ChunkState.QUEUED]
         for c in pending:
             c.cancel(now)
+        self.chunks_cancelled += len(pending)
         return pending
 
     # --- issuing ----------------------------------------------------------------------------
     @property
     def in_flight(self) -> int:
-        return len(self.chunks) - self.chunks_done - self.chunks_failed - self._cancelled_chunks()
-
-    def _cancelled_chunks(self) -> int:
-        if self.state not in FINAL_STATES:
-            return 0
-        return sum(1 for c in self.chunks.values() if c.state is ChunkState.CANCELLED)
+        return len(self.chunks) - self.chunks_done - self.chunks_failed - self.chunks_cancelled
 
     def blocklist(self) -> set[str]:
         return {w for w, n in self.worker_failures.items() if n >= BLOCKLIST_AFTER_FAILURES}
@@ -218,7 +218,14 @@ class Job:
     def chunk_done(
         self, chunk: Chunk, relative_error: float | None, now: float, in_flight_cap: int = 1
     ) -> None:
+        """Count a chunk whose sums were merged. One the job's end cancelled while its sums
+        were being added counts too: they are in the image."""
+        if chunk.state is ChunkState.CANCELLED:
+            chunk.state = ChunkState.QUEUED
+            self.chunks_cancelled -= 1
+        chunk.complete(now)
         self.chunks_done += 1
+        self.pixel_samples_done += chunk.pixel_samples
         self.image_version += 1
         target = self.spec.target_error or 0.0
         self.issuer.finished_round(chunk.region, relative_error, target, in_flight_cap)
@@ -277,6 +284,8 @@ class Job:
         self._errors.extend(sorted(errors, key=lambda e: e["at"]))
         self.chunks_done = sum(1 for c in chunks if c.state is ChunkState.DONE)
         self.chunks_failed = sum(1 for c in chunks if c.state is ChunkState.FAILED)
+        self.chunks_cancelled = sum(1 for c in chunks if c.state is ChunkState.CANCELLED)
+        self.pixel_samples_done = sum(c.pixel_samples for c in chunks if c.state is ChunkState.DONE)
         # It grows by one a merged chunk; a restarted service that started it from 0 would say
         # a finished job had nothing to show.
         self.image_version = self.chunks_done

@@ -127,30 +127,31 @@ class JobImage:
         return self.region_errors([rect or (0, 0, self.width, self.height)])[0]
 
     def region_errors(self, rects: list[Rect]) -> list[float | None]:
-        """relative_error of each rectangle, from one pass over the frame's buffers."""
+        """relative_error of each rectangle, each from its own pixels only: the cost of a
+        tile's error is the tile's, whatever the size of the frame."""
         if self.splat is not None:
             return [None] * len(rects)
-        n = self.samples[..., None].astype(np.float64)
+        return [self._rect_error(rect) for rect in rects]
+
+    def _rect_error(self, rect: Rect) -> float | None:
+        x0, y0, x1, y1 = rect
+        samples = self.samples[y0:y1, x0:x1]
+        if samples.min() < 2:
+            return None
+        n = samples[..., None].astype(np.float64)
+        radiance = self.radiance[y0:y1, x0:x1]
         with np.errstate(invalid="ignore", divide="ignore"):
             # weight = n * the filter's mean sign k; the pixel estimate is radiance / weight.
-            k = self.weight[..., None] / n
-            mean_signed = self.radiance / n
-            variance = np.maximum(self.radiance_sq / n - mean_signed**2, 0.0) * (n / (n - 1))
-            estimate = np.abs(mean_signed / k).sum(axis=2)
-            variance_of_estimate = (variance / (n * k**2)).sum(axis=2)
-        errors: list[float | None] = []
-        for x0, y0, x1, y1 in rects:
-            if self.samples[y0:y1, x0:x1].min() < 2:
-                errors.append(None)
-                continue
-            mean = float(estimate[y0:y1, x0:x1].mean())
-            spread = float(np.sqrt(variance_of_estimate[y0:y1, x0:x1].mean()))
-            # Both are per-pixel sums over the three channels: the ratio is per channel's.
-            if mean <= 1e-12:
-                errors.append(0.0 if spread <= 1e-12 else float("inf"))
-            else:
-                errors.append(spread / mean * np.sqrt(3.0))
-        return errors
+            k = self.weight[y0:y1, x0:x1, None] / n
+            mean_signed = radiance / n
+            square = self.radiance_sq[y0:y1, x0:x1] / n
+            variance = np.maximum(square - mean_signed**2, 0.0) * (n / (n - 1))
+            mean = float(np.abs(mean_signed / k).sum(axis=2).mean())
+            spread = float(np.sqrt((variance / (n * k**2)).sum(axis=2).mean()))
+        # Both are per-pixel sums over the three channels: the ratio is per channel's.
+        if mean <= 1e-12:
+            return 0.0 if spread <= 1e-12 else float("inf")
+        return spread / mean * np.sqrt(3.0)
 
     # --- persistence ------------------------------------------------------------------------
     def save(self, path: Path) -> None:

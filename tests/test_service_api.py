@@ -315,10 +315,9 @@ def test_the_float_image_holds_the_exr_pixels_and_downloads_are_named_after_the_
         # Merged samples without a worker: a ramp, so rows and columns cannot be swapped.
         farm = client.app.state.farm
         ramp = np.arange(5 * 3 * 3, dtype=np.float64).reshape(3, 5, 3) / 7
-        with farm.lock:
-            farm.images[job_id].add(
-                "x", ChunkBuffers(ramp, np.ones((3, 5)), ramp**2, (0, 0, 5, 3), (0, 1))
-            )
+        farm.frames[job_id].add(
+            "x", ChunkBuffers(ramp, np.ones((3, 5)), ramp**2, (0, 0, 5, 3), (0, 1)), 0
+        )
         r = client.get(f"/api/v1/jobs/{job_id}/image.f32")
         assert r.status_code == 200 and r.headers["content-type"] == "application/octet-stream"
         assert (r.headers["x-image-width"], r.headers["x-image-height"]) == ("5", "3")

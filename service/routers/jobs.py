@@ -221,7 +221,8 @@ def create_job(
     with farm.lock:
         _refuse_over_quota(farm, request.app.state.settings, spec, principal)
         job = farm.submit(spec)
-        return JobStatus(**farm.status(job))
+        answer = farm.status(job)
+    return JobStatus(**answer)
 
 
 @router.get("", response_model=list[JobStatus], dependencies=[READ.depends])
@@ -229,7 +230,8 @@ def list_jobs(request: Request) -> list[JobStatus]:
     farm = _farm(request)
     with farm.lock:
         jobs = sorted(farm.jobs.values(), key=lambda j: j.spec.created_at, reverse=True)
-        return [JobStatus(**farm.status(j)) for j in jobs]
+        answers = [farm.status(j) for j in jobs]
+    return [JobStatus(**a) for a in answers]
 
 
 def _job_status(farm: Farm, job_id: str) -> dict[str, Any]:
@@ -268,7 +270,8 @@ def _act(request: Request, job_id: str, action: str, principal: Principal) -> Jo
             job = getattr(farm, action)(job_id)
         except JobStateError as e:
             raise HTTPException(status.HTTP_409_CONFLICT, str(e)) from None
-        return JobStatus(**farm.status(job))
+        answer = farm.status(job)
+    return JobStatus(**answer)
 
 
 @router.post(
@@ -503,7 +506,9 @@ async def job_events(request: Request, job_id: str) -> AsyncIterator[ServerSentE
             try:
                 event = await asyncio.wait_for(queue.get(), KEEPALIVE_SECONDS)
             except TimeoutError:
-                yield ServerSentEvent(event="progress", data=_job_status(farm, job_id))
+                # In a thread, as every read of the farm's state: never on the event loop.
+                status_now = await asyncio.to_thread(_job_status, farm, job_id)
+                yield ServerSentEvent(event="progress", data=status_now)
                 continue
             yield ServerSentEvent(event=event.kind, data=event.data)
             if event.kind in FINAL_STATES:
