@@ -47,7 +47,11 @@ def _listen(host: str, port: int) -> socket.socket:
     token is printed or Redis started, and no other process can take the port meanwhile."""
     from fiiray.cli import CliError
 
-    sock = socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM)
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    # IPPROTO_TCP named, not left 0: asyncio turns Nagle's algorithm off only on connections
+    # whose socket says TCP, and with it on every answer after a connection's first waited
+    # about 40 ms for the client's delayed acknowledgement (headers and body are two writes).
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     # As uvicorn does: a restart need not wait for the last run's connections to time out.
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     try:

@@ -86,6 +86,9 @@ class Farm:
         self._unsaved_images: set[str] = set()  # merged sums to write to a checkpoint
         self._dirty_chunks: dict[str, dict[str, Chunk]] = {}
         self._last_checkpoint = 0.0
+        # How long the last checkpoint's images took to write: a frame of gigabytes is not
+        # checkpointed more often than that, so that at most half the loop's time goes to it.
+        self._checkpoint_seconds = 0.0
         self._last_timeout_check = 0.0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -145,16 +148,17 @@ class Farm:
             self._handle_report(entry_id, fields, now)
         if reports:
             self.denoiser.wake()  # a preview may have changed: no need to wait for its poll
+        if now - self._last_timeout_check >= TIMEOUT_CHECK_INTERVAL:
+            self._last_timeout_check = now
+            self.check_timeouts(now)
+        self.dispatch(now)
         with self.lock:
-            if now - self._last_timeout_check >= TIMEOUT_CHECK_INTERVAL:
-                self._last_timeout_check = now
-                self.check_timeouts(now)
-            self.dispatch(now)
             for job in list(self.jobs.values()):
                 if job.maybe_finish(now):
                     self._job_ended(job)
         self._write_ended()
-        if now - self._last_checkpoint >= self.settings.checkpoint_interval:
+        interval = max(self.settings.checkpoint_interval, self._checkpoint_seconds)
+        if now - self._last_checkpoint >= interval:
             self.checkpoint()
 
     def _read_reports(self, last_id: str, block_ms: int) -> list[tuple[str, dict[Any, Any]]]:
@@ -348,32 +352,52 @@ class Farm:
         Higher priority first; among equal priorities the job with the fewest chunks in flight,
         so jobs share the farm evenly whatever their chunk sizes.
         """
+        # Read without the state lock (a stale count only queues one or two more or fewer).
         pipe = self.redis.pipeline(transaction=False)
         pipe.xlen(fp.CHUNK_STREAM)
         pipe.xpending(fp.CHUNK_STREAM, fp.CHUNK_GROUP)
         length, pending = pipe.execute()
         room = self.settings.queue_ahead - (length - pending["pending"])
-        # A job's first chunk goes out alone, so it has every core of its worker and the first
-        # preview comes as soon as one chunk can be rendered.
-        candidates = [
-            j
-            for j in self.jobs.values()
-            if j.may_issue(now) and not (j.chunks_done == 0 and j.in_flight > 0)
-        ]
-        queued = 0
-        caps = {j.job_id: self._in_flight_cap(j, now) for j in candidates}
-        while room > 0 and candidates:
-            job = min(candidates, key=lambda j: (-j.spec.priority, j.in_flight, j.spec.created_at))
-            chunk = job.next_chunk(now, caps[job.job_id])
-            if chunk is None:
-                candidates.remove(job)
-                continue
-            self._queue(job, chunk, now, new_attempt=False)
-            queued += 1
-            room -= 1
-            if job.chunks_done == 0:
-                candidates.remove(job)
-        return queued
+        if room <= 0:
+            return 0
+        with self.lock:
+            # A job's first chunk goes out alone, so it has every core of its worker and the
+            # first preview comes as soon as one chunk can be rendered.
+            candidates = [
+                j
+                for j in self.jobs.values()
+                if j.may_issue(now) and not (j.chunks_done == 0 and j.in_flight > 0)
+            ]
+            chosen: list[tuple[Job, Chunk]] = []
+            caps = {j.job_id: self._in_flight_cap(j, now) for j in candidates}
+            while room > 0 and candidates:
+                job = min(
+                    candidates, key=lambda j: (-j.spec.priority, j.in_flight, j.spec.created_at)
+                )
+                chunk = job.next_chunk(now, caps[job.job_id])
+                if chunk is None:
+                    candidates.remove(job)
+                    continue
+                chosen.append((job, chunk))
+                room -= 1
+                if job.chunks_done == 0:
+                    candidates.remove(job)
+            self._queue_new(chosen)
+            return len(chosen)
+
+    def _queue_new(self, chosen: list[tuple[Job, Chunk]]) -> None:
+        """Put new chunks on the chunk stream and their records in Redis: one round trip."""
+        if not chosen:
+            return
+        pipe = self.redis.pipeline(transaction=True)
+        for job, chunk in chosen:
+            pipe.xadd(fp.CHUNK_STREAM, self._task(job, chunk, chunk.attempt).to_fields())
+        for job, chunk in chosen:
+            store.save_chunks(pipe, job.job_id, [chunk])
+        entry_ids = pipe.execute()[: len(chosen)]
+        for (_, chunk), entry_id in zip(chosen, entry_ids, strict=True):
+            chunk.entry_id = entry_id.decode()
+            self._mark_chunk(chunk)
 
     # --- reports ------------------------------------------------------------------------------
     def _handle_report(self, report_id: str, fields: dict[Any, Any], now: float) -> None:
@@ -487,6 +511,7 @@ class Farm:
     # --- timeouts -----------------------------------------------------------------------------
     def check_timeouts(self, now: float) -> int:
         """Re-queue the chunks of gone workers and of entries idle past the visibility timeout."""
+        # Redis is read without the state lock; what is lost is judged under it.
         pending = self.redis.xpending_range(fp.CHUNK_STREAM, fp.CHUNK_GROUP, "-", "+", 10_000)
         self._delivered = {p["message_id"].decode(): p["consumer"].decode() for p in pending}
         if not pending or now - self.started_at < self.policy.startup_grace:
@@ -502,6 +527,10 @@ class Farm:
         lost = lost_entries(entries, self._worker_last_seen(), now, self.started_at, self.policy)
         if not lost:
             return 0
+        with self.lock:
+            return self._requeue_lost(lost, now)
+
+    def _requeue_lost(self, lost: list[PendingEntry], now: float) -> int:
         by_entry = {
             c.entry_id: (job, c)
             for job in self.jobs.values()
@@ -534,6 +563,7 @@ class Farm:
             entries, self._unsaved_entries = self._unsaved_entries, []
             changed_images, self._unsaved_images = self._unsaved_images, set()
             frames = [(j, self.frames[j]) for j in sorted(changed_images) if j in self.frames]
+        started = self.clock()
         try:
             for job_id, frame in frames:
                 self.job_dir(job_id).mkdir(parents=True, exist_ok=True)
@@ -544,6 +574,7 @@ class Farm:
                 self._unsaved_entries[:0] = entries
                 self._unsaved_images |= changed_images
             raise
+        self._checkpoint_seconds = self.clock() - started
         with self.lock:
             for job_id, _ in frames:
                 if job_id not in self.jobs:  # deleted while its checkpoint was written
@@ -622,10 +653,10 @@ class Farm:
                 # The job is over: its final images replace the sums (which only a running
                 # job needs).
                 self.frames.pop(job_id, None)
-                self._checkpoint_path(job_id).unlink(missing_ok=True)
                 if job.spec.denoise:
                     self.denoiser.job_ended(job_id)
                 self.events.publish(Event(job_id, job.state, self.status(job)))
+            self._checkpoint_path(job_id).unlink(missing_ok=True)
 
     # --- API-facing actions -------------------------------------------------------------------
     def submit(self, spec: JobSpec) -> Job:

@@ -138,16 +138,19 @@ class JobImage:
         samples = self.samples[y0:y1, x0:x1]
         if samples.min() < 2:
             return None
-        n = samples[..., None].astype(np.float64)
+        n = samples.astype(np.float64)
         radiance = self.radiance[y0:y1, x0:x1]
+        weight = self.weight[y0:y1, x0:x1]
         with np.errstate(invalid="ignore", divide="ignore"):
-            # weight = n * the filter's mean sign k; the pixel estimate is radiance / weight.
-            k = self.weight[y0:y1, x0:x1, None] / n
-            mean_signed = radiance / n
-            square = self.radiance_sq[y0:y1, x0:x1] / n
-            variance = np.maximum(square - mean_signed**2, 0.0) * (n / (n - 1))
-            mean = float(np.abs(mean_signed / k).sum(axis=2).mean())
-            spread = float(np.sqrt((variance / (n * k**2)).sum(axis=2).mean()))
+            # The pixel estimate is radiance / weight (weight = n x the filter's mean sign k);
+            # its variance is the samples' variance (rsq - r^2/n) / (n - 1) over n k^2.
+            excess = np.square(radiance)
+            excess /= n[..., None]
+            np.subtract(self.radiance_sq[y0:y1, x0:x1], excess, out=excess)
+            np.maximum(excess, 0.0, out=excess)
+            variance = excess.sum(axis=2) * n / ((n - 1.0) * np.square(weight))
+            mean = float((np.abs(radiance).sum(axis=2) / np.abs(weight)).mean())
+            spread = float(np.sqrt(variance.mean()))
         # Both are per-pixel sums over the three channels: the ratio is per channel's.
         if mean <= 1e-12:
             return 0.0 if spread <= 1e-12 else float("inf")
