@@ -41,13 +41,13 @@ class Poller:
     """GET /api/v1/jobs in a loop from a thread of its own, timing every answer; `mark` names
     the phase the next answers belong to."""
 
-    def __init__(self, url: str) -> None:
+    def __init__(self, url: str, phase: str) -> None:
         # Without Nagle's algorithm on the client's side too, as a browser's.
         transport = httpx.HTTPTransport(
             socket_options=[(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)]
         )
         self.client = httpx.Client(base_url=url, timeout=120, transport=transport)
-        self.phase = ""
+        self.phase = phase
         self.durations: dict[str, list[float]] = {}
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -89,8 +89,7 @@ def run(cfg: BenchConfig) -> Section:
         ]
         farm.wait_for_workers(WORKERS)
         scene_id = farm.upload(cfg.repo_root / "scenes" / "cornell-box")
-        poller = Poller(farm.url)
-        poller.mark("idle")
+        poller = Poller(farm.url, "idle")
         time.sleep(1.0)
         body = {
             "scene_id": scene_id,
@@ -100,8 +99,8 @@ def run(cfg: BenchConfig) -> Section:
             "samples_per_chunk": 1,
             "stop": {"spp": 1024},
         }
-        job, submit_seconds = timed(lambda: farm.submit(body))
         poller.mark("merging")
+        job, submit_seconds = timed(lambda: farm.submit(body))
         time.sleep(merge_seconds)
         small = {"scene_id": scene_id, "width": 16, "height": 16, "stop": {"spp": 1}}
         _, second_seconds = timed(lambda: farm.submit(small))

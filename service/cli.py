@@ -45,7 +45,7 @@ def _reachable_host(host: str) -> str:
 def _listen(host: str, port: int) -> socket.socket:
     """The API's socket, bound before anything else starts: a port in use then fails before a
     token is printed or Redis started, and no other process can take the port meanwhile."""
-    from fiiray.cli import CliError
+    from fiiray.cli_errors import CliError
 
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     # IPPROTO_TCP named, not left 0: asyncio turns Nagle's algorithm off only on connections
@@ -113,7 +113,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 def _serve(args: argparse.Namespace) -> None:
     import uvicorn
 
-    from fiiray.cli import CliError
+    from fiiray.cli_errors import CliError
     from fiiray.service.app import create_app
     from fiiray.service.redis_server import RedisServer
     from fiiray.service.settings import ServiceSettings

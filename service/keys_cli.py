@@ -45,7 +45,7 @@ def _store(data: Path | None) -> KeyStore:
 
 
 def cmd_keys(args: argparse.Namespace) -> int:
-    from fiiray.cli import CliError
+    from fiiray.cli_errors import CliError
 
     store = _store(args.data)
     try:

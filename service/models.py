@@ -8,10 +8,11 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from fiiray.service.names import control_character_problem
-from fiiray.settings import AOVS, INTEGRATORS, PSSMLT_INTEGRATORS
+from fiiray.settings import AOVS, FILTERS, INTEGRATORS, PSSMLT_INTEGRATORS
 
 Aov = Literal[AOVS]  # type: ignore[valid-type]
 Integrator = Literal[INTEGRATORS]  # type: ignore[valid-type]
+PixelFilter = Literal[FILTERS]  # type: ignore[valid-type]
 PssmltIntegrator = Literal[PSSMLT_INTEGRATORS]  # type: ignore[valid-type]
 JobState = Literal["queued", "running", "paused", "finished", "failed", "cancelled"]
 
@@ -76,6 +77,7 @@ class JobCreate(RequestBody):
         json_schema_extra={"not": {"const": 0}},
     )
     seed: int | None = Field(None, ge=0, lt=2**64)
+    filter: PixelFilter | None = Field(None, description="Pixel filter; default: the scene's")
     pssmlt: PssmltOptions | None = Field(None, description="Options of integrator pssmlt")
     aovs: list[Aov] | None = Field(
         None,

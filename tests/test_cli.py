@@ -159,6 +159,32 @@ def test_help_works_without_a_scene() -> None:
     assert "--time" in proc.stdout and "--resolution" in proc.stdout
 
 
+@pytest.mark.parametrize(
+    ("args", "usage", "hint"),
+    [
+        (
+            ["jobs", "show", "abc", "--jsno"],
+            "usage: fiiray jobs show",
+            "--jsno (did you mean --json?)",
+        ),
+        # A prefix of an option is not that option.
+        (
+            ["render", str(CORNELL), "-o", "x.png", "--sp", "4"],
+            "usage: fiiray render",
+            "--sp (did you mean --spp?)",
+        ),
+        (["submit", "x.xml", "--wiat"], "usage: fiiray submit", "--wiat (did you mean --wait?)"),
+        (["keys", "list", "--bogus"], "usage: fiiray keys list", "unrecognized arguments: --bogus"),
+    ],
+)
+def test_an_unknown_option_gets_its_commands_usage_and_the_nearest_option(
+    args: list[str], usage: str, hint: str
+) -> None:
+    proc = fiiray(*args)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith(usage) and hint in proc.stderr, proc.stderr
+
+
 def test_render_writes_every_output_from_one_render(tmp_path: Path) -> None:
     png, exr = tmp_path / "a.png", tmp_path / "a.exr"
     proc = fiiray(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -34,6 +35,7 @@ from farm_harness import (
 import fiiray
 from bench.metrics import relative_mse
 from fiiray import farm_protocol as fp
+from fiiray.cli import main as cli_main
 from fiiray.imageio import read_channels
 from fiiray.service.redis_server import RedisServer
 
@@ -422,6 +424,86 @@ def test_submit_command_denoises_and_keeps_the_raw_image(shared, tmp_path):
     raw = fiiray.read_image(tmp_path / "cornell.raw.png")
     denoised = fiiray.read_image(out)
     assert raw.shape == denoised.shape == (24, 32, 3) and not np.array_equal(raw, denoised)
+
+
+def test_jobs_commands_list_show_steer_download_and_delete(
+    shared, cornell_id, tmp_path, monkeypatch, capsys
+):
+    # Server and key from the environment: no --server, no --token.
+    monkeypatch.setenv("FIIRAY_SERVER", shared.url)
+    monkeypatch.setenv("FIIRAY_API_TOKEN", TOKEN)
+    monkeypatch.setenv("FIIRAY_CLIENT_CONFIG", str(tmp_path / "none.toml"))
+
+    def fiiray_cli(*args: str, code: int = 0) -> str:
+        assert cli_main(list(args)) == code
+        out, err = capsys.readouterr()
+        return out + err
+
+    args = ["submit", str(CORNELL_FILE), "--spp", "4", "--resolution", "24x16"]
+    args += ["--name", "cli job", "--max-depth", "2", "--filter", "box"]
+    job_id = fiiray_cli(*args).split()[1]
+    job = shared.job(job_id)
+    assert job["name"] == "cli job" and "max_depth" not in job["from_scene"]
+    assert (job["settings"]["max_depth"], job["settings"]["filter"]) == (2, "box")
+    listing = fiiray_cli("jobs", "list")
+    assert listing.startswith("ID") and any(
+        line.startswith(job_id) and line.endswith("cli job") for line in listing.splitlines()
+    ), listing
+    shared.wait(job_id)
+    shown = fiiray_cli("jobs", "show", job_id)
+    assert "finished (spp)" in shown and "24x16, path, max depth 2, box filter" in shown, shown
+    assert json.loads(fiiray_cli("jobs", "show", job_id, "--json"))["id"] == job_id
+    out = tmp_path / "job.exr"
+    fiiray_cli("jobs", "download", job_id, "-o", str(out))
+    np.testing.assert_array_equal(fiiray.read_image(out), shared.image(job_id))
+
+    long_job = shared.submit(cornell_id, width=16, height=16, stop={"spp": 1 << 16})["id"]
+    assert "now paused" in fiiray_cli("jobs", "pause", long_job)
+    assert "now running" in fiiray_cli("jobs", "resume", long_job)
+    assert "now cancelled" in fiiray_cli("jobs", "cancel", long_job)
+    assert "cancel refused (409)" in fiiray_cli("jobs", "cancel", long_job, code=1)
+    assert "deleted" in fiiray_cli("jobs", "delete", long_job)
+    assert f"(404): no job {long_job}" in fiiray_cli("jobs", "show", long_job, code=1)
+
+
+def test_the_farm_and_key_come_from_a_config_file(shared, tmp_path, monkeypatch, capsys):
+    monkeypatch.delenv("FIIRAY_SERVER", raising=False)
+    monkeypatch.delenv("FIIRAY_API_TOKEN", raising=False)
+    config = tmp_path / "client.toml"
+    config.write_text(f'server = "{shared.url}"\ntoken = "{TOKEN}"\n')
+    config.chmod(0o600)
+    monkeypatch.setenv("FIIRAY_CLIENT_CONFIG", str(config))
+    long_job = shared.submit(shared.upload(CORNELL), width=8, height=8, stop={"spp": 1 << 16})
+    assert cli_main(["jobs", "cancel", long_job["id"]]) == 0
+    out, err = capsys.readouterr()
+    assert "now cancelled" in out and "warning" not in err
+    config.write_text(f'server = "{shared.url}"\ntokn = "x"\n')
+    assert cli_main(["jobs", "list"]) == 2
+    assert "unknown key(s) tokn; it holds server and token" in capsys.readouterr().err
+
+
+def test_ctrl_c_on_submit_wait_leaves_the_job_running_unless_asked_to_cancel(shared, tmp_path):
+    env = {**os.environ, "FIIRAY_SERVER": shared.url, "FIIRAY_API_TOKEN": TOKEN}
+    for extra, state in (([], "running"), (["--cancel-on-interrupt"], "cancelled")):
+        name = f"interrupted {state}"
+        args = ["submit", str(CORNELL_FILE), "--spp", str(1 << 16), "--resolution", "16x16"]
+        command = [sys.executable, "-m", "fiiray.cli", *args, "--name", name, "--wait", *extra]
+        waiting = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        job = shared.wait_for(
+            lambda n=name: next(
+                (j for j in shared.client.get("/api/v1/jobs").json() if j["name"] == n), None
+            ),
+            what="the submitted job",
+        )
+        time.sleep(0.5)  # into the waiting loop
+        waiting.send_signal(signal.SIGINT)
+        _, err = waiting.communicate(timeout=30)
+        assert waiting.returncode == 130, err.decode()
+        assert shared.job(job["id"])["state"] == state
+        message = "goes on on the farm" if state == "running" else "cancelled"
+        assert f"job {job['id']} {message}" in err.decode(), err.decode()
+        if state == "running":
+            shared.client.post(f"/api/v1/jobs/{job['id']}/cancel")
 
 
 # --- crashes: each test has a farm of its own -------------------------------------------------

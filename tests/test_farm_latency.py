@@ -30,8 +30,7 @@ def test_reads_and_cancel_answer_at_once_while_a_big_frame_merges(tmp_path: Path
         worker = subprocess.Popen([sys.executable, "-m", "bench.stress_worker", "big"], env=env)
         try:
             scene_id = farm.upload(SCENES / "cornell-box")
-            poller = Poller(farm.url)
-            poller.mark("merging")
+            poller = Poller(farm.url, "merging")
             body = {
                 "scene_id": scene_id,
                 "width": WIDTH,

@@ -56,7 +56,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_worker(args: argparse.Namespace) -> int:
-    from fiiray.cli import CliError
+    from fiiray.cli_errors import CliError
     from fiiray.worker.api_client import ApiClient, ApiError
     from fiiray.worker.loop import Worker, WorkerOptions, new_worker_id
     from fiiray.worker.redis_link import RedisLink

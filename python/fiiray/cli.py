@@ -1,13 +1,16 @@
 """The `fiiray` command: `fiiray render SCENE -o OUT ...`, `fiiray info SCENE [--json]`, and the
-farm's `serve`, `keys`, `worker` and `submit`.
+farm's `serve`, `keys`, `worker`, `submit` and `jobs`.
 
-Exit codes: 0 success, 1 failure while rendering or writing, 2 bad input (arguments, scene file,
-output path), 130 interrupted by Ctrl-C (the image of the finished passes is still written).
+Exit codes (fiiray/cli_errors.py): 0 success, 1 failure while rendering or writing, 2 bad input
+(arguments, scene file, output path), 130 interrupted by Ctrl-C (the image of the finished
+passes is still written). Options are never abbreviated: an unknown one is refused with its
+command's usage and the nearest known option.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import os
 import signal
@@ -18,23 +21,12 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from fiiray.cli_errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, CliError
 from fiiray.scene_info import scene_info
 from fiiray.settings import AOVS, INTEGRATORS, LIGHT_SAMPLERS, PSSMLT_INTEGRATORS
 
-EXIT_OK = 0
-EXIT_FAILURE = 1
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
 # Strategy images per path length grow as length + 1; beyond this few are worth looking at.
 STRATEGY_IMAGE_MAX_LENGTH = 5
-
-
-class CliError(Exception):
-    """An error the user can fix; printed as one line without a traceback."""
-
-    def __init__(self, message: str, code: int = EXIT_USAGE) -> None:
-        super().__init__(message)
-        self.code = code
 
 
 def _one_line(error: BaseException) -> str:
@@ -81,8 +73,36 @@ def _resolution(text: str) -> tuple[int, int]:
     return width, height
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse without abbreviations (`--out` is not silently `--output`); the subcommands'
+    parsers are of this class too."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+
+
+def _chosen_parser(parser: argparse.ArgumentParser, args: argparse.Namespace) -> Any:
+    """The (sub)command's parser that the arguments chose, e.g. that of `fiiray jobs show`."""
+    while True:
+        subcommands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subcommands or getattr(args, subcommands[0].dest, None) is None:
+            return parser
+        parser = subcommands[0].choices[getattr(args, subcommands[0].dest)]
+
+
+def _unknown_arguments(parser: argparse.ArgumentParser, unknown: list[str]) -> str:
+    known = [o for a in parser._actions for o in a.option_strings]
+    words = []
+    for arg in unknown:
+        flag = arg.split("=", 1)[0]
+        close = difflib.get_close_matches(flag, known, n=1, cutoff=0.6) if flag[:1] == "-" else []
+        words.append(f"{arg} (did you mean {close[0]}?)" if close else arg)
+    return f"unrecognized arguments: {' '.join(words)}"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="fiiray", description="fiiRay physically based renderer")
+    parser = ArgumentParser(prog="fiiray", description="fiiRay physically based renderer")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     r = sub.add_parser("render", help="render a scene to an image file")
@@ -179,12 +199,12 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=cmd_convert)
 
     # The farm's commands import their heavy dependencies only when run.
-    from fiiray import submit
+    from fiiray import jobs_cli, submit
     from fiiray.service import cli as service_cli
     from fiiray.service import keys_cli
     from fiiray.worker import cli as worker_cli
 
-    for module in (service_cli, keys_cli, worker_cli, submit):
+    for module in (service_cli, keys_cli, worker_cli, submit, jobs_cli):
         module.add_parser(sub)
     return parser
 
@@ -524,7 +544,10 @@ def cmd_convert(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        chosen = _chosen_parser(parser, args)
+        chosen.error(_unknown_arguments(chosen, unknown))
     try:
         return int(args.func(args))
     except CliError as e:
@@ -541,9 +564,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    # `python -m fiiray.cli` runs this file as __main__, a second copy of the module: its
-    # CliError would not be the one the commands import from fiiray.cli and raise, and their
-    # errors would end in tracebacks. Run the imported module's main instead.
-    from fiiray.cli import main as imported_main
-
-    sys.exit(imported_main())
+    sys.exit(main())

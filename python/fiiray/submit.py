@@ -1,20 +1,23 @@
 """`fiiray submit SCENE ...`: upload a scene to a farm, submit a job, optionally wait for it.
 
 A scene file is bundled with exactly the mesh files it references (what the loader reads); a
-.zip or .tar.gz is uploaded as it is.
+.zip or .tar.gz is uploaded as it is. Ctrl-C while waiting stops the waiting, not the job
+(unless --cancel-on-interrupt).
 """
 
 from __future__ import annotations
 
 import argparse
 import io
-import os
+import sys
 import time
 import zipfile
 from pathlib import Path
 from typing import Any
 
-from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
+from fiiray.cli_errors import EXIT_FAILURE, EXIT_INTERRUPTED, CliError
+from fiiray.farm_client import FarmClient, add_connection_arguments, connection
+from fiiray.settings import FILTERS, INTEGRATORS, PSSMLT_INTEGRATORS
 
 POLL_SECONDS = 0.5
 # The farm denoises a job's final image after the job ends: this long may it take.
@@ -29,8 +32,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     stop.add_argument("--spp", type=int, help="samples per pixel")
     stop.add_argument("--time", type=float, metavar="SECONDS", help="time budget")
     stop.add_argument("--target-error", type=float, metavar="E", help="relative error to reach")
+    s.add_argument("--name", help="the job's name (default: the scene's file and the size)")
     s.add_argument("--seed", type=int)
     s.add_argument("--integrator", choices=INTEGRATORS)
+    s.add_argument(
+        "--max-depth", type=int, metavar="N", help="path segments; -1 unbounded (default: scene's)"
+    )
+    s.add_argument("--filter", choices=FILTERS, help="pixel filter (default: the scene's)")
     s.add_argument("--resolution", metavar="WxH")
     s.add_argument(
         "--pssmlt-integrator",
@@ -50,10 +58,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "as its Raw layer, a .png gets NAME.raw.png beside it)",
     )
     s.add_argument("--priority", type=int, default=0)
-    s.add_argument("--server", required=True, metavar="URL", help="e.g. http://localhost:8000")
-    s.add_argument("--token", default=os.environ.get("FIIRAY_API_TOKEN"))
-    s.add_argument("--wait", action="store_true", help="wait for the job, with a progress bar")
-    s.add_argument("-o", "--output", type=Path, help="write the final image (.exr or .png)")
+    add_connection_arguments(s)
+    s.add_argument(
+        "--wait",
+        action="store_true",
+        help="wait for the job, with a progress bar; Ctrl-C stops waiting, the job goes on",
+    )
+    s.add_argument(
+        "--cancel-on-interrupt",
+        action="store_true",
+        help="with --wait or -o: Ctrl-C cancels the job on the farm too",
+    )
+    s.add_argument(
+        "-o", "--output", type=Path, help="wait, then write the final image (.exr or .png)"
+    )
     s.set_defaults(func=cmd_submit)
 
 
@@ -87,16 +105,6 @@ def bundle_scene(scene: Path) -> tuple[str, bytes]:
     return scene.stem + ".zip", buffer.getvalue()
 
 
-def _detail(response: Any) -> str:
-    try:
-        detail = response.json().get("detail")
-    except ValueError:
-        return response.text
-    if isinstance(detail, list):
-        return "; ".join(f"{'.'.join(map(str, d.get('loc', [])))}: {d.get('msg')}" for d in detail)
-    return str(detail)
-
-
 def describe_job(job: dict[str, Any]) -> str:
     """What a submitted job renders and costs, as the farm answered (its settings and cost)."""
     s, cost = job["settings"], job["cost"]
@@ -110,20 +118,8 @@ def describe_job(job: dict[str, Any]) -> str:
     return text
 
 
-def cmd_submit(args: argparse.Namespace) -> int:
-    import httpx
-    from tqdm import tqdm
-
-    from fiiray.cli import EXIT_FAILURE, CliError
-
-    if not args.token:
-        raise CliError("no API token: pass --token or set FIIRAY_API_TOKEN")
-    if not args.scene.exists():
-        raise CliError(f"scene '{args.scene}' does not exist")
-    try:
-        filename, data = bundle_scene(args.scene)
-    except (ValueError, OSError) as e:
-        raise CliError(f"cannot bundle '{args.scene}': {e}") from None
+def job_body(args: argparse.Namespace) -> dict[str, Any]:
+    """The POST /jobs body the options ask for (the scene id apart)."""
     body: dict[str, Any] = {"priority": args.priority, "stop": {}}
     if args.mode:
         body["mode"] = args.mode
@@ -135,9 +131,9 @@ def cmd_submit(args: argparse.Namespace) -> int:
         body["stop"]["time_limit"] = args.time
     if args.target_error:
         body["stop"]["target_error"] = args.target_error
-    for name in ("seed", "integrator"):
-        if getattr(args, name) is not None:
-            body[name] = getattr(args, name)
+    for option in ("name", "seed", "integrator", "max_depth", "filter"):
+        if getattr(args, option) is not None:
+            body[option] = getattr(args, option)
     if args.aov:
         body["aovs"] = [name.strip() for name in args.aov.split(",") if name.strip()]
     if args.denoise:
@@ -149,55 +145,80 @@ def cmd_submit(args: argparse.Namespace) -> int:
             raise CliError(
                 f"--resolution must look like 640x480, not '{args.resolution}'"
             ) from None
-    headers = {"Authorization": f"Bearer {args.token}"}
-    with httpx.Client(base_url=args.server.rstrip("/"), headers=headers, timeout=300) as client:
+    return body
+
+
+def cmd_submit(args: argparse.Namespace) -> int:
+    if args.output and args.output.suffix.lower() not in (".png", ".exr"):
+        raise CliError(f"-o {args.output}: use .png or .exr")
+    if not args.scene.exists():
+        raise CliError(f"scene '{args.scene}' does not exist")
+    body = job_body(args)
+    with FarmClient(connection(args)) as client:
         try:
-            r = client.post("/api/v1/scenes", files={"file": (filename, data)})
-            if r.status_code >= 400:
-                raise CliError(f"upload refused ({r.status_code}): {_detail(r)}")
-            body["scene_id"] = r.json()["id"]
-            r = client.post("/api/v1/jobs", json=body)
-            if r.status_code >= 400:
-                raise CliError(f"job refused ({r.status_code}): {_detail(r)}")
-        except httpx.HTTPError as e:
-            raise CliError(f"cannot reach {args.server}: {e}", EXIT_FAILURE) from None
-        job = r.json()
-        print(f"job {job['id']} submitted: {args.server.rstrip('/')}/api/v1/jobs/{job['id']}")
+            filename, data = bundle_scene(args.scene)
+        except (ValueError, OSError) as e:
+            raise CliError(f"cannot bundle '{args.scene}': {e}") from None
+        scene = client.json("POST", "/scenes", "upload", files={"file": (filename, data)})
+        job = client.json("POST", "/jobs", "job", json={**body, "scene_id": scene["id"]})
+        print(f"job {job['id']} submitted: {client.server}/api/v1/jobs/{job['id']}")
         print(describe_job(job))
         if not (args.wait or args.output):
             return 0
-        with tqdm(total=100, unit="%", bar_format="{l_bar}{bar}| {elapsed}<{remaining}") as bar:
-            while job["state"] not in FINAL_STATES:
-                time.sleep(POLL_SECONDS)
-                job = client.get(f"/api/v1/jobs/{job['id']}").json()
-                bar.n = round(100 * job["progress"], 1)
-                bar.set_postfix_str(f"{job['samples_done']:.1f} spp")
-                bar.refresh()
+        try:
+            job = _follow(client, job)
+        except KeyboardInterrupt:
+            return _interrupted(client, job["id"], args.cancel_on_interrupt)
         if job["state"] != "finished":
             raise CliError(
                 f"job {job['id']} {job['state']}: {job.get('error') or ''}", EXIT_FAILURE
             )
         if args.output:
             ext = args.output.suffix.lower()
-            if ext not in (".png", ".exr"):
-                raise CliError(f"-o {args.output}: use .png or .exr")
-            image = f"/api/v1/jobs/{job['id']}/image{ext}"
+            image = f"/jobs/{job['id']}/image{ext}"
             if not args.denoise:
-                _write(client.get(image), args.output)
+                client.save(image, "image", args.output)
                 return 0
             _wait_for_final_denoise(client, job)
-            _write(client.get(image, params={"denoised": "true"}), args.output)
+            client.save(image, "denoised image", args.output, denoised="true")
             if ext == ".png":
                 from fiiray.render_output import raw_path
 
-                _write(client.get(image), raw_path(args.output))
+                client.save(image, "image", raw_path(args.output))
     return 0
 
 
-def _wait_for_final_denoise(client: Any, job: dict[str, Any]) -> None:
-    """Wait until the farm denoised the job's final image (it does so after the job ends)."""
-    from fiiray.cli import EXIT_FAILURE, CliError
+def _follow(client: FarmClient, job: dict[str, Any]) -> dict[str, Any]:
+    """Poll the job until it ends, with a progress bar; its last status."""
+    from tqdm import tqdm
 
+    with tqdm(total=100, unit="%", bar_format="{l_bar}{bar}| {elapsed}<{remaining}") as bar:
+        while job["state"] not in FINAL_STATES:
+            time.sleep(POLL_SECONDS)
+            job = client.json("GET", f"/jobs/{job['id']}", "job status")
+            bar.n = round(100 * job["progress"], 1)
+            bar.set_postfix_str(f"{job['samples_done']:.1f} spp")
+            bar.refresh()
+    return job
+
+
+def _interrupted(client: FarmClient, job_id: str, cancel: bool) -> int:
+    """Ctrl-C while waiting: the job goes on on the farm, unless asked to cancel it."""
+    if cancel:
+        client.json("POST", f"/jobs/{job_id}/cancel", "cancel")
+        print(f"\nfiiray: job {job_id} cancelled", file=sys.stderr)
+    else:
+        print(
+            f"\nfiiray: stopped waiting; job {job_id} goes on on the farm "
+            f"(fiiray jobs show {job_id}; fiiray jobs cancel {job_id}; "
+            f"fiiray jobs download {job_id} -o FILE)",
+            file=sys.stderr,
+        )
+    return EXIT_INTERRUPTED
+
+
+def _wait_for_final_denoise(client: FarmClient, job: dict[str, Any]) -> None:
+    """Wait until the farm denoised the job's final image (it does so after the job ends)."""
     deadline = time.monotonic() + DENOISE_WAIT_SECONDS
     while job["denoised_version"] != job["image_version"]:
         if job["denoise_error"]:
@@ -206,14 +227,4 @@ def _wait_for_final_denoise(client: Any, job: dict[str, Any]) -> None:
             message = f"job {job['id']}: no denoised image after {DENOISE_WAIT_SECONDS:g} s"
             raise CliError(message, EXIT_FAILURE)
         time.sleep(POLL_SECONDS)
-        job = client.get(f"/api/v1/jobs/{job['id']}").json()
-
-
-def _write(response: Any, path: Path) -> None:
-    from fiiray.cli import EXIT_FAILURE, CliError
-
-    if response.status_code >= 400:
-        message = f"cannot fetch {path.name} ({response.status_code}): {_detail(response)}"
-        raise CliError(message, EXIT_FAILURE)
-    path.write_bytes(response.content)
-    print(f"wrote {path}")
+        job = client.json("GET", f"/jobs/{job['id']}", "job status")

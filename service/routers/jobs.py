@@ -74,6 +74,7 @@ def _spec(request: Request, body: JobCreate, owner: str) -> JobSpec:
         "integrator": body.integrator,
         "max_depth": body.max_depth,
         "seed": body.seed,
+        "filter": body.filter,
         "spp": stop.spp,
     }
     # AOVs are the job's alone: a scene file has none to give.
