@@ -1,6 +1,8 @@
 # The fiiRay farm: Redis, the API (scheduler, merger, viewer) and N workers.
 #   FIIRAY_API_TOKEN=... docker compose -f docker/compose.yaml up -d --build --scale worker=4
-# Only the API is published (port 8000); Redis stays on the compose network, without a password.
+# Only the API is published, on 127.0.0.1:8000 unless FIIRAY_BIND_ADDRESS says otherwise
+# (0.0.0.0: every address, for workers and viewers on other machines); Redis stays on the
+# compose network, without a password. FIIRAY_WORKER_THREADS: render threads a worker (0: all).
 
 name: fiiray
 
@@ -32,21 +34,42 @@ services:
       FIIRAY_REDIS_URL: redis://redis:6379/0
       FIIRAY_API_TOKEN: ${FIIRAY_API_TOKEN:?set FIIRAY_API_TOKEN}
     ports:
-      - "8000:8000"
+      - "${FIIRAY_BIND_ADDRESS:-127.0.0.1}:8000:8000"
     volumes:
       - data:/data
     depends_on:
       redis:
         condition: service_healthy
+    # Healthy once the API answers a listing with the farm's key (the image has no curl).
+    healthcheck:
+      test:
+        - CMD
+        - python
+        - -c
+        - "import os, urllib.request as r; r.urlopen(r.Request('http://127.0.0.1:8000/api/v1/jobs',
+          headers={'Authorization': 'Bearer ' + os.environ['FIIRAY_API_TOKEN']}), timeout=5)"
+      interval: 10s
+      timeout: 6s
+      start_period: 20s
+      retries: 5
     # tini as PID 1 forwards SIGTERM and reaps children, so `docker compose stop` is graceful.
     init: true
+    # On SIGTERM the farm loop finishes its pass (up to 30 s) and writes a last checkpoint.
+    stop_grace_period: 40s
     restart: unless-stopped
 
   worker:
     build: *fiiray-build
     image: fiiray:local
     pull_policy: build
-    command: ["worker", "--api", "http://api:8000", "--redis", "redis://redis:6379/0"]
+    command:
+      - worker
+      - --api
+      - http://api:8000
+      - --redis
+      - redis://redis:6379/0
+      - --threads
+      - "${FIIRAY_WORKER_THREADS:-0}"
     environment:
       FIIRAY_API_TOKEN: ${FIIRAY_API_TOKEN:?set FIIRAY_API_TOKEN}
     # No container_name and no published ports, so `--scale worker=N` can run N of them.
@@ -54,9 +77,11 @@ services:
       redis:
         condition: service_healthy
       api:
-        condition: service_started
+        condition: service_healthy
     init: true
-    # The API may still be starting when a worker first connects; restarting covers that.
+    # SIGTERM gives the chunk being rendered the worker's --shutdown-grace (10 s) and then up
+    # to 2 s to hand it back; compose must wait longer than that before it kills.
+    stop_grace_period: 20s
     restart: unless-stopped
 
 volumes:

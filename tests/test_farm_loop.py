@@ -516,3 +516,25 @@ def test_a_restarted_farm_keeps_an_ended_jobs_image_version(client, tmp_path):
     assert farm.jobs["job1"].state == "finished" and version == 4
     # A viewer asks for the image only when the version says there is one.
     assert make_farm(client, tmp_path, clock).jobs["job1"].image_version == version
+
+
+def test_a_job_that_ended_before_its_final_images_were_written_gets_them_at_restart(
+    client, tmp_path
+):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    submit_and_start(client, farm, spec(spp=64), "w1")
+    merged = farm.image("job1")
+    farm.cancel("job1")
+    # The cancel is answered at once; the loop writes the final images after it. Here the
+    # service dies in between: the ended state and the sums are on record, the images not.
+    farm.checkpoint(force=True)
+    final = farm.final_image_path("job1", "exr")
+    assert not final.exists() and (final.parent / "checkpoint.npz").exists()
+    restarted = make_farm(client, tmp_path, clock)
+    assert restarted.jobs["job1"].state == "cancelled"
+    restarted.step()
+    assert final.exists() and not (final.parent / "checkpoint.npz").exists()
+    np.testing.assert_array_equal(restarted.image("job1"), merged)
+    assert restarted.status(restarted.jobs["job1"])["samples_done"] == 4 * 4 * 4 / 32
