@@ -743,20 +743,23 @@ class Farm:
         return path.read_bytes() if path.exists() else None
 
     def denoised_image(self, job_id: str) -> np.ndarray | None:
-        """The job's latest denoised image (linear float32), or None if there is none yet."""
-        preview = self.denoiser.preview(job_id)
-        if preview is not None:
-            return preview.image
+        """The job's latest denoised image (linear float32), or None if there is none yet:
+        the final one once it is written, else the latest preview."""
         path = self._final_denoised(job_id)
-        return None if path is None else read_image(path)[..., :3]
+        if path is not None:
+            return read_image(path)[..., :3]
+        preview = self.denoiser.preview(job_id)
+        return None if preview is None else preview.image
 
     def denoised_exr(self, job_id: str) -> bytes | None:
         """The latest denoised image as an EXR: the raw image as the Raw layer, the AOVs."""
-        preview = self.denoiser.preview(job_id)
-        if preview is not None:
-            return encode_image(preview.image, ".exr", layers=preview.layers)
         path = self._final_denoised(job_id)
-        return None if path is None else path.read_bytes()
+        if path is not None:
+            return path.read_bytes()
+        preview = self.denoiser.preview(job_id)
+        if preview is None:
+            return None
+        return encode_image(preview.image, ".exr", layers=preview.layers)
 
     def _final_denoised(self, job_id: str) -> Path | None:
         """The ended job's denoised EXR, once the denoiser wrote it (its PNG comes last)."""
@@ -861,10 +864,14 @@ class Farm:
         """The image version the denoised image shows (the final one's once it is written)."""
         if not job.spec.denoise:
             return None
+        if self._final_denoised(job.job_id) is not None:
+            return job.image_version
+        if job.state in FINAL_STATES:
+            # A preview may show the last version, at the previews' quality: an ended job's
+            # denoised image is its final one, on its way.
+            return None
         preview = self.denoiser.preview(job.job_id)
-        if preview is not None:
-            return preview.version
-        return job.image_version if self._final_denoised(job.job_id) is not None else None
+        return None if preview is None else preview.version
 
     @staticmethod
     def _stop_reason(job: Job, elapsed: float, error: float | None) -> str | None:

@@ -114,6 +114,7 @@ def test_the_answer_says_the_cost_and_the_settings_taken_from_the_scene(tmp_path
             "integrator",
             "max_depth",
             "seed",
+            "filter",
             "spp",
         }
         assert job["cost"] == {
@@ -124,7 +125,7 @@ def test_the_answer_says_the_cost_and_the_settings_taken_from_the_scene(tmp_path
         }
         given = {"scene_id": scene_id, "width": 40, "height": 30, "stop": {"spp": 8}}
         job = client.post("/api/v1/jobs", json=given, headers=AUTH).json()
-        assert set(job["from_scene"]) == {"integrator", "max_depth", "seed"}
+        assert set(job["from_scene"]) == {"integrator", "max_depth", "seed", "filter"}
         assert job["cost"]["pixel_samples"] == 40 * 30 * 8
         assert client.get(f"/api/v1/jobs/{job['id']}").json()["cost"] == job["cost"]
         # Denoising adds the albedo and normal AOVs, whose sums the service holds too.
