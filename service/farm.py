@@ -746,6 +746,7 @@ class Farm:
             "chunk_errors": job.chunk_errors(),
             "image_version": job.image_version,
             "denoise": spec.denoise,
+            "biased": spec.settings.get("clamp", 0.0) > 0,
             "denoised_version": self._denoised_version(job),
             "denoise_error": self.denoiser.error(job.job_id) if spec.denoise else None,
             "stop_reason": self._stop_reason(job, elapsed, error),

@@ -89,6 +89,12 @@ class JobCreate(RequestBody):
         "(renders the albedo and normal AOVs for it; the raw image is kept and served too); "
         "not with pssmlt",
     )
+    clamp: float | None = Field(
+        None,
+        ge=0,
+        description="Radiance clamp: every sample is scaled down to a largest channel of at "
+        "most this (fewer fireflies, a biased image: the job and its EXR say so); 0 or none: off",
+    )
     mode: Literal["tiles", "progressive"] | None = Field(
         None,
         description="Default tiles; pssmlt renders whole frames, so progressive (its only mode)",
@@ -195,6 +201,11 @@ class JobStatus(BaseModel):
     chunk_errors: list[ChunkError] = Field(description="The latest errors of its chunks")
     image_version: int = Field(description="Grows each time the preview changes")
     denoise: bool = Field(False, description="Whether the job was submitted with denoise: true")
+    biased: bool = Field(
+        False,
+        description="Whether its image converges to something else than the scene's "
+        "light (a radiance clamp was set)",
+    )
     denoised_version: int | None = Field(
         None, description="The image_version the denoised image shows; none yet: null"
     )

@@ -141,6 +141,13 @@ def build_parser() -> argparse.ArgumentParser:
         "raw image is kept as the Raw layer of .exr outputs, as NAME.raw.EXT beside others",
     )
     r.add_argument(
+        "--clamp",
+        type=float,
+        metavar="MAX",
+        help="radiance clamp: scale every sample down to a largest channel of at most MAX "
+        "(fewer fireflies, a biased image; off by default)",
+    )
+    r.add_argument(
         "--strategy-images",
         type=Path,
         metavar="DIR",
@@ -313,7 +320,13 @@ def cmd_render(args: argparse.Namespace) -> int:
         overrides["spp"] = args.spp
     if args.integrator is not None:
         overrides["integrator"] = args.integrator
-    for name in ("light_sampler", "pssmlt_integrator", "pssmlt_large_step", "pssmlt_chains"):
+    for name in (
+        "light_sampler",
+        "pssmlt_integrator",
+        "pssmlt_large_step",
+        "pssmlt_chains",
+        "clamp",
+    ):
         if getattr(args, name) is not None:
             overrides[name] = getattr(args, name)
     if args.resolution is not None:

@@ -110,6 +110,9 @@ class RenderSettings:
     the probability of a mutation that draws every random number afresh; pssmlt_chains:
     independent chains per chunk (each pass of progressive rendering, each farm chunk).
     aovs: names from AOVS to render besides the beauty (ChunkBuffers.aovs), none by default.
+    clamp: the radiance clamp, 0 (off, the unbiased default) or the largest channel value one
+    sample may add to the film (brighter samples are scaled down, hue kept): fewer fireflies,
+    a biased image (``biased``).
     """
 
     width: int = 640
@@ -131,6 +134,7 @@ class RenderSettings:
     pssmlt_large_step: float = 0.3
     pssmlt_chains: int = 16
     aovs: tuple[str, ...] = ()
+    clamp: float = 0.0
 
     def __post_init__(self) -> None:
         # Overrides arrive from command lines and JSON, so coerce integral numbers (numpy ints
@@ -191,6 +195,16 @@ class RenderSettings:
             )
         object.__setattr__(self, "pssmlt_large_step", large_step)
         object.__setattr__(self, "aovs", _check_aovs(self.aovs, self.integrator))
+        try:
+            clamp = float(self.clamp) if not isinstance(self.clamp, bool) else math.nan
+        except (TypeError, ValueError):
+            clamp = math.nan
+        if not (math.isfinite(clamp) and clamp >= 0):
+            raise ValueError(
+                "clamp must be 0 (off) or the largest channel value a sample may add, "
+                f"not {self.clamp!r}"
+            )
+        object.__setattr__(self, "clamp", clamp)
         if self.max_depth == 0:
             raise ValueError("max_depth must be -1 (unbounded) or at least 1, not 0")
         if self.filter_radius is not None:
@@ -220,11 +234,18 @@ class RenderSettings:
             settings["strategy_weighted"] = int(self.strategy_weighted)
         if self.aovs:
             settings["aovs"] = list(self.aovs)
+        if self.clamp > 0:
+            settings["clamp"] = self.clamp
         if self.integrator == "pssmlt":
             settings["pssmlt_integrator"] = self.pssmlt_integrator
             settings["pssmlt_large_step"] = self.pssmlt_large_step
             settings["pssmlt_chains"] = self.pssmlt_chains
         return settings
+
+    @property
+    def biased(self) -> bool:
+        """Whether the image converges to something else than the scene's radiance (a clamp)."""
+        return self.clamp > 0
 
     def replace(self, **overrides: Any) -> RenderSettings:
         """A copy with the given fields changed; an unknown field name is a TypeError."""

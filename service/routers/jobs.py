@@ -76,8 +76,13 @@ def _spec(request: Request, body: JobCreate, owner: str) -> JobSpec:
         "seed": body.seed,
         "spp": stop.spp,
     }
-    # AOVs are the job's alone: a scene file has none to give.
-    overrides = {**requested, "spp": stop.spp or spp_default, "aovs": body.aovs}
+    # AOVs and the clamp are the job's alone: a scene file has none to give.
+    overrides = {
+        **requested,
+        "spp": stop.spp or spp_default,
+        "aovs": body.aovs,
+        "clamp": body.clamp,
+    }
     # Said in the answer, so that a body of just a scene id shows what it renders.
     from_scene = tuple(
         k

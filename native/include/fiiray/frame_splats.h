@@ -6,18 +6,21 @@
 #include <vector>
 #include "fiiray/filter.h"
 #include "fiiray/integrator.h"
+#include "fiiray/radiance_clamp.h"
 
 namespace fiiray {
 
 class FrameSplats final : public SplatSink {
 public:
-    FrameSplats(int width, int height, const Filter& filter)
-        : width_(width), height_(height), filter_(filter), sums_(size_t(width) * height * 3, 0.0) {}
-    void splat(Vec2 ndc, const Spectrum& v) override {
-        if (!is_finite(v)) {
+    // `clamp`: the radiance clamp for each splat (0: none); Metropolis clamps before weighting.
+    FrameSplats(int width, int height, const Filter& filter, float clamp = 0)
+        : width_(width), height_(height), filter_(filter), clamp_(clamp), sums_(size_t(width) * height * 3, 0.0) {}
+    void splat(Vec2 ndc, const Spectrum& value) override {
+        if (!is_finite(value)) {
             ++nonfinite_;
             return;
         }
+        const Spectrum v = clamp_radiance(value, clamp_);
         if (filter_.is_box() && filter_.radius() == 0.5f) {
             add(std::clamp(static_cast<int>(ndc.x * width_), 0, width_ - 1),
                 std::clamp(static_cast<int>(ndc.y * height_), 0, height_ - 1), v);
@@ -43,6 +46,7 @@ private:
     }
     int width_, height_;
     const Filter& filter_;
+    float clamp_;
     std::vector<double> sums_;
     uint64_t nonfinite_ = 0;
 };

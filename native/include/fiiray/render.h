@@ -32,6 +32,7 @@ struct RenderSettings {
     StrategyFilter strategies;  // bidir only: which strategies to render, weighted or not
     MetropolisSettings metropolis;  // pssmlt only
     AovSet aovs;  // extra per-pixel buffers (aov.h); none by default
+    float clamp = 0;  // radiance clamp (radiance_clamp.h); 0: off, the unbiased default
 };
 
 struct PixelRect {

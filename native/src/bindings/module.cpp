@@ -354,6 +354,7 @@ RenderSettings parse_render_settings(const py::dict& settings) {
         if (settings.contains(name) && settings[name].is_none()) return p.number(name, 0, -kInf, kInf), fallback;
         return p.number(name, fallback, lo, hi);
     };
+    rs.clamp = static_cast<float>(real("clamp", 0, 0, 3.4e38));
     rs.metropolis.large_step = static_cast<float>(real("pssmlt_large_step", rs.metropolis.large_step, 1e-6, 1));
     rs.metropolis.chains = integer("pssmlt_chains", rs.metropolis.chains, 1, 1 << 20);
     bool radius_given = settings.contains("filter_radius") && !settings["filter_radius"].is_none();

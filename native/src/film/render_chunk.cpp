@@ -1,9 +1,11 @@
+#include <cmath>
 #include "fiiray/aov.h"
 #include "fiiray/filter.h"
 #include "fiiray/frame_splats.h"
 #include "fiiray/integrator.h"
 #include "fiiray/metropolis.h"
 #include "fiiray/parallel_render.h"
+#include "fiiray/radiance_clamp.h"
 #include "fiiray/render.h"
 #include "fiiray/threads.h"
 
@@ -24,6 +26,9 @@ void validate(const RenderSettings& s, const PixelRect& r) {
                                     ") is empty or outside the frame");
     if (s.light_sampler != "bvh" && s.light_sampler != "power")
         throw std::invalid_argument("unknown light sampler '" + s.light_sampler + "'; use one of: bvh, power");
+    if (!(s.clamp >= 0) || !std::isfinite(s.clamp))
+        throw std::invalid_argument("clamp " + std::to_string(s.clamp) +
+                                    " is out of range; use 0 (off) or the largest channel value a sample may add");
     if (s.aovs.any() && s.integrator == "pssmlt")
         throw std::invalid_argument(
             "AOVs are computed from each pixel's camera samples, which pssmlt does not take (its chains wander "
@@ -99,6 +104,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                             ++local_nonfinite;
                             l = Spectrum();
                         }
+                        l = clamp_radiance(l, settings.clamp);
                         for (int c = 0; c < 3; ++c) {
                             sum[c] += fs.weight * double(l[c]);
                             sum_sq[c] += double(l[c]) * double(l[c]);
@@ -127,7 +133,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     std::vector<IndependentSampler> aov_samplers(size_t(threads), IndependentSampler(mix64(seed) ^ 0xA0F5A0F5A0F5A0F5ULL));
     std::vector<std::unique_ptr<FrameSplats>> splats;
     if (integrator->splats())
-        for (int t = 0; t < threads; ++t) splats.push_back(std::make_unique<FrameSplats>(settings.width, settings.height, filter));
+        for (int t = 0; t < threads; ++t) splats.push_back(std::make_unique<FrameSplats>(settings.width, settings.height, filter, settings.clamp));
     run_parallel(
         run, threads, [&](int t) { work(*samplers[t], aov_samplers[t], splats.empty() ? nullptr : splats[t].get()); },
         [&] { return static_cast<double>(done_samples.load()) / (static_cast<double>(pixels) * sample_count); },

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include "fiiray/filter.h"
 #include "fiiray/frame_splats.h"
+#include "fiiray/radiance_clamp.h"
 #include "fiiray/metropolis.h"
 #include "fiiray/parallel_render.h"
 #include "fiiray/sampler_primary_space.h"
@@ -30,12 +31,14 @@ struct Contribution {
 
 class RecordingSink final : public SplatSink {
 public:
-    RecordingSink(std::vector<Contribution>& out, float weight) : out_(out), weight_(weight) {}
-    void splat(Vec2 ndc, const Spectrum& value) override { out_.push_back({ndc, value * weight_}); }
+    RecordingSink(std::vector<Contribution>& out, float weight, float clamp) : out_(out), weight_(weight), clamp_(clamp) {}
+    void splat(Vec2 ndc, const Spectrum& value) override {
+        out_.push_back({ndc, (is_finite(value) ? clamp_radiance(value, clamp_) : value) * weight_});
+    }
 
 private:
     std::vector<Contribution>& out_;
-    float weight_;
+    float weight_, clamp_;
 };
 
 // Maps a point of primary sample space to its contributions and their brightness.
@@ -49,7 +52,8 @@ public:
           ctx_{scene, *camera_, settings.width, settings.height, settings.max_depth, settings.light_sampler == "bvh"},
           lo_(-margin_ / settings.width, -margin_ / settings.height),
           extent_(1 + 2 * margin_ / settings.width, 1 + 2 * margin_ / settings.height),
-          splat_weight_(float(double(settings.width) * settings.height / film_area())) {
+          splat_weight_(float(double(settings.width) * settings.height / film_area())),
+          clamp_(settings.clamp) {
         integrator_->check_scene(scene);
     }
 
@@ -68,10 +72,10 @@ public:
         Vec2 u = sampler.next_2d();
         Vec2 ndc(lo_.x + extent_.x * u.x, lo_.y + extent_.y * u.y);
         Vec2 lens = sampler.next_2d();
-        RecordingSink sink(out, splat_weight_);
+        RecordingSink sink(out, splat_weight_, clamp_);
         Spectrum l = integrator_->li(ctx_, camera_->generate_ray(ndc, lens), sampler,
                                      integrator_->splats() ? &sink : nullptr);
-        if (!is_black(l)) out.push_back({ndc, l});
+        if (!is_black(l)) out.push_back({ndc, is_finite(l) ? clamp_radiance(l, clamp_) : l});
         float brightness = 0;
         for (const Contribution& c : out) {
             if (!is_finite(c.value)) {
@@ -94,6 +98,7 @@ private:
     // Camera rays cover the film and its margin, but an integrator's splats are normalised per
     // camera sample on the film alone (pixels / film area of them per point).
     float splat_weight_;
+    float clamp_;  // applied to contributions before their brightness: the chain sees clamped light
 };
 
 void check_settings(const RenderSettings& s) {
