@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fiiray.aov_layers import AOV_CHANNELS, aov_values
 from fiiray.render import ChunkBuffers, Rect, add_brightness
 
 # The sums a frame keeps per pixel, (channels, dtype): what an active job holds in the service's
@@ -33,7 +34,6 @@ BUFFERS: dict[str, tuple[int, type[np.generic]]] = {
     "splat": (3, np.float64),
 }
 # Channels per AOV (fiiray.settings.AOVS); each is summed in float64 like radiance.
-AOV_CHANNELS = {"albedo": 3, "normal": 3, "position": 3, "depth": 1, "emission": 3}
 AOV_DTYPE = np.float64
 
 
@@ -116,9 +116,7 @@ class JobImage:
 
     def aov_image(self, name: str) -> np.ndarray:
         """An AOV's pixel values, float32 (H, W, channels): its sum / weight."""
-        w = self.weight[..., None]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(w > 0.0, self.aovs[name] / w, 0.0).astype(np.float32)
+        return aov_values(name, self.aovs[name], self.weight)
 
     def relative_error(self, rect: Rect | None = None) -> float | None:
         """RMS standard error of the pixel estimates over their mean, in `rect` (default: the

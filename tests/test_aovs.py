@@ -188,3 +188,48 @@ def test_pssmlt_refuses_aovs_naming_the_integrators_that_render_them() -> None:
         _native.render_chunk(
             lit_room(), _settings(integrator="pssmlt", aovs=["albedo"]), (0, 0, RES, RES), (0, 1)
         )
+
+
+@pytest.mark.parametrize("filter_name", ["gaussian", "mitchell"])
+def test_ids_name_the_instance_and_material_each_pixel_centre_sees(filter_name: str) -> None:
+    # Two quads in the left and right of the view, the second instance sharing the first's
+    # material, a third with a material of its own above them; the rest is background.
+    b = _native.SceneBuilder()
+    first, second = b.add_material("diffuse", {}), b.add_material("diffuse", {"color": COLOUR})
+    left = b.add_mesh(*quad([(-1, -1, 0), (0, -1, 0), (0, 0, 0), (-1, 0, 0)]))
+    b.add_instance(left, np.eye(4), first)
+    shifted = np.eye(4)
+    shifted[0, 3] = 1
+    b.add_instance(left, shifted, first)
+    b.add_instance(
+        b.add_mesh(*quad([(-1, 0, 0), (1, 0, 0), (1, 1, 0), (-1, 1, 0)])), np.eye(4), second
+    )
+    b.set_camera(
+        "orthographic", {"pos": (0, 0, 5), "lookAt": (0, 0, 0), "up": (0, 1, 0), "scale": 2}
+    )
+    b.set_environment((0.5, 0.5, 0.5))
+    scene = b.build(threads=1)
+    res = 16
+    settings = {
+        "width": res,
+        "height": res,
+        "filter": filter_name,
+        "aovs": ["object_id", "material_id"],
+    }
+    out = render_chunk(scene, settings, samples=(0, 5), seed=3, threads=1)
+    objects, materials = out.aov_image("object_id")[..., 0], out.aov_image("material_id")[..., 0]
+    # Pixel centres at x, y = -2 + (i + 0.5) / 4: the quads cover [-1, 1]^2 (rows from the top).
+    inside = slice(res // 4, 3 * res // 4)
+    expected_objects = np.zeros((res, res))
+    expected_objects[inside, inside] = 3
+    expected_objects[res // 2 : 3 * res // 4, res // 4 : res // 2] = 1
+    expected_objects[res // 2 : 3 * res // 4, res // 2 : 3 * res // 4] = 2
+    np.testing.assert_array_equal(objects, expected_objects)
+    np.testing.assert_array_equal(
+        materials, np.where(expected_objects == 3, 2, np.minimum(expected_objects, 1))
+    )
+    # Every sample range and tile gives the same ids: the sums add up to the same pixels.
+    parts = render_chunk(scene, settings, samples=(0, 2), seed=3).accumulate(
+        render_chunk(scene, settings, samples=(2, 3), seed=3)
+    )
+    np.testing.assert_array_equal(parts.aov_image("object_id")[..., 0], objects)

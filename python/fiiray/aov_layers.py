@@ -1,5 +1,6 @@
 """AOVs as EXR layers, named as Blender and Nuke name them: Albedo.R/G/B, Normal.X/Y/Z,
-Depth.Z, Position.X/Y/Z, Emit.R/G/B; and the raw image kept beside a denoised one as Raw.R/G/B."""
+Depth.Z, Position.X/Y/Z, Emit.R/G/B, IndexOB.X, IndexMA.X; and the raw image kept beside a
+denoised one as Raw.R/G/B."""
 
 from __future__ import annotations
 
@@ -16,7 +17,24 @@ AOV_LAYERS: dict[str, tuple[str, tuple[str, ...]]] = {
     "depth": ("Depth", ("Z",)),
     "position": ("Position", ("X", "Y", "Z")),
     "emission": ("Emit", ("R", "G", "B")),  # Blender's name for its emission pass
+    "object_id": ("IndexOB", ("X",)),  # Blender's object and material index passes
+    "material_id": ("IndexMA", ("X",)),
 }
+AOV_CHANNELS = {name: len(channels) for name, (_, channels) in AOV_LAYERS.items()}
+# Whole numbers every sample of a pixel shares (native aov.h): their sum / weight is the id up
+# to rounding, which is undone.
+ID_AOVS = ("object_id", "material_id")
+
+
+def aov_values(name: str, sums: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """An AOV's pixel values, float32 (h, w, channels), from its sums and the pixels' weight
+    (h, w): sum / weight, 0 where no weight landed."""
+    w = weight[..., None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        values = np.where(w > 0.0, sums / w, 0.0)
+    return (np.rint(values) if name in ID_AOVS else values).astype(np.float32)
+
+
 RAW_LAYER = "Raw"
 
 

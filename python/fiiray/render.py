@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from fiiray import _native
+from fiiray.aov_layers import aov_values
 from fiiray.settings import RenderSettings
 
 Rect = tuple[int, int, int, int]
@@ -75,9 +76,7 @@ class ChunkBuffers:
         if name not in self.aovs:
             have = ", ".join(self.aovs) or "none"
             raise KeyError(f"AOV {name!r} was not rendered (rendered: {have}); ask for it in aovs")
-        w = self.weight[..., None]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(w > 0.0, self.aovs[name] / w, 0.0).astype(np.float32)
+        return aov_values(name, self.aovs[name], self.weight)
 
     def accumulate(self, other: ChunkBuffers) -> ChunkBuffers:
         """Buffers of this range followed by `other`'s range (same rectangle, next samples)."""

@@ -50,7 +50,7 @@ SAMPLERS = ("sobol", "independent")
 MAX_FILTER_RADIUS = 16.0  # pixels; the native filter tables stop there
 RENDERING_TYPES = ("progressive", "bucket")
 # Per-pixel buffers a render can add to the beauty (native aov.h says what each holds).
-AOVS = ("albedo", "normal", "depth", "position", "emission")
+AOVS = ("albedo", "normal", "depth", "position", "emission", "object_id", "material_id")
 
 
 def resolution_problem(width: int, height: int) -> str | None:

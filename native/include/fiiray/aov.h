@@ -14,7 +14,10 @@ namespace fiiray {
 // Which AOVs a render computes; none by default, and then the render loop does no AOV work.
 struct AovSet {
     bool albedo = false, normal = false, depth = false, position = false, emission = false;
-    bool any() const { return albedo || normal || depth || position || emission; }
+    bool object_id = false, material_id = false;
+    bool ids() const { return object_id || material_id; }
+    bool per_sample() const { return albedo || normal || depth || position || emission; }
+    bool any() const { return per_sample() || ids(); }
 };
 
 // Throws std::invalid_argument naming an unknown or repeated name and the known ones.
@@ -40,15 +43,25 @@ struct AovSample {
     Spectrum emission;
 };
 
+// A pixel's ids: of the instance and the material the ray through its centre (and the lens's
+// centre) meets first, counted from 1; 0 where it escapes. Ids cannot be averaged, so every
+// sample of the pixel carries these: the id's sum over weight is the id itself, whatever the
+// split, and every worker finds the same (instances and materials are numbered as the scene
+// file lists them).
+struct PixelIds {
+    float object = 0, material = 0;
+};
+PixelIds centre_ids(const Scene& scene, const Ray& centre);
+
 // Follows `primary` through delta lobes (at most max_depth segments, 16 when unbounded).
 // `eye`/`forward`: the camera's position and unit view axis, for depth.
 AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec3& eye, const Vec3& forward,
                          Sampler& sampler);
 
 // A render's AOV sums, each empty unless requested: albedo, normal, position, emission
-// width*height*3, depth width*height.
+// width*height*3, depth and the ids width*height.
 struct AovBuffers {
-    std::vector<double> albedo, normal, depth, position, emission;
+    std::vector<double> albedo, normal, depth, position, emission, object_id, material_id;
     void allocate(const AovSet& set, size_t pixels);
 };
 
@@ -56,11 +69,12 @@ struct AovBuffers {
 class AovPixel {
 public:
     void add(double weight, const AovSample& s);
+    void add_ids(double weight, const PixelIds& ids);
     void store(AovBuffers& buffers, size_t index) const;
 
 private:
     double albedo_[3] = {0, 0, 0}, normal_[3] = {0, 0, 0}, position_[3] = {0, 0, 0},
-           emission_[3] = {0, 0, 0}, depth_ = 0;
+           emission_[3] = {0, 0, 0}, depth_ = 0, object_ = 0, material_ = 0;
 };
 
 }  // namespace fiiray

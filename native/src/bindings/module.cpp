@@ -410,6 +410,8 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     if (rs.aovs.depth) out["aov_depth"] = to_array(b.aovs.depth, {b.height, b.width, 1});
     if (rs.aovs.position) out["aov_position"] = to_array(b.aovs.position, {b.height, b.width, 3});
     if (rs.aovs.emission) out["aov_emission"] = to_array(b.aovs.emission, {b.height, b.width, 3});
+    if (rs.aovs.object_id) out["aov_object_id"] = to_array(b.aovs.object_id, {b.height, b.width, 1});
+    if (rs.aovs.material_id) out["aov_material_id"] = to_array(b.aovs.material_id, {b.height, b.width, 1});
     return out;
 }
 

@@ -9,7 +9,7 @@ namespace {
 // still bouncing between mirrors keep the albedo gathered so far.
 constexpr int kMaxAovSegments = 16;
 
-constexpr const char* kAovNames = "albedo, normal, depth, position, emission";
+constexpr const char* kAovNames = "albedo, normal, depth, position, emission, object_id, material_id";
 
 Spectrum clamp01(const Spectrum& s) { return vmin(vmax(s, Spectrum(0.0f)), Spectrum(1.0f)); }
 
@@ -23,6 +23,8 @@ AovSet parse_aovs(const std::vector<std::string>& names) {
                      : name == "depth"    ? &set.depth
                      : name == "position" ? &set.position
                      : name == "emission" ? &set.emission
+                     : name == "object_id" ? &set.object_id
+                     : name == "material_id" ? &set.material_id
                                           : nullptr;
         if (!flag) throw std::invalid_argument("unknown AOV '" + name + "'; use one of: " + kAovNames);
         if (*flag) throw std::invalid_argument("AOV '" + name + "' is asked for twice; name each AOV once");
@@ -80,12 +82,21 @@ AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec
     return out;
 }
 
+PixelIds centre_ids(const Scene& scene, const Ray& centre) {
+    Hit hit;
+    if (!scene.intersect(centre, hit)) return {};
+    const Instance& inst = scene.instances()[hit.instance];
+    return {float(hit.instance + 1), float(inst.material + 1)};
+}
+
 void AovBuffers::allocate(const AovSet& set, size_t pixels) {
     if (set.albedo) albedo.assign(pixels * 3, 0.0);
     if (set.normal) normal.assign(pixels * 3, 0.0);
     if (set.depth) depth.assign(pixels, 0.0);
     if (set.position) position.assign(pixels * 3, 0.0);
     if (set.emission) emission.assign(pixels * 3, 0.0);
+    if (set.object_id) object_id.assign(pixels, 0.0);
+    if (set.material_id) material_id.assign(pixels, 0.0);
 }
 
 void AovPixel::add(double weight, const AovSample& s) {
@@ -100,6 +111,11 @@ void AovPixel::add(double weight, const AovSample& s) {
     depth_ += weight * finite(s.depth);
 }
 
+void AovPixel::add_ids(double weight, const PixelIds& ids) {
+    object_ += weight * ids.object;
+    material_ += weight * ids.material;
+}
+
 void AovPixel::store(AovBuffers& buffers, size_t index) const {
     auto put = [&](std::vector<double>& buffer, const double* sums) {
         if (!buffer.empty())
@@ -110,6 +126,8 @@ void AovPixel::store(AovBuffers& buffers, size_t index) const {
     put(buffers.position, position_);
     put(buffers.emission, emission_);
     if (!buffers.depth.empty()) buffers.depth[index] = depth_;
+    if (!buffers.object_id.empty()) buffers.object_id[index] = object_;
+    if (!buffers.material_id.empty()) buffers.material_id[index] = material_;
 }
 
 }  // namespace fiiray

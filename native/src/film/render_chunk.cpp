@@ -84,6 +84,11 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                     size_t index = static_cast<size_t>(py - rect.y0) * out.width + (px - rect.x0);
                     double sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0}, wsum = 0;
                     AovPixel aov_sums;
+                    PixelIds ids;
+                    if (aovs.ids()) {
+                        Vec2 centre(static_cast<float>((px + 0.5) * inv_w), static_cast<float>((py + 0.5) * inv_h));
+                        ids = centre_ids(scene, camera->generate_ray(centre, Vec2(0.5f, 0.5f)));
+                    }
                     uint64_t s = first_sample;
                     for (; s < first_sample + sample_count; ++s) {
                         if (stopped()) break;
@@ -96,10 +101,12 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                         Vec2 lens = sampler.next_2d();
                         Ray primary = camera->generate_ray(ndc, lens);
                         Spectrum l = integrator->li(ctx, primary, sampler, splats);
-                        if (aovs.any()) {
+                        if (aovs.per_sample()) {
                             aov_sampler.start_sample(static_cast<uint32_t>(px), static_cast<uint32_t>(py), s);
                             aov_sums.add(fs.weight, first_hit_aovs(ctx, primary, view.pos, view.forward, aov_sampler));
                         }
+                        // By the weight the pixel divides by (never negative): sum / weight is the id.
+                        if (aovs.ids()) aov_sums.add_ids(filter.mean_weight(), ids);
                         if (!is_finite(l)) {
                             ++local_nonfinite;
                             l = Spectrum();
