@@ -81,7 +81,8 @@ class JobCreate(RequestBody):
         None,
         max_length=len(AOVS),
         description="AOVs to render besides the image, served as layers of image.exr "
-        "(Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B); not with pssmlt",
+        "(Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B, IndexOB.X, "
+        "IndexMA.X); not with pssmlt",
     )
     denoise: bool = Field(
         False,

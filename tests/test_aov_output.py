@@ -52,14 +52,17 @@ def test_layers_need_an_exr_and_matching_shapes(tmp_path: Path) -> None:
 def test_cli_writes_the_requested_aovs_as_layers(tmp_path: Path) -> None:
     exr, png = tmp_path / "cornell.exr", tmp_path / "cornell.png"
     common = ["--resolution", "16x12", "--spp", "2", "--seed", "3"]
-    proc = run_cli(
-        "render", str(CORNELL), "-o", str(exr), "-o", str(png), *common, "--aov", "albedo,depth"
-    )
+    aovs = "albedo,depth,object_id,material_id"
+    proc = run_cli("render", str(CORNELL), "-o", str(exr), "-o", str(png), *common, "--aov", aovs)
     assert proc.returncode == 0, proc.stderr
     channels = read_channels(exr)
     assert sorted(channels) == sorted(
-        ["R", "G", "B", "Albedo.R", "Albedo.G", "Albedo.B", "Depth.Z"]
+        ["R", "G", "B", "Albedo.R", "Albedo.G", "Albedo.B", "Depth.Z", "IndexOB.X", "IndexMA.X"]
     )
+    # The box's objects and materials (from 1; 0 beside the box), whole numbers in the file too.
+    for channel in ("IndexOB.X", "IndexMA.X"):
+        ids = channels[channel]
+        assert np.array_equal(ids, np.rint(ids)) and len(np.unique(ids)) >= 3
     # The same render through the API: the layers are its AOVs, and the PNG holds the beauty.
     scene = fiiray.load_scene(CORNELL)
     settings = scene.settings.replace(width=16, height=12, spp=2, seed=3, aovs=("albedo", "depth"))

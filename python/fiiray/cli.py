@@ -132,7 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--aov",
         metavar="NAMES",
         help=f"also render these AOVs, comma-separated ({', '.join(AOVS)}), as layers of the "
-        ".exr outputs (Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B)",
+        ".exr outputs (Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B, "
+        "IndexOB.X, IndexMA.X)",
     )
     r.add_argument(
         "--denoise",
