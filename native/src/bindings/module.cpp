@@ -9,6 +9,7 @@
 #include "fiiray/bsdfs.h"
 #include "fiiray/material_types.h"
 #include "fiiray/microfacet.h"
+#include "fiiray/obj_parser.h"
 #include "fiiray/render.h"
 #include "fiiray/sampler.h"
 #include "fiiray/sampler_primary_space.h"
@@ -21,6 +22,42 @@ namespace py = pybind11;
 using namespace fiiray;
 
 namespace {
+
+// A numpy array that takes over the vector's memory (no copy), freed with the array.
+template <typename T>
+py::array_t<T> moved_array(std::vector<T>& v, std::vector<ssize_t> shape) {
+    auto* heap = new std::vector<T>(std::move(v));
+    py::capsule owner(heap, [](void* p) { delete static_cast<std::vector<T>*>(p); });
+    return py::array_t<T>(shape, heap->data(), owner);
+}
+
+// An OBJ file's mesh as arrays (positions, uvs and normals None when absent), or what is wrong
+// with it: error (with "{token}" and "{part}" where the offending text goes), line, token, part.
+py::dict parse_obj_py(const py::bytes& data) {
+    std::string_view text = data;
+    ObjError error;
+    std::optional<ObjMesh> mesh;
+    {
+        py::gil_scoped_release release;
+        mesh = parse_obj(text, error);
+    }
+    py::dict out;
+    if (!mesh) {
+        out["error"] = error.message;
+        out["line"] = error.line;
+        out["token"] = py::bytes(error.token);
+        out["part"] = py::bytes(error.part);
+        return out;
+    }
+    auto rows = [](const std::vector<float>& v, ssize_t width) { return ssize_t(v.size()) / width; };
+    ssize_t vertices = rows(mesh->positions, 3);
+    out["positions"] = moved_array(mesh->positions, {vertices, 3});
+    out["uvs"] = mesh->uvs.empty() ? py::object(py::none()) : py::object(moved_array(mesh->uvs, {vertices, 2}));
+    out["normals"] = mesh->normals.empty() ? py::object(py::none()) : py::object(moved_array(mesh->normals, {vertices, 3}));
+    ssize_t triangles = ssize_t(mesh->indices.size()) / 3;
+    out["indices"] = moved_array(mesh->indices, {triangles, 3});
+    return out;
+}
 
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
@@ -393,25 +430,20 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
         if (callback_error) throw std::move(*callback_error);
         throw;
     }
-    auto to_array = [](std::vector<double>& v, std::vector<ssize_t> shape) {
-        auto* heap = new std::vector<double>(std::move(v));
-        py::capsule owner(heap, [](void* p) { delete static_cast<std::vector<double>*>(p); });
-        return py::array_t<double>(shape, heap->data(), owner);
-    };
     py::dict out;
-    out["radiance"] = to_array(b.radiance, {b.height, b.width, 3});
-    out["weight"] = to_array(b.weight, {b.height, b.width});
-    out["radiance_sq"] = to_array(b.radiance_sq, {b.height, b.width, 3});
+    out["radiance"] = moved_array(b.radiance, {b.height, b.width, 3});
+    out["weight"] = moved_array(b.weight, {b.height, b.width});
+    out["radiance_sq"] = moved_array(b.radiance_sq, {b.height, b.width, 3});
     out["nonfinite_samples"] = b.nonfinite_samples;
     if (rs.integrator == "pssmlt") out["brightness"] = py::make_tuple(b.brightness_sum, b.brightness_samples);
-    if (!b.splat.empty()) out["splat"] = to_array(b.splat, {rs.height, rs.width, 3});
-    if (rs.aovs.albedo) out["aov_albedo"] = to_array(b.aovs.albedo, {b.height, b.width, 3});
-    if (rs.aovs.normal) out["aov_normal"] = to_array(b.aovs.normal, {b.height, b.width, 3});
-    if (rs.aovs.depth) out["aov_depth"] = to_array(b.aovs.depth, {b.height, b.width, 1});
-    if (rs.aovs.position) out["aov_position"] = to_array(b.aovs.position, {b.height, b.width, 3});
-    if (rs.aovs.emission) out["aov_emission"] = to_array(b.aovs.emission, {b.height, b.width, 3});
-    if (rs.aovs.object_id) out["aov_object_id"] = to_array(b.aovs.object_id, {b.height, b.width, 1});
-    if (rs.aovs.material_id) out["aov_material_id"] = to_array(b.aovs.material_id, {b.height, b.width, 1});
+    if (!b.splat.empty()) out["splat"] = moved_array(b.splat, {rs.height, rs.width, 3});
+    if (rs.aovs.albedo) out["aov_albedo"] = moved_array(b.aovs.albedo, {b.height, b.width, 3});
+    if (rs.aovs.normal) out["aov_normal"] = moved_array(b.aovs.normal, {b.height, b.width, 3});
+    if (rs.aovs.depth) out["aov_depth"] = moved_array(b.aovs.depth, {b.height, b.width, 1});
+    if (rs.aovs.position) out["aov_position"] = moved_array(b.aovs.position, {b.height, b.width, 3});
+    if (rs.aovs.emission) out["aov_emission"] = moved_array(b.aovs.emission, {b.height, b.width, 3});
+    if (rs.aovs.object_id) out["aov_object_id"] = moved_array(b.aovs.object_id, {b.height, b.width, 1});
+    if (rs.aovs.material_id) out["aov_material_id"] = moved_array(b.aovs.material_id, {b.height, b.width, 1});
     return out;
 }
 
@@ -753,6 +785,8 @@ PYBIND11_MODULE(_native, m) {
         },
         py::arg("sampler"), py::arg("seed"), py::arg("px"), py::arg("py"), py::arg("first"), py::arg("count"),
         py::arg("pairs"));
+    m.def("parse_obj", &parse_obj_py, py::arg("data"),
+          "Wavefront OBJ bytes as one triangle mesh (obj_parser.h), or its first error");
     m.def("make_bsdf", &make_bsdf_py, py::arg("type"), py::arg("params") = py::dict());
     m.def("parameter_schema", &schema_to_python,
           "Every material and camera type with its parameters: a list of plain dicts (see fiiray.schema).");
