@@ -1,4 +1,5 @@
-"""(c) Scene load time: a scene file referencing one 1M-triangle .bmsh mesh.
+"""(c) Scene load time: a scene file referencing one 1M-triangle .bmsh mesh, and the same mesh
+read from OBJ and PLY beside Mitsuba 3 reading the same files.
 
 fiiray.load_scene is timed as a whole (target < 1.5 s for 1M triangles) and split into its two
 stages: parse_scene (XML, reading and checking the mesh file) and build_scene (native copy and
@@ -9,7 +10,9 @@ from __future__ import annotations
 
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -73,6 +76,44 @@ def _time_load(scene: Path) -> tuple[float, float, float]:
     return total, parse, build
 
 
+def _seconds(read: Callable[[], object]) -> float:
+    start = time.perf_counter()
+    read()
+    return time.perf_counter() - start
+
+
+def _mesh_file_rows(folder: Path, mesh: meshes.Mesh, repeats: int) -> tuple[list[list[Any]], str]:
+    """Reading the mesh (positions and uvs) from text OBJ and binary PLY: fiiRay's readers and,
+    where it is installed, Mitsuba's (scalar_rgb; its mesh loading is the same in every
+    variant), alternating run by run."""
+    from fiiray.meshio import MeshData, read_obj, read_ply, write_obj, write_ply
+
+    uvs = (mesh.positions[:, :2] * 0.5 + 0.5).astype(np.float32)
+    data = MeshData(mesh.positions, mesh.indices, None, uvs)
+    files = {"obj": folder / "terrain.obj", "ply": folder / "terrain.ply"}
+    write_obj(files["obj"], data)
+    write_ply(files["ply"], data)
+    try:
+        from bench.peers.mitsuba_scene import import_mitsuba
+
+        mi: Any = import_mitsuba()
+        note = ""
+    except ImportError:
+        mi, note = None, "Mitsuba 3 is not installed (the peers extra): its column is empty."
+    readers = {"obj": read_obj, "ply": read_ply}
+    rows: list[list[Any]] = []
+    for kind, path in files.items():
+        ours, theirs = float("inf"), None
+        for _ in range(repeats):
+            ours = min(ours, _seconds(lambda: readers[kind](path)))  # noqa: B023 - called at once
+            if mi is not None:
+                load = _seconds(lambda: mi.load_dict({"type": kind, "filename": str(path)}))  # noqa: B023
+                theirs = load if theirs is None else min(theirs, load)
+        ratio = None if theirs is None else theirs / ours
+        rows.append([f".{kind}", path.stat().st_size / 2**20, ours, theirs, ratio])
+    return rows, note
+
+
 def run(cfg: BenchConfig) -> Section:
     triangles = 100_000 if cfg.quick else 1_000_000
     mesh = meshes.terrain(triangles, cfg.seed)
@@ -93,6 +134,7 @@ def run(cfg: BenchConfig) -> Section:
             )
             if verdict != "yes":
                 notes.append(f"load time target missed for {label}: {best[0]:.2f} s")
+        file_rows, file_note = _mesh_file_rows(folder, mesh, cfg.repeats)
     headers = [
         ".bmsh content",
         "triangles",
@@ -111,5 +153,12 @@ def run(cfg: BenchConfig) -> Section:
         f"{TARGET_SECONDS} s per million triangles.",
         "",
         table(headers, rows),
+        "",
+        f"The same {mesh.triangles:,}-triangle mesh with uvs as a text OBJ and a binary PLY, read "
+        "by fiiray.meshio (read_obj: the native parser; read_ply: plyfile) and by Mitsuba 3's "
+        "`obj` / `ply` shapes (mi.load_dict, which also computes vertex normals), best of "
+        f"{cfg.repeats}, alternating. {file_note}",
+        "",
+        table(["file", "MiB", "fiiRay s", "Mitsuba 3 s", "Mitsuba / fiiRay"], file_rows),
     ]
     return Section("(c) Scene load time", "\n".join(body), notes=notes)
