@@ -8,8 +8,9 @@
 namespace fiiray {
 namespace {
 
-// Indices that name nothing: 0 as written, or a negative one reaching before the first entry.
-constexpr int64_t kInvalid = std::numeric_limits<int64_t>::min();
+// Indices that name nothing: 0 as written, a negative one reaching before the first entry, or
+// one past what 32-bit vertex numbers hold.
+constexpr int32_t kInvalid = std::numeric_limits<int32_t>::min();
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f' || c == '\r'; }
 
@@ -90,9 +91,9 @@ public:
         slots_.assign(capacity, Slot{});
     }
     // The corner's vertex number, and whether it is new.
-    std::pair<uint32_t, bool> insert(int64_t v, int64_t vt, int64_t vn) {
-        uint64_t h = uint64_t(v) * 0x9E3779B97F4A7C15ull ^ uint64_t(vt) * 0xC2B2AE3D27D4EB4Full ^
-                     uint64_t(vn) * 0x165667B19E3779F9ull;
+    std::pair<uint32_t, bool> insert(int32_t v, int32_t vt, int32_t vn) {
+        uint64_t h = uint64_t(uint32_t(v)) * 0x9E3779B97F4A7C15ull ^ uint64_t(uint32_t(vt)) * 0xC2B2AE3D27D4EB4Full ^
+                     uint64_t(uint32_t(vn)) * 0x165667B19E3779F9ull;
         h ^= h >> 29;
         size_t mask = slots_.size() - 1;
         for (size_t i = h & mask;; i = (i + 1) & mask) {
@@ -108,7 +109,7 @@ public:
 private:
     static constexpr uint32_t kEmpty = std::numeric_limits<uint32_t>::max();
     struct Slot {
-        int64_t v = 0, vt = 0, vn = 0;
+        int32_t v = 0, vt = 0, vn = 0;
         uint32_t vertex = kEmpty;
     };
     std::vector<Slot> slots_;
@@ -184,10 +185,10 @@ private:
     }
 
     // An index as written to 0-based, negative ones against the count defined so far.
-    static int64_t resolve(int64_t index, size_t defined) {
-        if (index > 0) return index - 1;
+    static int32_t resolve(int64_t index, size_t defined) {
+        if (index > 0) return index - 1 <= std::numeric_limits<int32_t>::max() ? int32_t(index - 1) : kInvalid;
         if (index == 0 || -index > int64_t(defined)) return kInvalid;
-        return int64_t(defined) + index;
+        return int32_t(int64_t(defined) + index);
     }
 
     bool face(Tokens& tokens, int64_t line, size_t offset) {
@@ -218,9 +219,9 @@ private:
     }
 
     // The first corner whose index names no entry (`total` of them), as an error.
-    bool check(const std::vector<int64_t>& indices, size_t total, int kind) {
+    bool check(const std::vector<int32_t>& indices, size_t total, int kind) {
         for (size_t i = 0; i < indices.size(); ++i)
-            if (indices[i] == kInvalid || indices[i] >= int64_t(total)) return index_error(i, total, kind);
+            if (indices[i] == kInvalid || size_t(indices[i]) >= total) return index_error(i, total, kind);
         return true;
     }
 
@@ -276,7 +277,7 @@ private:
         } else {
             CornerTable table(v_.size());
             for (size_t i = 0; i < v_.size(); ++i) {
-                int64_t vt = keep_vt ? vt_[i] : 0, vn = keep_vn ? vn_[i] : 0;
+                int32_t vt = keep_vt ? vt_[i] : 0, vn = keep_vn ? vn_[i] : 0;
                 auto [index, added] = table.insert(v_[i], vt, vn);
                 vertex[i] = index;
                 if (!added) continue;
@@ -299,7 +300,7 @@ private:
     ObjError& error_;
     char eol_;
     std::vector<float> positions_, uvs_, normals_;
-    std::vector<int64_t> v_, vt_, vn_;  // per face corner, 0-based or kInvalid
+    std::vector<int32_t> v_, vt_, vn_;  // per face corner, 0-based or kInvalid
     bool all_vt_ = true, all_vn_ = true;
     std::vector<uint32_t> face_first_;  // each face's first corner
     std::vector<int64_t> face_line_;    // 0-based
