@@ -89,6 +89,13 @@ REGRESSIONS = {
         b"v 0 0 0\nv 1 0 0\nv 0 1 0\x1fx\nf 1 2 3\n",
         r"line 3: '0\\x1fx' is not a number",
     ),
+    # Bytes that are not UTF-8 in a face corner: the native parser's message carried them into
+    # a Python str (UnicodeDecodeError); the offending text now travels as bytes.
+    "obj-invalid-utf8-in-corner": (
+        "mesh.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2/\xff 3\n",
+        "line 4: face corner '2/\ufffd' has '\ufffd', not a whole number",
+    ),
     # The same in a .msh: a no-break space inside a number named the wrong value.
     "msh-no-break-space-in-number": (
         "mesh.msh",

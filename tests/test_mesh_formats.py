@@ -578,6 +578,13 @@ def test_obj_errors_name_the_line(tmp_path: Path, text: str, phrases: list[str])
     assert_error(error, path, *phrases)
 
 
+def test_obj_with_classic_mac_line_ends(tmp_path: Path) -> None:
+    path = tmp_path / "mac.obj"
+    path.write_bytes(b"# old\rv 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3 # a triangle\r")
+    mesh = read_obj(path)
+    assert mesh.indices.tolist() == [[0, 1, 2]] and mesh.vertex_count == 3
+
+
 def test_obj_without_faces_is_an_empty_mesh(tmp_path: Path) -> None:
     path = tmp_path / "points.obj"
     path.write_text("# nothing but points\nv 0 0 0\np 1\n")
