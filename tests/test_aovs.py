@@ -9,10 +9,12 @@ from analytic_scenes import facing_plane, lit_room, quad
 
 from fiiray import _native
 from fiiray.render import render_chunk
-from fiiray.settings import AOVS, RenderSettings
+from fiiray.settings import AOVS, SPLIT_AOVS, RenderSettings
 
 RES = 24
 ALL = list(AOVS)
+# Those every pixel-sampling integrator renders alike (the others split path tracing's estimate).
+FIRST_HIT = [name for name in AOVS if name not in SPLIT_AOVS]
 COLOUR = (0.2, 0.5, 0.8)
 DISTANCE = 3.0
 
@@ -149,11 +151,11 @@ def test_escaped_rays_give_the_clamped_environment_and_no_normal() -> None:
 def test_every_pixel_sampling_integrator_renders_the_same_aovs(integrator: str) -> None:
     scene = lit_room(with_glass=True)
     rect, samples = (0, 0, 8, 8), (0, 2)
-    path = _native.render_chunk(scene, _settings(width=8, height=8, aovs=ALL), rect, samples)
+    path = _native.render_chunk(scene, _settings(width=8, height=8, aovs=FIRST_HIT), rect, samples)
     other = _native.render_chunk(
-        scene, _settings(width=8, height=8, integrator=integrator, aovs=ALL), rect, samples
+        scene, _settings(width=8, height=8, integrator=integrator, aovs=FIRST_HIT), rect, samples
     )
-    for name in ALL:
+    for name in FIRST_HIT:
         np.testing.assert_array_equal(other[f"aov_{name}"], path[f"aov_{name}"])
 
 
@@ -233,3 +235,54 @@ def test_ids_name_the_instance_and_material_each_pixel_centre_sees(filter_name: 
         render_chunk(scene, settings, samples=(2, 3), seed=3)
     )
     np.testing.assert_array_equal(parts.aov_image("object_id")[..., 0], objects)
+
+
+@pytest.mark.parametrize(
+    ("integrator", "extra"),
+    [("path", {}), ("simple", {}), ("path", {"filter": "mitchell"}), ("path", {"clamp": 0.3})],
+)
+def test_emission_direct_and_indirect_add_up_to_the_image(
+    integrator: str, extra: dict[str, object]
+) -> None:
+    scene = lit_room(with_glass=True, light_in_view=True)
+    aovs = ["emission", "direct", "indirect"]
+    settings = _settings(integrator=integrator, aovs=aovs, **extra)
+    rect, samples = (0, 0, RES, RES), (0, 6)
+    out = _native.render_chunk(scene, settings, rect, samples, seed=4, threads=2)
+    beauty = _native.render_chunk(
+        scene, _settings(integrator=integrator, **extra), rect, samples, seed=4, threads=2
+    )
+    # Asking for the parts changes nothing of the image, and the parts sum to it.
+    np.testing.assert_array_equal(out["radiance"], beauty["radiance"])
+    parts = out["aov_emission"] + out["aov_direct"] + out["aov_indirect"]
+    if "clamp" in extra:
+        # The clamp scales each sample's parts alike; the emission AOV itself is not clamped,
+        # so the parts add up to the image where no emitter is seen.
+        unlit = (out["aov_emission"] == 0).all(axis=2)
+        assert unlit.sum() > RES * RES // 2
+        np.testing.assert_allclose(parts[unlit], out["radiance"][unlit], rtol=1e-5, atol=1e-9)
+        assert (parts[~unlit] > out["radiance"][~unlit]).any()
+    else:
+        np.testing.assert_allclose(parts, out["radiance"], rtol=1e-5, atol=1e-9)
+    for name in ("direct", "indirect"):
+        assert out[f"aov_{name}"].sum() > 0.05 * out["radiance"].sum(), name
+
+
+def test_paths_of_two_segments_have_no_indirect_part() -> None:
+    scene = lit_room()
+    settings = _settings(max_depth=2, aovs=["emission", "direct", "indirect"])
+    out = _native.render_chunk(scene, settings, (0, 0, RES, RES), (0, 4), seed=2)
+    assert not out["aov_indirect"].any() and out["aov_direct"].sum() > 0
+    np.testing.assert_allclose(
+        out["aov_emission"] + out["aov_direct"], out["radiance"], rtol=1e-5, atol=1e-9
+    )
+
+
+@pytest.mark.parametrize("integrator", ["light", "bidir"])
+def test_splatting_integrators_refuse_the_split_aovs(integrator: str) -> None:
+    with pytest.raises(ValueError, match="path or simple"):
+        RenderSettings(integrator=integrator, aovs=("direct",))
+    with pytest.raises(ValueError, match="path or simple"):
+        _native.render_chunk(
+            lit_room(), _settings(integrator=integrator, aovs=["indirect"]), (0, 0, 4, 4), (0, 1)
+        )

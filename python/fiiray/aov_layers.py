@@ -1,6 +1,6 @@
 """AOVs as EXR layers, named as Blender and Nuke name them: Albedo.R/G/B, Normal.X/Y/Z,
-Depth.Z, Position.X/Y/Z, Emit.R/G/B, IndexOB.X, IndexMA.X; and the raw image kept beside a
-denoised one as Raw.R/G/B."""
+Depth.Z, Position.X/Y/Z, Emit.R/G/B, IndexOB.X, IndexMA.X, Direct.R/G/B, Indirect.R/G/B; and the
+raw image kept beside a denoised one as Raw.R/G/B."""
 
 from __future__ import annotations
 
@@ -19,6 +19,8 @@ AOV_LAYERS: dict[str, tuple[str, tuple[str, ...]]] = {
     "emission": ("Emit", ("R", "G", "B")),  # Blender's name for its emission pass
     "object_id": ("IndexOB", ("X",)),  # Blender's object and material index passes
     "material_id": ("IndexMA", ("X",)),
+    "direct": ("Direct", ("R", "G", "B")),
+    "indirect": ("Indirect", ("R", "G", "B")),
 }
 AOV_CHANNELS = {name: len(channels) for name, (_, channels) in AOV_LAYERS.items()}
 # Whole numbers every sample of a pixel shares (native aov.h): their sum / weight is the id up

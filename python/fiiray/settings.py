@@ -50,7 +50,19 @@ SAMPLERS = ("sobol", "independent")
 MAX_FILTER_RADIUS = 16.0  # pixels; the native filter tables stop there
 RENDERING_TYPES = ("progressive", "bucket")
 # Per-pixel buffers a render can add to the beauty (native aov.h says what each holds).
-AOVS = ("albedo", "normal", "depth", "position", "emission", "object_id", "material_id")
+AOVS = (
+    "albedo",
+    "normal",
+    "depth",
+    "position",
+    "emission",
+    "object_id",
+    "material_id",
+    "direct",
+    "indirect",
+)
+# AOVs that split path tracing's own estimate by path length (native RadianceSplit).
+SPLIT_AOVS = ("direct", "indirect")
 
 
 def resolution_problem(width: int, height: int) -> str | None:
@@ -86,6 +98,12 @@ def _check_aovs(aovs: Any, integrator: str) -> tuple[str, ...]:
         raise ValueError(
             "AOVs are rendered from each pixel's camera samples, which pssmlt does not take; "
             "use the path, simple, light or bidir integrator for AOVs"
+        )
+    split = [n for n in names if n in SPLIT_AOVS]
+    if split and integrator not in ("path", "simple"):
+        raise ValueError(
+            f"the {' and '.join(split)} AOV{'s' if len(split) > 1 else ''} split path "
+            f"tracing's own estimate; render with the path or simple integrator, not {integrator}"
         )
     return names
 

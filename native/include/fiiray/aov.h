@@ -15,9 +15,12 @@ namespace fiiray {
 struct AovSet {
     bool albedo = false, normal = false, depth = false, position = false, emission = false;
     bool object_id = false, material_id = false;
+    bool direct = false, indirect = false;
     bool ids() const { return object_id || material_id; }
     bool per_sample() const { return albedo || normal || depth || position || emission; }
-    bool any() const { return per_sample() || ids(); }
+    // Parts of the integrator's own estimate (RadianceSplit): path and simple only.
+    bool splits() const { return direct || indirect; }
+    bool any() const { return per_sample() || ids() || splits(); }
 };
 
 // Throws std::invalid_argument naming an unknown or repeated name and the known ones.
@@ -58,10 +61,10 @@ PixelIds centre_ids(const Scene& scene, const Ray& centre);
 AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec3& eye, const Vec3& forward,
                          Sampler& sampler);
 
-// A render's AOV sums, each empty unless requested: albedo, normal, position, emission
-// width*height*3, depth and the ids width*height.
+// A render's AOV sums, each empty unless requested: albedo, normal, position, emission, direct,
+// indirect width*height*3, depth and the ids width*height.
 struct AovBuffers {
-    std::vector<double> albedo, normal, depth, position, emission, object_id, material_id;
+    std::vector<double> albedo, normal, depth, position, emission, object_id, material_id, direct, indirect;
     void allocate(const AovSet& set, size_t pixels);
 };
 
@@ -70,11 +73,13 @@ class AovPixel {
 public:
     void add(double weight, const AovSample& s);
     void add_ids(double weight, const PixelIds& ids);
+    void add_split(double weight, const RadianceSplit& split);
     void store(AovBuffers& buffers, size_t index) const;
 
 private:
     double albedo_[3] = {0, 0, 0}, normal_[3] = {0, 0, 0}, position_[3] = {0, 0, 0},
-           emission_[3] = {0, 0, 0}, depth_ = 0, object_ = 0, material_ = 0;
+           emission_[3] = {0, 0, 0}, direct_[3] = {0, 0, 0}, indirect_[3] = {0, 0, 0}, depth_ = 0, object_ = 0,
+           material_ = 0;
 };
 
 }  // namespace fiiray

@@ -5,6 +5,7 @@
 // its own Sampler. The render loop never knows which integrator it runs.
 #pragma once
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 #include "fiiray/camera.h"
@@ -78,10 +79,27 @@ public:
     virtual void splat(Vec2 ndc, const Spectrum& value) = 0;
 };
 
+// A camera sample's estimate split by how many segments its paths have: 1 (emitters and the
+// environment seen directly), 2 (light at the first surface: "direct") and more ("indirect").
+// The parts sum to the estimate.
+struct RadianceSplit {
+    Spectrum emitted, direct, indirect;
+    void add(const Spectrum& value, int segments) {
+        (segments <= 1 ? emitted : segments == 2 ? direct : indirect) += value;
+    }
+};
+
 class Integrator {
 public:
     virtual ~Integrator() = default;
     virtual Spectrum li(const RenderContext& ctx, const Ray& primary, Sampler& sampler, SplatSink* splats) const = 0;
+    // li(), the same numbers drawn and the same sum, also split into `split`; only where
+    // can_split() (integrators that splat spread paths over the frame, not into the pixel).
+    virtual bool can_split() const { return false; }
+    virtual Spectrum li_split(const RenderContext& ctx, const Ray& primary, Sampler& sampler, RadianceSplit& split) const {
+        (void)ctx, (void)primary, (void)sampler, (void)split;
+        throw std::logic_error("this integrator cannot split its estimate");
+    }
     // Whether li() deposits contributions through the SplatSink (they are then divided by the
     // samples per pixel, where li()'s return value is divided by the filter weight).
     virtual bool splats() const { return false; }

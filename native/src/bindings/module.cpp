@@ -444,6 +444,8 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     if (rs.aovs.emission) out["aov_emission"] = moved_array(b.aovs.emission, {b.height, b.width, 3});
     if (rs.aovs.object_id) out["aov_object_id"] = moved_array(b.aovs.object_id, {b.height, b.width, 1});
     if (rs.aovs.material_id) out["aov_material_id"] = moved_array(b.aovs.material_id, {b.height, b.width, 1});
+    if (rs.aovs.direct) out["aov_direct"] = moved_array(b.aovs.direct, {b.height, b.width, 3});
+    if (rs.aovs.indirect) out["aov_indirect"] = moved_array(b.aovs.indirect, {b.height, b.width, 3});
     return out;
 }
 

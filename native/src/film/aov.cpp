@@ -9,7 +9,8 @@ namespace {
 // still bouncing between mirrors keep the albedo gathered so far.
 constexpr int kMaxAovSegments = 16;
 
-constexpr const char* kAovNames = "albedo, normal, depth, position, emission, object_id, material_id";
+constexpr const char* kAovNames =
+    "albedo, normal, depth, position, emission, object_id, material_id, direct, indirect";
 
 Spectrum clamp01(const Spectrum& s) { return vmin(vmax(s, Spectrum(0.0f)), Spectrum(1.0f)); }
 
@@ -25,6 +26,8 @@ AovSet parse_aovs(const std::vector<std::string>& names) {
                      : name == "emission" ? &set.emission
                      : name == "object_id" ? &set.object_id
                      : name == "material_id" ? &set.material_id
+                     : name == "direct" ? &set.direct
+                     : name == "indirect" ? &set.indirect
                                           : nullptr;
         if (!flag) throw std::invalid_argument("unknown AOV '" + name + "'; use one of: " + kAovNames);
         if (*flag) throw std::invalid_argument("AOV '" + name + "' is asked for twice; name each AOV once");
@@ -97,6 +100,8 @@ void AovBuffers::allocate(const AovSet& set, size_t pixels) {
     if (set.emission) emission.assign(pixels * 3, 0.0);
     if (set.object_id) object_id.assign(pixels, 0.0);
     if (set.material_id) material_id.assign(pixels, 0.0);
+    if (set.direct) direct.assign(pixels * 3, 0.0);
+    if (set.indirect) indirect.assign(pixels * 3, 0.0);
 }
 
 void AovPixel::add(double weight, const AovSample& s) {
@@ -116,6 +121,13 @@ void AovPixel::add_ids(double weight, const PixelIds& ids) {
     material_ += weight * ids.material;
 }
 
+void AovPixel::add_split(double weight, const RadianceSplit& split) {
+    for (int c = 0; c < 3; ++c) {
+        direct_[c] += weight * double(split.direct[c]);
+        indirect_[c] += weight * double(split.indirect[c]);
+    }
+}
+
 void AovPixel::store(AovBuffers& buffers, size_t index) const {
     auto put = [&](std::vector<double>& buffer, const double* sums) {
         if (!buffer.empty())
@@ -125,6 +137,8 @@ void AovPixel::store(AovBuffers& buffers, size_t index) const {
     put(buffers.normal, normal_);
     put(buffers.position, position_);
     put(buffers.emission, emission_);
+    put(buffers.direct, direct_);
+    put(buffers.indirect, indirect_);
     if (!buffers.depth.empty()) buffers.depth[index] = depth_;
     if (!buffers.object_id.empty()) buffers.object_id[index] = object_;
     if (!buffers.material_id.empty()) buffers.material_id[index] = material_;

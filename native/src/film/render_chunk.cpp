@@ -49,6 +49,10 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     Filter filter(settings.filter, settings.filter_radius);
     std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator, settings.strategies);
     integrator->check_scene(scene);
+    if (settings.aovs.splits() && !integrator->can_split())
+        throw std::invalid_argument("the direct and indirect AOVs split path tracing's own estimate; render them with "
+                                    "the path or simple integrator (" + settings.integrator +
+                                    " spreads its paths over the frame)");
     // Camera samples reach radius - 1/2 pixels beyond the film; connections must reach as far.
     std::unique_ptr<Camera> camera =
         make_camera(scene.camera(), settings.width, settings.height, std::max(0.0f, filter.radius() - 0.5f));
@@ -100,7 +104,9 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                                  static_cast<float>((py + 0.5 + fs.offset.y) * inv_h));
                         Vec2 lens = sampler.next_2d();
                         Ray primary = camera->generate_ray(ndc, lens);
-                        Spectrum l = integrator->li(ctx, primary, sampler, splats);
+                        RadianceSplit split;
+                        Spectrum l = aovs.splits() ? integrator->li_split(ctx, primary, sampler, split)
+                                                   : integrator->li(ctx, primary, sampler, splats);
                         if (aovs.per_sample()) {
                             aov_sampler.start_sample(static_cast<uint32_t>(px), static_cast<uint32_t>(py), s);
                             aov_sums.add(fs.weight, first_hit_aovs(ctx, primary, view.pos, view.forward, aov_sampler));
@@ -110,8 +116,16 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                         if (!is_finite(l)) {
                             ++local_nonfinite;
                             l = Spectrum();
+                            split = {};
                         }
-                        l = clamp_radiance(l, settings.clamp);
+                        Spectrum clamped = clamp_radiance(l, settings.clamp);
+                        if (aovs.splits()) {
+                            // The parts scale with the clamp, so that they still sum to the pixel.
+                            float m = max_component(l);
+                            float scale = m > 0 ? max_component(clamped) / m : 1.0f;
+                            aov_sums.add_split(fs.weight, {split.emitted * scale, split.direct * scale, split.indirect * scale});
+                        }
+                        l = clamped;
                         for (int c = 0; c < 3; ++c) {
                             sum[c] += fs.weight * double(l[c]);
                             sum_sq[c] += double(l[c]) * double(l[c]);

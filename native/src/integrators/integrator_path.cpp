@@ -20,6 +20,18 @@ public:
     }
 
     Spectrum li(const RenderContext& ctx, const Ray& primary, Sampler& sampler, SplatSink*) const override {
+        return walk<false>(ctx, primary, sampler, nullptr);
+    }
+    bool can_split() const override { return true; }
+    Spectrum li_split(const RenderContext& ctx, const Ray& primary, Sampler& sampler, RadianceSplit& split) const override {
+        return walk<true>(ctx, primary, sampler, &split);
+    }
+
+private:
+    // The path's estimate; with Split, each contribution also goes to `split` by its length
+    // (compiled away otherwise, so renders without split AOVs pay nothing).
+    template <bool Split>
+    Spectrum walk(const RenderContext& ctx, const Ray& primary, Sampler& sampler, RadianceSplit* split) const {
         const Scene& scene = ctx.scene;
         const LightSampler& lights = scene.light_sampler();
         const bool use_nee = nee_ && !lights.empty();
@@ -35,6 +47,12 @@ public:
         float path_length = 0;
         if (ctx.max_depth == 0) return radiance;
 
+        // Adds light that reached the camera along `segments` segments.
+        auto gather = [&](const Spectrum& value, int segments) {
+            radiance += value;
+            if constexpr (Split) split->add(value, segments);
+        };
+
         // Weight of light found by the bounce that left `prev`, against light sampling.
         auto bsdf_weight = [&](int light, const Vec3& wi, const Vec3& p_light, const Vec3& n_light) {
             if (!use_nee || after_delta) return 1.0f;
@@ -48,7 +66,7 @@ public:
             if (!scene.intersect(ray, hit)) {
                 for (int i : scene.infinite_lights()) {
                     Spectrum le = scene.light(i).le(ray.d);
-                    if (!is_black(le)) radiance += beta * le * bsdf_weight(i, ray.d, {}, {});
+                    if (!is_black(le)) gather(beta * le * bsdf_weight(i, ray.d, {}, {}), depth);
                 }
                 break;
             }
@@ -58,7 +76,7 @@ public:
             const Material& mat = *si.material;
             if (si.light >= 0) {
                 Spectrum le = scene.light(si.light).radiance(si.ng, wo_world);
-                if (!is_black(le)) radiance += beta * le * bsdf_weight(si.light, ray.d, si.p, si.ng);
+                if (!is_black(le)) gather(beta * le * bsdf_weight(si.light, ray.d, si.p, si.ng), depth);
             }
             if (ctx.max_depth > 0 && depth >= ctx.max_depth) break;
 
@@ -71,7 +89,7 @@ public:
             Vec3 wo = si.shading.to_local(wo_world);
             // Seen from a side the shading normal disagrees with: no consistent reflection exists.
             if (!consistent_side(si, wo_world, wo)) break;
-            if (use_nee && !bsdf.is_delta()) radiance += beta * direct_light(ctx, si, bsdf, bctx, wo, sampler);
+            if (use_nee && !bsdf.is_delta()) gather(beta * direct_light(ctx, si, bsdf, bctx, wo, sampler), depth + 1);
 
             std::optional<Bounce> bounce = sample_bounce(si, bsdf, bctx, wo, sampler);
             if (!bounce) break;
@@ -88,7 +106,6 @@ public:
         return radiance;
     }
 
-private:
     Spectrum direct_light(const RenderContext& ctx, const SurfaceInteraction& si, const BSDF& bsdf,
                           const BSDFContext& bctx, const Vec3& wo, Sampler& sampler) const {
         const Scene& scene = ctx.scene;
