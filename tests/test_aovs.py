@@ -286,3 +286,12 @@ def test_splatting_integrators_refuse_the_split_aovs(integrator: str) -> None:
         _native.render_chunk(
             lit_room(), _settings(integrator=integrator, aovs=["indirect"]), (0, 0, 4, 4), (0, 1)
         )
+
+
+def test_the_sample_count_counts_every_pixels_samples_across_chunks() -> None:
+    scene = lit_room()
+    settings = _settings(filter="mitchell", aovs=["sample_count"])
+    first = render_chunk(scene, settings, samples=(0, 3), seed=1)
+    both = first.accumulate(render_chunk(scene, settings, samples=(3, 4), seed=1))
+    np.testing.assert_array_equal(first.aov_image("sample_count"), 3)
+    np.testing.assert_array_equal(both.aov_image("sample_count"), 7)

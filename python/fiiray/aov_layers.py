@@ -1,6 +1,6 @@
 """AOVs as EXR layers, named as Blender and Nuke name them: Albedo.R/G/B, Normal.X/Y/Z,
-Depth.Z, Position.X/Y/Z, Emit.R/G/B, IndexOB.X, IndexMA.X, Direct.R/G/B, Indirect.R/G/B; and the
-raw image kept beside a denoised one as Raw.R/G/B."""
+Depth.Z, Position.X/Y/Z, Emit.R/G/B, IndexOB.X, IndexMA.X, Direct.R/G/B, Indirect.R/G/B,
+SampleCount.X; and the raw image kept beside a denoised one as Raw.R/G/B."""
 
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ AOV_LAYERS: dict[str, tuple[str, tuple[str, ...]]] = {
     "material_id": ("IndexMA", ("X",)),
     "direct": ("Direct", ("R", "G", "B")),
     "indirect": ("Indirect", ("R", "G", "B")),
+    "sample_count": ("SampleCount", ("X",)),
 }
 AOV_CHANNELS = {name: len(channels) for name, (_, channels) in AOV_LAYERS.items()}
 # Whole numbers every sample of a pixel shares (native aov.h): their sum / weight is the id up
@@ -30,7 +31,9 @@ ID_AOVS = ("object_id", "material_id")
 
 def aov_values(name: str, sums: np.ndarray, weight: np.ndarray) -> np.ndarray:
     """An AOV's pixel values, float32 (h, w, channels), from its sums and the pixels' weight
-    (h, w): sum / weight, 0 where no weight landed."""
+    (h, w): sum / weight, 0 where no weight landed; a count is its sum."""
+    if name == "sample_count":
+        return sums.astype(np.float32)
     w = weight[..., None]
     with np.errstate(invalid="ignore", divide="ignore"):
         values = np.where(w > 0.0, sums / w, 0.0)

@@ -60,6 +60,7 @@ AOVS = (
     "material_id",
     "direct",
     "indirect",
+    "sample_count",
 )
 # AOVs that split path tracing's own estimate by path length (native RadianceSplit).
 SPLIT_AOVS = ("direct", "indirect")

@@ -16,11 +16,12 @@ struct AovSet {
     bool albedo = false, normal = false, depth = false, position = false, emission = false;
     bool object_id = false, material_id = false;
     bool direct = false, indirect = false;
+    bool sample_count = false;  // the camera samples each pixel took (fewer where a render stopped)
     bool ids() const { return object_id || material_id; }
     bool per_sample() const { return albedo || normal || depth || position || emission; }
     // Parts of the integrator's own estimate (RadianceSplit): path and simple only.
     bool splits() const { return direct || indirect; }
-    bool any() const { return per_sample() || ids() || splits(); }
+    bool any() const { return per_sample() || ids() || splits() || sample_count; }
 };
 
 // Throws std::invalid_argument naming an unknown or repeated name and the known ones.
@@ -62,9 +63,10 @@ AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec
                          Sampler& sampler);
 
 // A render's AOV sums, each empty unless requested: albedo, normal, position, emission, direct,
-// indirect width*height*3, depth and the ids width*height.
+// indirect width*height*3, depth, the ids and sample_count width*height.
 struct AovBuffers {
-    std::vector<double> albedo, normal, depth, position, emission, object_id, material_id, direct, indirect;
+    std::vector<double> albedo, normal, depth, position, emission, object_id, material_id, direct, indirect,
+        sample_count;
     void allocate(const AovSet& set, size_t pixels);
 };
 

@@ -446,6 +446,7 @@ py::dict render_chunk_py(const Scene& scene, const py::dict& settings, std::tupl
     if (rs.aovs.material_id) out["aov_material_id"] = moved_array(b.aovs.material_id, {b.height, b.width, 1});
     if (rs.aovs.direct) out["aov_direct"] = moved_array(b.aovs.direct, {b.height, b.width, 3});
     if (rs.aovs.indirect) out["aov_indirect"] = moved_array(b.aovs.indirect, {b.height, b.width, 3});
+    if (rs.aovs.sample_count) out["aov_sample_count"] = moved_array(b.aovs.sample_count, {b.height, b.width, 1});
     return out;
 }
 

@@ -10,7 +10,7 @@ namespace {
 constexpr int kMaxAovSegments = 16;
 
 constexpr const char* kAovNames =
-    "albedo, normal, depth, position, emission, object_id, material_id, direct, indirect";
+    "albedo, normal, depth, position, emission, object_id, material_id, direct, indirect, sample_count";
 
 Spectrum clamp01(const Spectrum& s) { return vmin(vmax(s, Spectrum(0.0f)), Spectrum(1.0f)); }
 
@@ -28,6 +28,7 @@ AovSet parse_aovs(const std::vector<std::string>& names) {
                      : name == "material_id" ? &set.material_id
                      : name == "direct" ? &set.direct
                      : name == "indirect" ? &set.indirect
+                     : name == "sample_count" ? &set.sample_count
                                           : nullptr;
         if (!flag) throw std::invalid_argument("unknown AOV '" + name + "'; use one of: " + kAovNames);
         if (*flag) throw std::invalid_argument("AOV '" + name + "' is asked for twice; name each AOV once");
@@ -102,6 +103,7 @@ void AovBuffers::allocate(const AovSet& set, size_t pixels) {
     if (set.material_id) material_id.assign(pixels, 0.0);
     if (set.direct) direct.assign(pixels * 3, 0.0);
     if (set.indirect) indirect.assign(pixels * 3, 0.0);
+    if (set.sample_count) sample_count.assign(pixels, 0.0);
 }
 
 void AovPixel::add(double weight, const AovSample& s) {

@@ -138,6 +138,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                     }
                     out.weight[index] = wsum;
                     if (aovs.any()) aov_sums.store(out.aovs, index);
+                    if (aovs.sample_count) out.aovs.sample_count[index] = double(s - first_sample);
                     done_samples.fetch_add(sample_count & 63, std::memory_order_relaxed);
                     if (s == first_sample + sample_count) done_pixels.fetch_add(1, std::memory_order_relaxed);
                 }
