@@ -408,8 +408,8 @@ def image_png(
 def image_exr(request: Request, job_id: str, denoised: Denoised = False) -> Response:
     """The image so far as linear float32 OpenEXR, with the job's AOVs as layers (Albedo.R/G/B,
     Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B, IndexOB.X, IndexMA.X, Direct.R/G/B,
-    Indirect.R/G/B, SampleCount.X); denoised on request, the raw image then kept as the Raw.R/G/B layer; named
-    after the job."""
+    Indirect.R/G/B, SampleCount.X); denoised on request, the raw image then kept as the Raw.R/G/B
+    layer; named after the job."""
     name, data = _merged(request, job_id, (Farm.exr, Farm.denoised_exr), denoised)
     headers = {"Content-Disposition": content_disposition(_download_name(name, "exr", denoised))}
     return Response(data, media_type="image/x-exr", headers=headers)
