@@ -9,10 +9,12 @@ from analytic_scenes import facing_plane, lit_room, quad
 
 from fiiray import _native
 from fiiray.render import render_chunk
-from fiiray.settings import AOVS, RenderSettings
+from fiiray.settings import AOVS, SPLIT_AOVS, RenderSettings
 
 RES = 24
 ALL = list(AOVS)
+# Those every pixel-sampling integrator renders alike (the others split path tracing's estimate).
+FIRST_HIT = [name for name in AOVS if name not in SPLIT_AOVS]
 COLOUR = (0.2, 0.5, 0.8)
 DISTANCE = 3.0
 
@@ -149,11 +151,11 @@ def test_escaped_rays_give_the_clamped_environment_and_no_normal() -> None:
 def test_every_pixel_sampling_integrator_renders_the_same_aovs(integrator: str) -> None:
     scene = lit_room(with_glass=True)
     rect, samples = (0, 0, 8, 8), (0, 2)
-    path = _native.render_chunk(scene, _settings(width=8, height=8, aovs=ALL), rect, samples)
+    path = _native.render_chunk(scene, _settings(width=8, height=8, aovs=FIRST_HIT), rect, samples)
     other = _native.render_chunk(
-        scene, _settings(width=8, height=8, integrator=integrator, aovs=ALL), rect, samples
+        scene, _settings(width=8, height=8, integrator=integrator, aovs=FIRST_HIT), rect, samples
     )
-    for name in ALL:
+    for name in FIRST_HIT:
         np.testing.assert_array_equal(other[f"aov_{name}"], path[f"aov_{name}"])
 
 
@@ -188,3 +190,108 @@ def test_pssmlt_refuses_aovs_naming_the_integrators_that_render_them() -> None:
         _native.render_chunk(
             lit_room(), _settings(integrator="pssmlt", aovs=["albedo"]), (0, 0, RES, RES), (0, 1)
         )
+
+
+@pytest.mark.parametrize("filter_name", ["gaussian", "mitchell"])
+def test_ids_name_the_instance_and_material_each_pixel_centre_sees(filter_name: str) -> None:
+    # Two quads in the left and right of the view, the second instance sharing the first's
+    # material, a third with a material of its own above them; the rest is background.
+    b = _native.SceneBuilder()
+    first, second = b.add_material("diffuse", {}), b.add_material("diffuse", {"color": COLOUR})
+    left = b.add_mesh(*quad([(-1, -1, 0), (0, -1, 0), (0, 0, 0), (-1, 0, 0)]))
+    b.add_instance(left, np.eye(4), first)
+    shifted = np.eye(4)
+    shifted[0, 3] = 1
+    b.add_instance(left, shifted, first)
+    b.add_instance(
+        b.add_mesh(*quad([(-1, 0, 0), (1, 0, 0), (1, 1, 0), (-1, 1, 0)])), np.eye(4), second
+    )
+    b.set_camera(
+        "orthographic", {"pos": (0, 0, 5), "lookAt": (0, 0, 0), "up": (0, 1, 0), "scale": 2}
+    )
+    b.set_environment((0.5, 0.5, 0.5))
+    scene = b.build(threads=1)
+    res = 16
+    settings = {
+        "width": res,
+        "height": res,
+        "filter": filter_name,
+        "aovs": ["object_id", "material_id"],
+    }
+    out = render_chunk(scene, settings, samples=(0, 5), seed=3, threads=1)
+    objects, materials = out.aov_image("object_id")[..., 0], out.aov_image("material_id")[..., 0]
+    # Pixel centres at x, y = -2 + (i + 0.5) / 4: the quads cover [-1, 1]^2 (rows from the top).
+    inside = slice(res // 4, 3 * res // 4)
+    expected_objects = np.zeros((res, res))
+    expected_objects[inside, inside] = 3
+    expected_objects[res // 2 : 3 * res // 4, res // 4 : res // 2] = 1
+    expected_objects[res // 2 : 3 * res // 4, res // 2 : 3 * res // 4] = 2
+    np.testing.assert_array_equal(objects, expected_objects)
+    np.testing.assert_array_equal(
+        materials, np.where(expected_objects == 3, 2, np.minimum(expected_objects, 1))
+    )
+    # Every sample range and tile gives the same ids: the sums add up to the same pixels.
+    parts = render_chunk(scene, settings, samples=(0, 2), seed=3).accumulate(
+        render_chunk(scene, settings, samples=(2, 3), seed=3)
+    )
+    np.testing.assert_array_equal(parts.aov_image("object_id")[..., 0], objects)
+
+
+@pytest.mark.parametrize(
+    ("integrator", "extra"),
+    [("path", {}), ("simple", {}), ("path", {"filter": "mitchell"}), ("path", {"clamp": 0.3})],
+)
+def test_emission_direct_and_indirect_add_up_to_the_image(
+    integrator: str, extra: dict[str, object]
+) -> None:
+    scene = lit_room(with_glass=True, light_in_view=True)
+    aovs = ["emission", "direct", "indirect"]
+    settings = _settings(integrator=integrator, aovs=aovs, **extra)
+    rect, samples = (0, 0, RES, RES), (0, 6)
+    out = _native.render_chunk(scene, settings, rect, samples, seed=4, threads=2)
+    beauty = _native.render_chunk(
+        scene, _settings(integrator=integrator, **extra), rect, samples, seed=4, threads=2
+    )
+    # Asking for the parts changes nothing of the image, and the parts sum to it.
+    np.testing.assert_array_equal(out["radiance"], beauty["radiance"])
+    parts = out["aov_emission"] + out["aov_direct"] + out["aov_indirect"]
+    if "clamp" in extra:
+        # The clamp scales each sample's parts alike; the emission AOV itself is not clamped,
+        # so the parts add up to the image where no emitter is seen.
+        unlit = (out["aov_emission"] == 0).all(axis=2)
+        assert unlit.sum() > RES * RES // 2
+        np.testing.assert_allclose(parts[unlit], out["radiance"][unlit], rtol=1e-5, atol=1e-9)
+        assert (parts[~unlit] > out["radiance"][~unlit]).any()
+    else:
+        np.testing.assert_allclose(parts, out["radiance"], rtol=1e-5, atol=1e-9)
+    for name in ("direct", "indirect"):
+        assert out[f"aov_{name}"].sum() > 0.05 * out["radiance"].sum(), name
+
+
+def test_paths_of_two_segments_have_no_indirect_part() -> None:
+    scene = lit_room()
+    settings = _settings(max_depth=2, aovs=["emission", "direct", "indirect"])
+    out = _native.render_chunk(scene, settings, (0, 0, RES, RES), (0, 4), seed=2)
+    assert not out["aov_indirect"].any() and out["aov_direct"].sum() > 0
+    np.testing.assert_allclose(
+        out["aov_emission"] + out["aov_direct"], out["radiance"], rtol=1e-5, atol=1e-9
+    )
+
+
+@pytest.mark.parametrize("integrator", ["light", "bidir"])
+def test_splatting_integrators_refuse_the_split_aovs(integrator: str) -> None:
+    with pytest.raises(ValueError, match="path or simple"):
+        RenderSettings(integrator=integrator, aovs=("direct",))
+    with pytest.raises(ValueError, match="path or simple"):
+        _native.render_chunk(
+            lit_room(), _settings(integrator=integrator, aovs=["indirect"]), (0, 0, 4, 4), (0, 1)
+        )
+
+
+def test_the_sample_count_counts_every_pixels_samples_across_chunks() -> None:
+    scene = lit_room()
+    settings = _settings(filter="mitchell", aovs=["sample_count"])
+    first = render_chunk(scene, settings, samples=(0, 3), seed=1)
+    both = first.accumulate(render_chunk(scene, settings, samples=(3, 4), seed=1))
+    np.testing.assert_array_equal(first.aov_image("sample_count"), 3)
+    np.testing.assert_array_equal(both.aov_image("sample_count"), 7)

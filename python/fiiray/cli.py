@@ -152,13 +152,21 @@ def build_parser() -> argparse.ArgumentParser:
         "--aov",
         metavar="NAMES",
         help=f"also render these AOVs, comma-separated ({', '.join(AOVS)}), as layers of the "
-        ".exr outputs (Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B)",
+        ".exr outputs (Albedo.R/G/B, Normal.X/Y/Z, Depth.Z, Position.X/Y/Z, Emit.R/G/B, "
+        "IndexOB.X, IndexMA.X, Direct.R/G/B, Indirect.R/G/B, SampleCount.X)",
     )
     r.add_argument(
         "--denoise",
         action="store_true",
         help="denoise with Open Image Denoise (renders the albedo and normal AOVs for it); the "
         "raw image is kept as the Raw layer of .exr outputs, as NAME.raw.EXT beside others",
+    )
+    r.add_argument(
+        "--clamp",
+        type=float,
+        metavar="MAX",
+        help="radiance clamp: scale every sample down to a largest channel of at most MAX "
+        "(fewer fireflies, a biased image; off by default)",
     )
     r.add_argument(
         "--strategy-images",
@@ -333,7 +341,13 @@ def cmd_render(args: argparse.Namespace) -> int:
         overrides["spp"] = args.spp
     if args.integrator is not None:
         overrides["integrator"] = args.integrator
-    for name in ("light_sampler", "pssmlt_integrator", "pssmlt_large_step", "pssmlt_chains"):
+    for name in (
+        "light_sampler",
+        "pssmlt_integrator",
+        "pssmlt_large_step",
+        "pssmlt_chains",
+        "clamp",
+    ):
         if getattr(args, name) is not None:
             overrides[name] = getattr(args, name)
     if args.resolution is not None:

@@ -1,9 +1,11 @@
+#include <cmath>
 #include "fiiray/aov.h"
 #include "fiiray/filter.h"
 #include "fiiray/frame_splats.h"
 #include "fiiray/integrator.h"
 #include "fiiray/metropolis.h"
 #include "fiiray/parallel_render.h"
+#include "fiiray/radiance_clamp.h"
 #include "fiiray/render.h"
 #include "fiiray/threads.h"
 
@@ -24,6 +26,9 @@ void validate(const RenderSettings& s, const PixelRect& r) {
                                     ") is empty or outside the frame");
     if (s.light_sampler != "bvh" && s.light_sampler != "power")
         throw std::invalid_argument("unknown light sampler '" + s.light_sampler + "'; use one of: bvh, power");
+    if (!(s.clamp >= 0) || !std::isfinite(s.clamp))
+        throw std::invalid_argument("clamp " + std::to_string(s.clamp) +
+                                    " is out of range; use 0 (off) or the largest channel value a sample may add");
     if (s.aovs.any() && s.integrator == "pssmlt")
         throw std::invalid_argument(
             "AOVs are computed from each pixel's camera samples, which pssmlt does not take (its chains wander "
@@ -44,6 +49,10 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     Filter filter(settings.filter, settings.filter_radius);
     std::unique_ptr<Integrator> integrator = make_integrator(settings.integrator, settings.strategies);
     integrator->check_scene(scene);
+    if (settings.aovs.splits() && !integrator->can_split())
+        throw std::invalid_argument("the direct and indirect AOVs split path tracing's own estimate; render them with "
+                                    "the path or simple integrator (" + settings.integrator +
+                                    " spreads its paths over the frame)");
     // Camera samples reach radius - 1/2 pixels beyond the film; connections must reach as far.
     std::unique_ptr<Camera> camera =
         make_camera(scene.camera(), settings.width, settings.height, std::max(0.0f, filter.radius() - 0.5f));
@@ -79,6 +88,11 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                     size_t index = static_cast<size_t>(py - rect.y0) * out.width + (px - rect.x0);
                     double sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0}, wsum = 0;
                     AovPixel aov_sums;
+                    PixelIds ids;
+                    if (aovs.ids()) {
+                        Vec2 centre(static_cast<float>((px + 0.5) * inv_w), static_cast<float>((py + 0.5) * inv_h));
+                        ids = centre_ids(scene, camera->generate_ray(centre, Vec2(0.5f, 0.5f)));
+                    }
                     uint64_t s = first_sample;
                     for (; s < first_sample + sample_count; ++s) {
                         if (stopped()) break;
@@ -90,15 +104,28 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                                  static_cast<float>((py + 0.5 + fs.offset.y) * inv_h));
                         Vec2 lens = sampler.next_2d();
                         Ray primary = camera->generate_ray(ndc, lens);
-                        Spectrum l = integrator->li(ctx, primary, sampler, splats);
-                        if (aovs.any()) {
+                        RadianceSplit split;
+                        Spectrum l = aovs.splits() ? integrator->li_split(ctx, primary, sampler, split)
+                                                   : integrator->li(ctx, primary, sampler, splats);
+                        if (aovs.per_sample()) {
                             aov_sampler.start_sample(static_cast<uint32_t>(px), static_cast<uint32_t>(py), s);
                             aov_sums.add(fs.weight, first_hit_aovs(ctx, primary, view.pos, view.forward, aov_sampler));
                         }
+                        // By the weight the pixel divides by (never negative): sum / weight is the id.
+                        if (aovs.ids()) aov_sums.add_ids(filter.mean_weight(), ids);
                         if (!is_finite(l)) {
                             ++local_nonfinite;
                             l = Spectrum();
+                            split = {};
                         }
+                        Spectrum clamped = clamp_radiance(l, settings.clamp);
+                        if (aovs.splits()) {
+                            // The parts scale with the clamp, so that they still sum to the pixel.
+                            float m = max_component(l);
+                            float scale = m > 0 ? max_component(clamped) / m : 1.0f;
+                            aov_sums.add_split(fs.weight, {split.emitted * scale, split.direct * scale, split.indirect * scale});
+                        }
+                        l = clamped;
                         for (int c = 0; c < 3; ++c) {
                             sum[c] += fs.weight * double(l[c]);
                             sum_sq[c] += double(l[c]) * double(l[c]);
@@ -111,6 +138,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
                     }
                     out.weight[index] = wsum;
                     if (aovs.any()) aov_sums.store(out.aovs, index);
+                    if (aovs.sample_count) out.aovs.sample_count[index] = double(s - first_sample);
                     done_samples.fetch_add(sample_count & 63, std::memory_order_relaxed);
                     if (s == first_sample + sample_count) done_pixels.fetch_add(1, std::memory_order_relaxed);
                 }
@@ -127,7 +155,7 @@ ChunkBuffers render_chunk(const Scene& scene, const RenderSettings& settings, Pi
     std::vector<IndependentSampler> aov_samplers(size_t(threads), IndependentSampler(mix64(seed) ^ 0xA0F5A0F5A0F5A0F5ULL));
     std::vector<std::unique_ptr<FrameSplats>> splats;
     if (integrator->splats())
-        for (int t = 0; t < threads; ++t) splats.push_back(std::make_unique<FrameSplats>(settings.width, settings.height, filter));
+        for (int t = 0; t < threads; ++t) splats.push_back(std::make_unique<FrameSplats>(settings.width, settings.height, filter, settings.clamp));
     run_parallel(
         run, threads, [&](int t) { work(*samplers[t], aov_samplers[t], splats.empty() ? nullptr : splats[t].get()); },
         [&] { return static_cast<double>(done_samples.load()) / (static_cast<double>(pixels) * sample_count); },
