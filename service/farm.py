@@ -32,7 +32,7 @@ from fiiray.service.denoiser import DenoiseInput, FarmDenoiser, denoised_path
 from fiiray.service.eventbus import Event, EventBus
 from fiiray.service.job import FINAL_STATES, Job, JobSpec
 from fiiray.service.merged_frame import MergedFrame
-from fiiray.service.merger import JobImage
+from fiiray.service.merger import JobImage, buffer_bytes, buffer_bytes_per_pixel
 from fiiray.service.settings import ServiceSettings
 from fiiray.service.timeout_checker import PendingEntry, TimeoutPolicy, gone_workers, lost_entries
 
@@ -40,6 +40,10 @@ log = logging.getLogger("fiiray.farm")
 
 SERVICE_CONSUMER = "service"
 REPORTS_PER_READ = 256
+# What one read of the report stream may bring at most, by the reports' estimated sizes: the
+# tiles of a big frame are megabytes each, a light-tracing job's every report carries a
+# whole-frame splat buffer.
+REPORT_BYTES_PER_READ = 256 * 2**20
 # Timeouts are judged in seconds to minutes; checking more often than this only costs.
 TIMEOUT_CHECK_INTERVAL = 0.5
 
@@ -48,6 +52,18 @@ def _empty_image(spec: JobSpec) -> JobImage:
     """A job's frame before any chunk merged: its size, splats and AOVs as its settings say."""
     s = spec.settings
     return JobImage(s["width"], s["height"], spec.splatting, s.get("aovs", ()))
+
+
+def _report_bytes(job: Job) -> int:
+    """About how large a report of the job is: its largest chunk's sums, and the whole frame's
+    splats for light tracing."""
+    x0, y0, x1, y1 = job.regions[0]
+    s = job.spec.settings
+    sums = (x1 - x0) * (y1 - y0) * buffer_bytes_per_pixel(False, s.get("aovs", ()))
+    if not job.spec.splatting:
+        return sums
+    width, height = s["width"], s["height"]
+    return sums + buffer_bytes(width, height, True) - buffer_bytes(width, height, False)
 
 
 def _acknowledge(pipe: Any, stream: str, group: str, entry_ids: list[str]) -> None:
@@ -161,12 +177,21 @@ class Farm:
         if now - self._last_checkpoint >= interval:
             self.checkpoint()
 
-    def _read_reports(self, last_id: str, block_ms: int) -> list[tuple[str, dict[Any, Any]]]:
+    def _reports_per_read(self) -> int:
+        with self.lock:
+            largest = max(
+                (_report_bytes(j) for j in self.jobs.values() if j.job_id in self.frames), default=1
+            )
+        return max(1, min(REPORTS_PER_READ, REPORT_BYTES_PER_READ // largest))
+
+    def _read_reports(
+        self, last_id: str, block_ms: int, count: int | None = None
+    ) -> list[tuple[str, dict[Any, Any]]]:
         answer = self.redis.xreadgroup(
             fp.REPORT_GROUP,
             SERVICE_CONSUMER,
             {fp.REPORT_STREAM: last_id},
-            count=REPORTS_PER_READ,
+            count=count or self._reports_per_read(),
             block=block_ms or None,
         )
         if not answer:
@@ -251,13 +276,14 @@ class Farm:
             self._retire_entries(stale)
         self._needs_restore = False
         # Reports read before the restart but never acknowledged: handle them again.
+        count = self._reports_per_read()
         while True:
-            backlog = self._read_reports("0", 0)
+            backlog = self._read_reports("0", 0, count)
             if not backlog:
                 break
             for entry_id, fields in backlog:
                 self._handle_report(entry_id, fields, now)
-            if len(backlog) < REPORTS_PER_READ:
+            if len(backlog) < count:
                 break
             self.checkpoint(force=True)
 

@@ -19,8 +19,9 @@ from farm_harness import REPO, SCENES, served_farm
 from bench.farm_latency import Poller, timed
 
 WIDTH, HEIGHT, TILE = 2048, 1024, 512
-# Generous for a loaded 2-core machine; a listing that waits for a merge takes seconds.
-P99_BOUND = 0.2
+# Generous for a 2-core machine shared with other work (p99 70-150 ms at load average 11);
+# a listing that waits for a merge takes seconds.
+P99_BOUND = 0.3
 ACTION_BOUND = 1.0
 
 
