@@ -668,13 +668,22 @@ class Farm:
             if job is None:  # deleted
                 continue
             picture = frame.rgb_and_layers() if frame is not None else None
+            failure = None
             if picture is not None:
                 rgb, layers = picture
-                write_image(self.final_image_path(job_id, "exr"), rgb, layers=layers)
-                write_image(self.final_image_path(job_id, "png"), rgb)
+                try:
+                    write_image(self.final_image_path(job_id, "exr"), rgb, layers=layers)
+                    write_image(self.final_image_path(job_id, "png"), rgb)
+                except OSError as e:
+                    failure = e
             with self.lock:
                 if self.jobs.get(job_id) is not job:  # deleted while its images were written
                     shutil.rmtree(self.job_dir(job_id), ignore_errors=True)
+                    continue
+                if failure is not None:
+                    # The sums stay, in memory and on disk: tried again at the next pass.
+                    log.warning("job %s: cannot write its final images: %s", job_id, failure)
+                    self._ended.append(job_id)
                     continue
                 # The job is over: its final images replace the sums (which only a running
                 # job needs).
