@@ -408,22 +408,21 @@ class Farm:
                 room -= 1
                 if job.chunks_done == 0:
                     candidates.remove(job)
-            self._queue_new(chosen)
-            return len(chosen)
-
-    def _queue_new(self, chosen: list[tuple[Job, Chunk]]) -> None:
-        """Put new chunks on the chunk stream and their records in Redis: one round trip."""
-        if not chosen:
-            return
-        pipe = self.redis.pipeline(transaction=True)
-        for job, chunk in chosen:
-            pipe.xadd(fp.CHUNK_STREAM, self._task(job, chunk, chunk.attempt).to_fields())
-        for job, chunk in chosen:
-            store.save_chunks(pipe, job.job_id, [chunk])
+            if not chosen:
+                return 0
+            pipe = self.redis.pipeline(transaction=True)
+            for job, chunk in chosen:
+                pipe.xadd(fp.CHUNK_STREAM, self._task(job, chunk, chunk.attempt).to_fields())
+            for job, chunk in chosen:
+                store.save_chunks(pipe, job.job_id, [chunk])
+        # One round trip for them all, outside the lock. Until their entry ids are known here a
+        # cancel cannot retire their entries; a worker that takes one finds the job cancelled.
         entry_ids = pipe.execute()[: len(chosen)]
-        for (_, chunk), entry_id in zip(chosen, entry_ids, strict=True):
-            chunk.entry_id = entry_id.decode()
-            self._mark_chunk(chunk)
+        with self.lock:
+            for (_, chunk), entry_id in zip(chosen, entry_ids, strict=True):
+                chunk.entry_id = entry_id.decode()
+                self._mark_chunk(chunk)
+        return len(chosen)
 
     # --- reports ------------------------------------------------------------------------------
     def _handle_report(self, report_id: str, fields: dict[Any, Any], now: float) -> None:
@@ -525,7 +524,7 @@ class Farm:
             self._unsaved_images.add(job.job_id)
             self._unsaved_reports.append(report_id)
             self._unsaved_entries.append(report.entry_id)
-            if chunk.entry_id != report.entry_id:
+            if chunk.entry_id and chunk.entry_id != report.entry_id:
                 self._unsaved_entries.append(chunk.entry_id)
 
     def _ack_reports(self, report_ids: list[str]) -> None:
