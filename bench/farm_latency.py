@@ -3,8 +3,10 @@ largest frame the farm allows merges, is checkpointed and ends.
 
 The farm's size limit is set to the frame (FIIRAY_MAX_WIDTH/HEIGHT), so the job is the largest
 allowed. Protocol-level workers (bench/stress_worker.py) return its tiles as fast as they can,
-so that the merger, not rendering, is what runs; another thread lists the jobs without pause,
-from the start of the merges to the final images of the cancelled job.
+so that the merger, not rendering, is what runs; they run at the lowest CPU priority (nice 19),
+as on a farm they run on other machines, and here they would otherwise take the service's
+cores. Another thread lists the jobs without pause, from the start of the merges to the final
+images of the cancelled job.
 """
 
 from __future__ import annotations
@@ -84,7 +86,9 @@ def run(cfg: BenchConfig) -> Section:
     try:
         env = {**os.environ, "FIIRAY_REDIS_URL": farm.redis_url()}
         workers = [
-            subprocess.Popen([sys.executable, "-m", "bench.stress_worker", f"l{i}"], env=env)
+            subprocess.Popen(
+                ["nice", "-n", "19", sys.executable, "-m", "bench.stress_worker", f"l{i}"], env=env
+            )
             for i in range(WORKERS)
         ]
         farm.wait_for_workers(WORKERS)
@@ -133,8 +137,8 @@ def run(cfg: BenchConfig) -> Section:
         [
             f"A {size}x{size} job (the farm's size limit; {size * size * 64 / 2**30:.2f} GiB of "
             f"merged sums, checkpointed every second) in {TILE}x{TILE} tiles of 1 sample "
-            f"({tile_mb:.1f} MB a report), {WORKERS} protocol-level workers returning them as "
-            f"fast as they can; merged {merged:,} tiles in {merge_seconds:.0f} s "
+            f"({tile_mb:.1f} MB a report), {WORKERS} protocol-level workers (at nice 19) returning "
+            f"them as fast as they can; merged {merged:,} tiles in {merge_seconds:.0f} s "
             f"({merged * tile_mb / merge_seconds:.0f} MB/s), then cancelled.",
             "",
             table(

@@ -1,6 +1,6 @@
 """Reads and control requests answer at once while the farm merges and checkpoints a big frame.
 
-A protocol-level worker (bench/stress_worker.py, in a process of its own) returns 512x512 tiles
+A protocol-level worker (bench/stress_worker.py, a process of its own) returns 512x512 tiles
 of a 2048x1024 frame as fast as it can: 15 MB of sums a report, a 128 MiB frame checkpointed as
 often as the farm can, and on cancel final images of 2 megapixels. Meanwhile another thread
 lists the jobs without pause (bench/farm_latency.py measures the same at the largest size).
@@ -28,7 +28,9 @@ ACTION_BOUND = 1.0
 def test_reads_and_cancel_answer_at_once_while_a_big_frame_merges(tmp_path: Path, redis_url):
     env = {**os.environ, "FIIRAY_REDIS_URL": redis_url, "PYTHONPATH": str(REPO)}
     with served_farm(tmp_path, redis_url) as farm:
-        worker = subprocess.Popen([sys.executable, "-m", "bench.stress_worker", "big"], env=env)
+        # At the lowest priority, as bench part (m): on a farm workers have machines of their own.
+        command = ["nice", "-n", "19", sys.executable, "-m", "bench.stress_worker", "big"]
+        worker = subprocess.Popen(command, env=env)
         try:
             scene_id = farm.upload(SCENES / "cornell-box")
             poller = Poller(farm.url, "merging")
