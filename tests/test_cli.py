@@ -174,6 +174,8 @@ def test_help_works_without_a_scene() -> None:
             "--sp (did you mean --spp?)",
         ),
         (["submit", "x.xml", "--wiat"], "usage: fiiray submit", "--wiat (did you mean --wait?)"),
+        # Not hidden by the missing -o.
+        (["render", str(CORNELL), "--out", "x.png"], "usage: fiiray render", "did you mean"),
         (["keys", "list", "--bogus"], "usage: fiiray keys list", "unrecognized arguments: --bogus"),
     ],
 )

@@ -82,23 +82,44 @@ class ArgumentParser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
 
-def _chosen_parser(parser: argparse.ArgumentParser, args: argparse.Namespace) -> Any:
-    """The (sub)command's parser that the arguments chose, e.g. that of `fiiray jobs show`."""
-    while True:
-        subcommands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
-        if not subcommands or getattr(args, subcommands[0].dest, None) is None:
-            return parser
-        parser = subcommands[0].choices[getattr(args, subcommands[0].dest)]
+def _chosen_parsers(parser: argparse.ArgumentParser, argv: Sequence[str]) -> list[Any]:
+    """The parsers the command words of `argv` choose, outermost first: for `fiiray jobs show
+    ID`, fiiray's, jobs' and show's."""
+    chain = [parser]
+    for word in argv:
+        if word == "--":
+            break
+        subcommands = [a for a in chain[-1]._actions if isinstance(a, argparse._SubParsersAction)]
+        if subcommands and word in subcommands[0].choices:
+            chain.append(subcommands[0].choices[word])
+    return chain
 
 
-def _unknown_arguments(parser: argparse.ArgumentParser, unknown: list[str]) -> str:
-    known = [o for a in parser._actions for o in a.option_strings]
+def _is_number(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+def _refuse_unknown_options(parser: argparse.ArgumentParser, argv: Sequence[str]) -> None:
+    """Exit with the command's usage if `argv` has an option it does not know, naming the
+    nearest one; before argparse, whose complaint about a missing required option would
+    otherwise hide the misspelt one (`--out` for `-o`)."""
+    chain = _chosen_parsers(parser, argv)
+    known = [o for p in chain for a in p._actions for o in a.option_strings]
     words = []
-    for arg in unknown:
-        flag = arg.split("=", 1)[0]
-        close = difflib.get_close_matches(flag, known, n=1, cutoff=0.6) if flag[:1] == "-" else []
-        words.append(f"{arg} (did you mean {close[0]}?)" if close else arg)
-    return f"unrecognized arguments: {' '.join(words)}"
+    for word in argv:
+        if word == "--":
+            break
+        flag = word.split("=", 1)[0]
+        if flag[:1] != "-" or flag in known or _is_number(word):
+            continue
+        close = difflib.get_close_matches(flag, known, n=1, cutoff=0.6)
+        words.append(f"{word} (did you mean {close[0]}?)" if close else word)
+    if words:
+        chain[-1].error(f"unrecognized arguments: {' '.join(words)}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -558,10 +579,9 @@ def cmd_convert(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args, unknown = parser.parse_known_args(argv)
-    if unknown:
-        chosen = _chosen_parser(parser, args)
-        chosen.error(_unknown_arguments(chosen, unknown))
+    words = sys.argv[1:] if argv is None else list(argv)
+    _refuse_unknown_options(parser, words)
+    args = parser.parse_args(words)
     try:
         return int(args.func(args))
     except CliError as e:
