@@ -1,4 +1,4 @@
-"""(m) Farm responsiveness: how long GET /api/v1/jobs, a submission and a cancel take while the
+"""(o) Farm responsiveness: how long GET /api/v1/jobs, a submission and a cancel take while the
 largest frame the farm allows merges, is checkpointed and ends.
 
 The farm's size limit is set to the frame (FIIRAY_MAX_WIDTH/HEIGHT), so the job is the largest
@@ -158,4 +158,4 @@ def run(cfg: BenchConfig) -> Section:
             f"Target: GET /api/v1/jobs p99 <= {P99_TARGET_MS:.0f} ms while the frame merges.",
         ]
     )
-    return Section("(m) Farm responsiveness while the largest frame merges", markdown)
+    return Section("(o) Farm responsiveness while the largest frame merges", markdown)

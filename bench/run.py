@@ -44,7 +44,7 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "textures": ("(j) Textures: memory, load time, cost of a lookup", textures.run),
     "blender": ("(k) Blender add-on: export, and fiiRay vs Cycles at equal error", blender.run),
     "denoise": ("(l) Denoising: raw vs Open Image Denoise", denoise.run),
-    "latency": ("(m) Farm responsiveness while the largest frame merges", farm_latency.run),
+    "latency": ("(o) Farm responsiveness while the largest frame merges", farm_latency.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

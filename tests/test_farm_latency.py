@@ -28,7 +28,7 @@ ACTION_BOUND = 1.0
 def test_reads_and_cancel_answer_at_once_while_a_big_frame_merges(tmp_path: Path, redis_url):
     env = {**os.environ, "FIIRAY_REDIS_URL": redis_url, "PYTHONPATH": str(REPO)}
     with served_farm(tmp_path, redis_url) as farm:
-        # At the lowest priority, as bench part (m): on a farm workers have machines of their own.
+        # At the lowest priority, as bench part (o): on a farm workers have machines of their own.
         command = ["nice", "-n", "19", sys.executable, "-m", "bench.stress_worker", "big"]
         worker = subprocess.Popen(command, env=env)
         try:
