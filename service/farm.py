@@ -46,6 +46,8 @@ REPORTS_PER_READ = 256
 REPORT_BYTES_PER_READ = 256 * 2**20
 # Timeouts are judged in seconds to minutes; checking more often than this only costs.
 TIMEOUT_CHECK_INTERVAL = 0.5
+# How long stop() waits for the loop's pass to end before the last checkpoint.
+STOP_SECONDS = 30.0
 
 
 def _empty_image(spec: JobSpec) -> JobImage:
@@ -134,7 +136,7 @@ class Farm:
         self._stop.set()
         self.denoiser.stop()
         if self._thread is not None:
-            self._thread.join(timeout=30)
+            self._thread.join(timeout=STOP_SECONDS)
         try:
             self._write_ended()
             self.checkpoint(force=True)
