@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import fiiray
 from fiiray import SceneError
 from fiiray.imageio import write_image
 from fiiray.meshio.serialized import read_serialized
@@ -272,6 +273,22 @@ def test_a_projector_keeps_its_frame_image_shape_and_irradiance(tmp_path: Path) 
     np.testing.assert_allclose(p["direction"], (0, 0, -1), atol=1e-12)
     np.testing.assert_allclose(p["up"], (0, 1, 0), atol=1e-12)
     assert d.textures[p["pattern"].name].type == "image"
+
+
+def test_an_area_emitter_may_glow_with_a_texture(tmp_path: Path) -> None:
+    write_image(tmp_path / "screen.exr", np.full((2, 4, 3), 3.0, np.float32))
+    d = scene(
+        tmp_path,
+        """<shape type="rectangle"><emitter type="area">
+             <texture name="radiance" type="bitmap"><string name="filename" value="screen.exr"/>
+             </texture></emitter></shape>""",
+    )
+    emitter = d.materials[d.instances[0].material]
+    assert emitter.type == "emitter"
+    assert d.textures[emitter.params["radiance"].name].type == "image"
+    # It renders: the camera looks at the glowing rectangle.
+    image = fiiray.render(fiiray.load_scene(tmp_path / "scene.xml"), spp=1)
+    assert image.max() == pytest.approx(3.0, rel=1e-5)
 
 
 # --------------------------------------------------------------------------- errors

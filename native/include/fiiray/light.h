@@ -74,8 +74,8 @@ public:
     // are where the ray along wi meets the light. Zero for delta lights.
     virtual float pdf_li(const LightSampleContext& ctx, const Vec3& wi, const Vec3& p_light, const Vec3& n_light) const = 0;
 
-    // Area lights: radiance leaving their surface, of normal n, toward unit w.
-    virtual Spectrum radiance(const Vec3& n, const Vec3& w) const { return {}; }
+    // Area lights: radiance leaving their surface at p, of normal n, toward unit w.
+    virtual Spectrum radiance(const Vec3& p, const Vec3& n, const Vec3& w) const { return {}; }
     // Lights at infinity: radiance arriving along a ray that escapes the scene in unit direction d.
     virtual Spectrum le(const Vec3& d) const { return {}; }
 

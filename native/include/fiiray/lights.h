@@ -8,18 +8,20 @@
 
 namespace fiiray {
 
-// The cut-out of a masked emitter's triangle: its opacity and where to look it up.
-struct EmitterMask {
-    FloatInput opacity;
+// Where a textured or cut-out emitter's triangle looks its radiance and opacity up: the uvs and
+// object-space points of its vertices.
+struct EmitterSurface {
+    FloatInput opacity{1.0f};
     Vec2 uv[3];
     Vec3 p_object[3];
 };
 
 // One triangle of an emissive mesh instance, in world space, emitting `radiance` from its front
 // (winding-order) side, or from both. `error` bounds the vertices' error (from the transform).
+// `surface` is needed when the radiance is a texture or the material a cut-out.
 std::shared_ptr<Light> make_triangle_light(const Vec3& v0, const Vec3& v1, const Vec3& v2, const Vec3& error,
-                                           Spectrum radiance, bool two_sided,
-                                           std::shared_ptr<const EmitterMask> mask = nullptr);
+                                           SpectrumInput radiance, bool two_sided,
+                                           std::shared_ptr<const EmitterSurface> surface = nullptr);
 
 // A uniform environment of the given radiance.
 std::shared_ptr<Light> make_constant_environment(Spectrum radiance);

@@ -11,13 +11,13 @@ namespace fiiray {
 struct Material {
     std::string type;
     BSDFPtr bsdf;
-    Spectrum emission;  // radiance leaving the front side (both sides when two_sided)
+    SpectrumInput emission;  // radiance leaving the front side (both sides when two_sided)
     bool two_sided = false;
     bool tangents = false;  // bsdf->needs_tangents(), read at every hit
     // An alpha mask: where opacity is below 1, rays pass the surface with that probability.
     bool masked = false;
     FloatInput opacity{1.0f};
-    bool is_emitter() const { return !is_black(emission); }
+    bool is_emitter() const { return !is_black(emission.max_value()); }
 };
 
 // Builds a material of a named type ("diffuse", "orenNayar", "perfectSpecular", "glass",

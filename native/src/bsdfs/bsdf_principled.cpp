@@ -465,7 +465,7 @@ const MaterialType& principled_material() {
             in.sheen_tint = p.colour_input(sheen_tint);
             Material m = reflector(std::make_shared<Principled>(std::move(in)));
             // Emission is what area lights read: a constant (Blender's is under the coat; here it is not).
-            m.emission = p.colour(emission_colour) * static_cast<float>(p.number(emission_strength));
+            m.emission = SpectrumInput(p.colour(emission_colour) * static_cast<float>(p.number(emission_strength)));
             m.two_sided = true;  // Blender's emissive meshes glow on both sides
             FloatInput opacity = p.number_input(alpha);
             if (!(opacity.is_constant() && opacity.eval({}) == 1)) {

@@ -61,7 +61,7 @@ AovSample first_hit_aovs(const RenderContext& ctx, const Ray& primary, const Vec
         }
         out.normal = dot(si.shading.n, wo_world) < 0 ? -si.shading.n : si.shading.n;
         if (si.light >= 0) {
-            Spectrum le = scene.light(si.light).radiance(si.ng, wo_world);
+            Spectrum le = scene.light(si.light).radiance(si.p, si.ng, wo_world);
             if (depth == 1) out.emission = le;
             if (!is_black(le)) {
                 out.albedo = beta * clamp01(le);

@@ -369,7 +369,7 @@ private:
             if (pt.at_infinity) return escaped(ctx, paths, t);
             if (pt.kind != Kind::Surface || pt.light < 0) return {};
             Vec3 w = normalize(paths.camera[t - 2].p - pt.p);
-            l = pt.beta * scene.light(pt.light).radiance(pt.n, w);
+            l = pt.beta * scene.light(pt.light).radiance(pt.p, pt.n, w);
         } else if (t == 1) {
             const Vertex& qs = paths.light[s - 1];
             if (!qs.connectible()) return {};
@@ -381,7 +381,7 @@ private:
             sampled.p = c->p_lens;
             if (qs.kind == Kind::Light) {
                 // A light vertex's beta already holds Le; it emits toward the lens or not.
-                if (is_black(scene.light(qs.light).radiance(qs.n, c->wi))) return {};
+                if (is_black(scene.light(qs.light).radiance(qs.p, qs.n, c->wi))) return {};
                 l = qs.beta * std::fabs(dot(qs.n, c->wi));
             } else {
                 l = qs.beta * surface_f(qs, paths.light[s - 2].p, c->p_lens, TransportMode::Importance);
@@ -494,7 +494,7 @@ std::vector<float> bidir_mis_weight_sums(const Scene& scene, const Camera& camer
                 if (!qs.connectible() || !pt.connectible() || !unoccluded(scene, qs, pt)) continue;
                 // Only connections that carry light make paths (as connect() requires).
                 Spectrum fq = s > 1                              ? surface_f(qs, paths.light[s - 2].p, pt.p, TransportMode::Importance)
-                              : light.type() == LightType::Area ? light.radiance(qs.n, normalize(pt.p - qs.p))
+                              : light.type() == LightType::Area ? light.radiance(qs.p, qs.n, normalize(pt.p - qs.p))
                               : Spectrum(pdf_light_next(scene, qs, pt) > 0 ? 1.0f : 0.0f);
                 Spectrum fp = surface_f(pt, paths.camera[t - 2].p, qs.p, TransportMode::Radiance);
                 if (is_black(fq) || is_black(fp)) continue;

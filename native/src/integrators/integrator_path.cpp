@@ -75,7 +75,7 @@ private:
             path_length += hit.t;
             const Material& mat = *si.material;
             if (si.light >= 0) {
-                Spectrum le = scene.light(si.light).radiance(si.ng, wo_world);
+                Spectrum le = scene.light(si.light).radiance(si.p, si.ng, wo_world);
                 if (!is_black(le)) gather(beta * le * bsdf_weight(si.light, ray.d, si.p, si.ng), depth);
             }
             if (ctx.max_depth > 0 && depth >= ctx.max_depth) break;

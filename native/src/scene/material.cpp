@@ -22,7 +22,7 @@ BSDFPtr nested_bsdf(const ParamMap& p, const ParamSpec& spec, const std::vector<
 }
 
 const MaterialType& emitter_material() {
-    static const ParamSpec radiance = colour_param("radiance", 1.0f, 0.0f, 1e12f, "emitted radiance");
+    static const ParamSpec radiance = colour_param("radiance", 1.0f, 0.0f, 1e12f, "emitted radiance").textured();
     static const ParamSpec two_sided = bool_param("twoSided", false, "emit from the back side too");
     // An emitter may also reflect (e.g. the walls of a glowing furnace); by default it is black.
     static const ParamSpec color = reflectance_param("color", 0.0f, "diffuse reflectance under the emission");
@@ -32,7 +32,7 @@ const MaterialType& emitter_material() {
          {radiance, two_sided, color}},
         [](const ParamMap& p, const std::vector<Material>&) {
             Material m;
-            m.emission = p.colour(radiance);
+            m.emission = p.colour_input(radiance);
             m.two_sided = p.flag(two_sided);
             Spectrum base = p.colour(color);
             m.bsdf = is_black(base) ? make_black() : make_lambert(base);

@@ -56,16 +56,16 @@ Scene::Scene(std::vector<std::shared_ptr<const Mesh>> meshes, std::vector<Instan
             Vec3 a, b, c;
             mesh.triangle(t, a, b, c);
             Vec3 error = inst.identity ? Vec3() : vmax(inst.transform.point_error(a), vmax(inst.transform.point_error(b), inst.transform.point_error(c)));
-            std::shared_ptr<EmitterMask> mask;
-            if (mat.masked) {
-                mask = std::make_shared<EmitterMask>();
-                mask->opacity = mat.opacity;
-                mesh.triangle_uvs(t, mask->uv[0], mask->uv[1], mask->uv[2]);
-                mask->p_object[0] = a, mask->p_object[1] = b, mask->p_object[2] = c;
+            std::shared_ptr<EmitterSurface> surface;
+            if (mat.masked || !mat.emission.is_constant()) {
+                surface = std::make_shared<EmitterSurface>();
+                surface->opacity = mat.opacity;
+                mesh.triangle_uvs(t, surface->uv[0], surface->uv[1], surface->uv[2]);
+                surface->p_object[0] = a, surface->p_object[1] = b, surface->p_object[2] = c;
             }
             area_lights.push_back(make_triangle_light(inst.transform.point(a), inst.transform.point(b),
                                                       inst.transform.point(c), error, mat.emission, mat.two_sided,
-                                                      std::move(mask)));
+                                                      std::move(surface)));
         }
         ++emissive_instances_;
     }

@@ -15,7 +15,8 @@ A spot's ``texture`` becomes the fiiRay spot's projected ``pattern``, turned upr
 ``projector`` (irradiance texture, scale, fov / focal_length as the perspective sensor reads
 them, to_world) becomes fiiRay's projector: both show the image upright as seen from the lamp,
 with to_world's +y up; Mitsuba's irradiance on the plane at unit distance is pi * scale *
-texture, so fiiRay's ``irradiance`` is pi * scale. Textured area emitters are refused.
+texture, so fiiRay's ``irradiance`` is pi * scale. An area emitter's radiance may be a texture;
+other emitters' constants may not.
 
 Environment maps: Mitsuba's lat-long map has its top row at +y, u = 0.25 toward +x and
 u = 0.5 toward +z (before ``to_world``); fiiRay's (Blender's) has its top row at +z, its
@@ -73,7 +74,7 @@ def area_material(imp: MitsubaImporter, node: Node, bsdf: Node | None, shape: No
             f"a shape's emitter must be of type 'area', not '{plugin.type}'; declare other "
             "emitters at the top of the scene"
         )
-    radiance = _emitted(imp, plugin, "radiance")
+    radiance = textures.color_param(imp, plugin, "radiance", 1.0, emitter=True)
     plugin.finish(("radiance",))
     color = (0.0, 0.0, 0.0)
     if bsdf is not None:
