@@ -19,7 +19,7 @@ from fiiray.service.auth import SUBMIT, Authenticator, resolve_token
 from fiiray.service.farm import Farm
 from fiiray.service.keys import KeyStore
 from fiiray.service.request_gate import BodyLimit, RequestGate
-from fiiray.service.routers import jobs, scenes, workers
+from fiiray.service.routers import colour, jobs, scenes, workers
 from fiiray.service.scene_store import SceneStore
 from fiiray.service.security_headers import SecurityHeaders
 from fiiray.service.settings import ServiceSettings
@@ -31,7 +31,7 @@ WEB_DIR = Path(__file__).resolve().parent.parent / "web"
 # An upload's multipart body holds the file and its framing (boundaries, part headers); the
 # endpoint holds the file itself to FIIRAY_MAX_UPLOAD_BYTES exactly.
 MULTIPART_FRAMING_BYTES = 64 * 1024
-ROUTERS = (scenes.router, jobs.router, workers.router)
+ROUTERS = (scenes.router, jobs.router, workers.router, colour.router)
 
 
 def create_app(

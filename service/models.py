@@ -7,10 +7,13 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from fiiray.colour import LOOKS, VIEWS
 from fiiray.service.names import control_character_problem
 from fiiray.settings import AOVS, INTEGRATORS, PSSMLT_INTEGRATORS
 
 Aov = Literal[AOVS]  # type: ignore[valid-type]
+ViewName = Literal[tuple(VIEWS)]  # type: ignore[valid-type]
+LookName = Literal[tuple(LOOKS)]  # type: ignore[valid-type]
 Integrator = Literal[INTEGRATORS]  # type: ignore[valid-type]
 PssmltIntegrator = Literal[PSSMLT_INTEGRATORS]  # type: ignore[valid-type]
 JobState = Literal["queued", "running", "paused", "finished", "failed", "cancelled"]
@@ -232,3 +235,22 @@ class WorkerStatus(BaseModel):
 class FarmInfo(BaseModel):
     redis_url: str = Field(description="The Redis workers connect to")
     version: str
+
+
+class ColourTransform(BaseModel):
+    """A display view or a look."""
+
+    name: str
+    description: str
+
+
+class ColourViews(BaseModel):
+    """What the image endpoints' `view` and `look` accept, and where they come from."""
+
+    views: list[ColourTransform]
+    looks: list[ColourTransform]
+    default_view: str
+    default_look: str
+    working_space: str = Field(description="The colour space of the linear images (EXR, f32)")
+    display: str = Field(description="The display every view encodes for")
+    config: str = Field(description="The OpenColorIO built-in config the transforms come from")

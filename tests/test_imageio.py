@@ -8,7 +8,8 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from fiiray.imageio import encode_image, read_image, srgb_oetf, tone_map, write_image
+from fiiray.imageio import encode_image, read_image, tone_map, write_image
+from fiiray.srgb import srgb_oetf
 
 
 def _read_png_bytes(path: Path) -> np.ndarray:
@@ -104,7 +105,7 @@ def test_tone_map_matches_oetf_formula() -> None:
     expected = np.round(
         np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055) * 255.0
     ).astype(np.uint8)
-    np.testing.assert_array_equal(tone_map(x), expected)
+    np.testing.assert_array_equal(tone_map(x[:, None])[:, 0], expected)  # one grey channel
     # The curve is continuous at the breakpoint (both pieces give 0.04045 there).
     assert abs(float(srgb_oetf(np.array(0.0031308))) - 0.04045) < 1e-5
 

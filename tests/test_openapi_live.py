@@ -52,4 +52,4 @@ def test_the_live_farm_answers_as_its_document_says(farm, tmp_path):
         command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
     )
     assert run.returncode == 0, run.stdout[-12000:] + run.stderr[-4000:]
-    assert "17 selected / 17 total" in run.stdout, run.stdout[-4000:]
+    assert "19 selected / 19 total" in run.stdout, run.stdout[-4000:]

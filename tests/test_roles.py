@@ -210,12 +210,15 @@ ENDPOINTS: dict[str, tuple[Case, set[Role]]] = {
     "job_events": (_get("/api/v1/jobs/{job_id}/events"), ANY_READER),
     "list_workers": (_get("/api/v1/workers"), ANY_READER),
     "farm_info": (_get("/api/v1/farm"), WORKERS),
+    "colour_views": (_get("/api/v1/colour/views"), ANY_READER),
+    "colour_lut": (_get("/api/v1/colour/views/filmic/lut"), ANY_READER),
 }
 # (operation id, option) -> a request with that option; the roles allowed are the operation's.
 # An option must not open an endpoint to more roles, nor close it to its own.
 OPTIONS: dict[tuple[str, str], Case] = {
     ("create_job", "aovs"): _create_job(aovs=["albedo", "depth"]),
     ("create_job", "denoise"): _create_job(denoise=True),
+    ("image_png", "view"): _get("/api/v1/jobs/{job_id}/image.png?view=aces&look=gamut-compress"),
     **{
         (operation_id, "denoised"): _get(
             f"/api/v1/jobs/{{job_id}}/{name}?denoised=true", denoise=True

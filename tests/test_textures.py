@@ -16,8 +16,8 @@ from test_scene_loader import check_error, write_scene
 from fiiray import _native, load_scene, render
 from fiiray.cli import format_info
 from fiiray.errors import SceneError
-from fiiray.imageio import srgb_eotf
 from fiiray.meshio import MeshData, read_ply, write_bmsh, write_ply
+from fiiray.srgb import srgb_eotf
 from fiiray.submit import bundle_scene
 
 # An asymmetric 2 x 2 image, row 0 at the top: red, green / blue, white.

@@ -18,6 +18,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from fiiray.colour import DEFAULT_LOOK, DEFAULT_VIEW, LOOKS, VIEWS
 from fiiray.scene_info import scene_info
 from fiiray.settings import AOVS, INTEGRATORS, LIGHT_SAMPLERS, PSSMLT_INTEGRATORS
 
@@ -127,6 +128,19 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=_non_negative_int, help="random seed")
     r.add_argument(
         "--exposure", type=float, default=0.0, help="exposure in stops applied when writing"
+    )
+    r.add_argument(
+        "--view",
+        choices=list(VIEWS),
+        default=DEFAULT_VIEW,
+        help="display view of .png outputs: standard (the sRGB curve, default), filmic, aces "
+        "(ACES 1.0 SDR Video); .exr and .hdr stay scene-linear",
+    )
+    r.add_argument(
+        "--look",
+        choices=list(LOOKS),
+        default=DEFAULT_LOOK,
+        help="look applied in scene-linear before the view of .png outputs (default none)",
     )
     r.add_argument(
         "--aov",
@@ -374,12 +388,12 @@ def cmd_render(args: argparse.Namespace) -> int:
     files = []
     try:
         for output in args.output:
+            display = {"exposure": args.exposure, "view": args.view, "look": args.look}
             if denoise_error is not None:
-                write_image(raw_path(output), result.buffers.image(), exposure=args.exposure)
+                write_image(raw_path(output), result.buffers.image(), **display)
                 files.append(raw_path(output))
             else:
-                exposure = args.exposure
-                files += write_render(output, result.buffers, denoised=denoised, exposure=exposure)
+                files += write_render(output, result.buffers, denoised=denoised, **display)
     except (OSError, ValueError) as e:
         raise CliError(_one_line(e), EXIT_FAILURE) from e
     written = ", ".join(str(f) for f in files)

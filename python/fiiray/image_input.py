@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from fiiray.imageio import srgb_eotf
+from fiiray.srgb import srgb_eotf
 
 # The largest image a scene may use: 2^27 texels (16384 x 8192), 1.5 GiB as float RGB.
 MAX_TEXELS = 1 << 27

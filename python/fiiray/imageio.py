@@ -1,7 +1,9 @@
-"""Image files for renders: linear float for .exr/.hdr, tone-mapped 8-bit for .png.
+"""Image files for renders: linear float for .exr/.hdr, display-encoded 8-bit for .png.
 
 Everything goes through OpenImageIO so that the formats are written by a maintained library; this
-module only decides the pixel encoding per extension.
+module only decides the pixel encoding per extension. EXRs stay scene-linear and say so: their
+`chromaticities` attribute names fiiRay's working space (Rec.709 primaries, D65 white). PNGs
+go through a display view and look (`fiiray.colour`, OpenColorIO).
 """
 
 from __future__ import annotations
@@ -14,6 +16,15 @@ from pathlib import Path
 
 import numpy as np
 import OpenImageIO as oiio
+
+from fiiray.colour import (
+    CHROMATICITIES,
+    DEFAULT_LOOK,
+    DEFAULT_VIEW,
+    check_look,
+    check_view,
+    display,
+)
 
 # Extension -> whether the format stores linear floats (True) or display-referred 8-bit (False).
 _FORMATS: dict[str, bool] = {".exr": True, ".hdr": True, ".png": False}
@@ -46,30 +57,30 @@ def check_image_path(path: str | PathLike[str]) -> Path:
     return p
 
 
-def srgb_oetf(linear: np.ndarray) -> np.ndarray:
-    """The sRGB opto-electronic transfer function (IEC 61966-2-1), for values in [0, 1]."""
-    x = np.asarray(linear, dtype=np.float64)
-    curve = 1.055 * np.power(np.maximum(x, 0.0), 1 / 2.4) - 0.055
-    return np.where(x <= 0.0031308, 12.92 * x, curve)
+def tone_map(
+    rgb: np.ndarray,
+    exposure: float = 0.0,
+    gamma: float | None = None,
+    view: str = DEFAULT_VIEW,
+    look: str = DEFAULT_LOOK,
+) -> np.ndarray:
+    """Linear radiance -> 8-bit display values: scale by 2**exposure, the look and the view
+    (`fiiray.colour`; the default `standard` is the sRGB curve of the clamped values), round.
 
-
-def srgb_eotf(encoded: np.ndarray) -> np.ndarray:
-    """The inverse of srgb_oetf: sRGB-encoded values in [0, 1] to linear, as float32."""
-    x = np.asarray(encoded, dtype=np.float32)
-    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4).astype(np.float32)
-
-
-def tone_map(rgb: np.ndarray, exposure: float = 0.0, gamma: float | None = None) -> np.ndarray:
-    """Linear radiance -> 8-bit display values: scale by 2**exposure, clamp, encode, round.
-
-    The encoding is the sRGB OETF, or x**(1/gamma) when a gamma is given (the original viewer's
-    adjustment). NaN becomes 0 and +inf becomes 255 so one broken pixel does not poison the
-    conversion.
+    A gamma replaces the standard view's sRGB curve by x**(1/gamma) (the original viewer's
+    adjustment); it goes with no other view or look. NaN becomes 0 and +inf 255 so one broken
+    pixel does not poison the conversion.
     """
+    if gamma is None:
+        return np.round(display(rgb, view, look, exposure) * 255.0).astype(np.uint8)
+    if view != DEFAULT_VIEW or look != DEFAULT_LOOK:
+        raise ValueError(
+            f"gamma replaces the standard view's sRGB curve; it cannot go with view '{view}' "
+            f"and look '{look}': leave gamma out or use view '{DEFAULT_VIEW}' without a look"
+        )
     x = np.asarray(rgb, dtype=np.float64) * (2.0**exposure)
     x = np.nan_to_num(x, nan=0.0, posinf=1.0, neginf=0.0)
-    x = np.clip(x, 0.0, 1.0)
-    encoded = srgb_oetf(x) if gamma is None else np.power(x, 1.0 / gamma)
+    encoded = np.power(np.clip(x, 0.0, 1.0), 1.0 / gamma)
     return np.round(encoded * 255.0).astype(np.uint8)
 
 
@@ -113,13 +124,17 @@ def write_image(
     exposure: float = 0.0,
     gamma: float | None = None,
     layers: Sequence[ImageLayer] = (),
+    view: str = DEFAULT_VIEW,
+    look: str = DEFAULT_LOOK,
 ) -> None:
     """Write linear radiance `rgb` (H, W, 3) to `path`; the extension picks the encoding.
 
     .exr and .hdr store linear float32 (exposure is applied as a 2**exposure scale so that the same
-    flag means the same thing for every format; the default 0 leaves values untouched).
-    .png stores 8-bit sRGB (or the given gamma) after `tone_map`.
-    `layers` (EXR only) are stored as they are, beside the beauty, as `layer.channel` channels.
+    flag means the same thing for every format; the default 0 leaves values untouched); an .exr
+    names its primaries and white in `chromaticities`. .png stores 8-bit display values after
+    `tone_map` (the view and look, or the given gamma); float formats ignore view and look,
+    which are checked all the same. `layers` (EXR only) are stored as they are, beside the
+    beauty, as `layer.channel` channels.
     """
     p = check_image_path(path)
     a = _as_image_array(rgb)
@@ -139,9 +154,12 @@ def write_image(
         if p.suffix.lower() == ".exr":
             # Lossless and well supported; the default would also be lossless but say it explicitly.
             spec.attribute("compression", "zip")
+            spec.attribute("chromaticities", oiio.TypeDesc("float[8]"), CHROMATICITIES)
+        check_view(view)
+        check_look(look)
     else:
         h, w, c = a.shape
-        pixels = tone_map(a, exposure, gamma)
+        pixels = tone_map(a, exposure, gamma, view, look)
         spec = oiio.ImageSpec(w, h, c, oiio.UINT8)
     out = oiio.ImageOutput.create(str(p))
     if out is None:
@@ -161,11 +179,13 @@ def encode_image(
     exposure: float = 0.0,
     gamma: float | None = None,
     layers: Sequence[ImageLayer] = (),
+    view: str = DEFAULT_VIEW,
+    look: str = DEFAULT_LOOK,
 ) -> bytes:
     """The bytes of the file `write_image` would write for this extension (e.g. ".png")."""
     with tempfile.TemporaryDirectory(prefix="fiiray-image-") as folder:
         path = Path(folder) / f"image{extension}"
-        write_image(path, rgb, exposure, gamma, layers)
+        write_image(path, rgb, exposure, gamma, layers, view, look)
         return path.read_bytes()
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from fiiray.aov_layers import aov_layers, raw_layer
+from fiiray.colour import DEFAULT_LOOK, DEFAULT_VIEW
 from fiiray.imageio import check_image_path, write_image
 from fiiray.render import ChunkBuffers
 
@@ -30,9 +31,12 @@ def write_render(
     *,
     denoised: np.ndarray | None = None,
     exposure: float = 0.0,
+    view: str = DEFAULT_VIEW,
+    look: str = DEFAULT_LOOK,
 ) -> list[Path]:
     """Write the render of `buffers` (its denoised image in `denoised`, if any) to `path`;
-    returns the files written. Exposure scales the beauty and the raw image, not the AOVs."""
+    returns the files written. Exposure scales the beauty and the raw image, not the AOVs; the
+    view and look (`fiiray.colour`) make a .png's display values, EXRs stay scene-linear."""
     p = check_image_path(path)
     raw = buffers.image()
     if p.suffix.lower() == ".exr":
@@ -42,9 +46,10 @@ def write_render(
             layers.insert(0, raw_layer(scaled))
         write_image(p, raw if denoised is None else denoised, exposure=exposure, layers=layers)
         return [p]
+    display = {"exposure": exposure, "view": view, "look": look}
     if denoised is None:
-        write_image(p, raw, exposure=exposure)
+        write_image(p, raw, **display)
         return [p]
-    write_image(p, denoised, exposure=exposure)
-    write_image(raw_path(p), raw, exposure=exposure)
+    write_image(p, denoised, **display)
+    write_image(raw_path(p), raw, **display)
     return [p, raw_path(p)]

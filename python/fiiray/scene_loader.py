@@ -31,7 +31,6 @@ import numpy as np
 
 from fiiray.errors import SceneError, did_you_mean
 from fiiray.image_input import ImageInputError, read_environment_map, read_texture_image
-from fiiray.imageio import srgb_eotf
 from fiiray.meshio import MeshData, read_meshes
 from fiiray.meshio.msh import read_msh_located
 from fiiray.safe_xml import XmlElement, parse_xml_file
@@ -48,6 +47,7 @@ from fiiray.settings import (
     RenderSettings,
     resolution_problem,
 )
+from fiiray.srgb import srgb_eotf
 
 __all__ = [
     "FILTER_NAMES",

@@ -10,8 +10,10 @@ from typing import Annotated, Any, TypeVar
 
 import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response, status
+from fastapi.exceptions import RequestValidationError
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 
+from fiiray.colour import DEFAULT_LOOK, DEFAULT_VIEW
 from fiiray.denoise import DenoiseError, check_available, guided
 from fiiray.imageio import encode_image
 from fiiray.service.api_document import binary, errors
@@ -20,7 +22,7 @@ from fiiray.service.farm import Farm
 from fiiray.service.job import FINAL_STATES, JobSpec, JobStateError
 from fiiray.service.keys import Principal, Role
 from fiiray.service.merger import buffer_bytes, buffer_bytes_per_pixel
-from fiiray.service.models import ImageEvent, JobCreate, JobStatus
+from fiiray.service.models import ImageEvent, JobCreate, JobStatus, LookName, ViewName
 from fiiray.service.names import content_disposition, file_name
 from fiiray.service.settings import MIB, ServiceSettings
 from fiiray.service.validation_errors import unprocessable
@@ -379,18 +381,39 @@ def image_png(
     job_id: str,
     exposure: Annotated[float, Query(ge=-20, le=20, description="Exposure in stops")] = 0.0,
     gamma: Annotated[
-        float | None, Query(gt=0, le=10, description="Display gamma; omitted: the sRGB curve")
+        float | None,
+        Query(gt=0, le=10, description="Display gamma of the standard view; omitted: sRGB"),
     ] = None,
     denoised: Denoised = False,
+    view: Annotated[
+        ViewName, Query(description="Display view (GET /colour/views lists them)")
+    ] = DEFAULT_VIEW,
+    look: Annotated[
+        LookName, Query(description="Look before the view, in scene-linear")
+    ] = DEFAULT_LOOK,
 ) -> Response:
-    """The image so far, tone-mapped to 8 bits; denoised on request; named after the job."""
+    """The image so far, through the view and look to 8-bit sRGB display values; denoised on
+    request; named after the job."""
+    if gamma is not None and (view != DEFAULT_VIEW or look != DEFAULT_LOOK):
+        raise RequestValidationError(
+            [
+                {
+                    "type": "value_error",
+                    "loc": ("query", "gamma"),
+                    "msg": f"gamma replaces the {DEFAULT_VIEW} view's sRGB curve: leave it out "
+                    f"with view={view} and look={look}",
+                }
+            ]
+        )
     name, rgb = _merged(request, job_id, IMAGES, denoised)
     headers = {
         "Cache-Control": "no-store",
         "Content-Disposition": content_disposition(_download_name(name, "png", denoised), "inline"),
     }
     return Response(
-        encode_image(rgb, ".png", exposure, gamma), media_type="image/png", headers=headers
+        encode_image(rgb, ".png", exposure, gamma, view=view, look=look),
+        media_type="image/png",
+        headers=headers,
     )
 
 

@@ -19,9 +19,9 @@ import numpy as np
 import plyfile
 
 from fiiray.errors import SceneError
-from fiiray.imageio import srgb_eotf
 from fiiray.meshio.mesh_data import MeshData, check_mesh, index_problem
 from fiiray.meshio.polygons import fan_triangulate
+from fiiray.srgb import srgb_eotf
 
 __all__ = ["read_ply", "write_ply"]
 
