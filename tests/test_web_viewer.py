@@ -321,6 +321,74 @@ def test_exposure_and_gamma_change_the_canvas_without_a_request(
         assert np.abs(server - gamma3).max() <= 1
 
 
+def _lut_display(base: str, view: str, linear: np.ndarray, exposure: float) -> np.ndarray:
+    """8-bit values of the view's served LUT on `linear`, interpolated as its description says
+    (log2 shaper, trilinear): what the viewer should show."""
+    r = httpx.get(f"{base}/api/v1/colour/views/{view}/lut", headers=AUTH)
+    assert r.status_code == 200, r.text
+    n = int(r.headers["x-lut-size"])
+    low, high = float(r.headers["x-lut-log2-min"]), float(r.headers["x-lut-log2-max"])
+    grey = float(r.headers["x-lut-mid-grey"])
+    table = np.frombuffer(r.content, "<f4").reshape(n, n, n, 3)  # [b, g, r]
+    x = np.maximum(linear.astype(np.float64) * 2.0**exposure, grey * 2.0**low)
+    u = np.clip((np.log2(x / grey) - low) / (high - low), 0.0, 1.0) * (n - 1)
+    i = np.minimum(np.floor(u).astype(int), n - 2)
+    f = u - i
+    out = np.zeros(linear.shape)
+    for corner in np.ndindex(2, 2, 2):  # (r, g, b) offsets
+        weight = np.prod([f[..., c] if d else 1 - f[..., c] for c, d in enumerate(corner)], 0)
+        r_, g_, b_ = (i[..., c] + d for c, d in enumerate(corner))
+        out += weight[..., None] * table[b_, g_, r_]
+    return np.round(out * 255).astype(int)
+
+
+def _shows_view(page: Page, view: str) -> None:
+    page.select_option("#view", view)
+    page.wait_for_function(
+        "v => document.querySelector('#preview').dataset.view === v", arg=f"{view}|none"
+    )
+
+
+def test_the_view_selector_applies_each_views_lut_fetched_once(
+    browser: Browser, farm: str, frames: dict[str, dict], tmp_path: Path
+) -> None:
+    job = frames["square"]
+    linear = _float_image(farm, job["id"])
+    with _open_job(browser, farm, job) as page:
+        _shown(page, job)
+        standard = _canvas_rgb(page).astype(int)
+        expect(page.locator("#view option")).to_have_count(3)  # the farm's list came
+        requests: list[str] = []
+        page.on("request", lambda r: requests.append(r.url))
+        _shows_view(page, "filmic")
+        filmic = _canvas_rgb(page).astype(int)
+        # Every pixel as the LUT predicts: other pixels than the standard view's.
+        assert np.abs(filmic - _lut_display(farm, "filmic", linear, 0.0)).max() <= 1
+        assert np.abs(filmic - standard).mean() > 5
+        expect(page.locator("#gamma")).to_be_disabled()
+        page.fill("#exposure", "1")
+        expect(page.locator("#exposure-value")).to_have_text("1.0")
+        brighter = _canvas_rgb(page).astype(int)
+        assert np.abs(brighter - _lut_display(farm, "filmic", linear, 1.0)).max() <= 1
+        _shows_view(page, "aces")
+        aces = _canvas_rgb(page).astype(int)
+        assert np.abs(aces - _lut_display(farm, "aces", linear, 1.0)).max() <= 1
+        _shows_view(page, "filmic")
+        assert np.array_equal(_canvas_rgb(page).astype(int), brighter)
+        page.wait_for_timeout(300)
+        # One LUT per view, kept; no float image again, no PNG at other settings.
+        luts = [u for u in requests if "/colour/views/" in u]
+        assert len(luts) == 2 and "filmic/lut" in luts[0] and "aces/lut" in luts[1], luts
+        assert not [u for u in requests if "image.f32" in u or "exposure=" in u], requests
+        # The PNG download is the server's transform itself, which the LUT approximates.
+        png_href = page.eval_on_selector("#download-png", "a => a.href")
+        assert "view=filmic" in png_href and "look=none" in png_href, png_href
+        png = tmp_path / "server.png"
+        png.write_bytes(httpx.get(png_href, headers=AUTH).content)
+        server = np.round(read_image(png)[..., :3] * 255).astype(int)
+        assert np.abs(server - brighter).mean() < 0.5 and np.abs(server - brighter).max() <= 3
+
+
 def test_the_probe_shows_the_float_images_values(
     browser: Browser, farm: str, frames: dict[str, dict]
 ) -> None:

@@ -1,9 +1,10 @@
 // The selected job's image: fetched once per image version as linear float32 and tone-mapped
-// here (exposure and gamma cost no request), shown on a canvas that zooms, fits and pans, with
-// the tiles in flight drawn over it, a probe of the linear values under the cursor, and B (another
-// job, or this one earlier) right of a split when comparing.
+// here (exposure, gamma and the view cost no request: a view's LUT comes once), shown on a canvas
+// that zooms, fits and pans, with the tiles in flight drawn over it, a probe of the linear values
+// under the cursor, and B (another job, or this one earlier) right of a split when comparing.
 
 import { fetchFile, fetchFloatImage, fileNameOf, jobUrl } from "./api.js";
+import { chosenView, isStandard, loadViews, lutFor, lutSpan } from "./colour.js";
 import { comparison, setupCompare } from "./compare.js";
 import { $, setText, showError } from "./dom.js";
 
@@ -22,9 +23,11 @@ let drag = null;
 
 // ---------------------------------------------------------------- tone mapping
 
+// Gamma replaces the sRGB curve of the standard view; other views and looks have their own.
 function tone() {
-  const srgb = $("gamma-srgb").getAttribute("aria-pressed") === "true";
-  return { exposure: Number($("exposure").value), gamma: srgb ? null : Number($("gamma").value) };
+  const choice = chosenView();
+  const srgb = $("gamma-srgb").getAttribute("aria-pressed") === "true" || !isStandard(choice);
+  return { exposure: Number($("exposure").value), gamma: srgb ? null : Number($("gamma").value), ...choice };
 }
 
 // Display value (0-255) of every clamped linear value, as the server's PNGs encode it (the
@@ -57,30 +60,47 @@ function splitColumn() {
   return compared ? Math.round(compared.split * image.width) : image.width;
 }
 
+// The function that tone-maps a span of pixels for the chosen view: null while its LUT loads
+// (draw is called again when it came).
+function spanFunction(choice, gamma) {
+  if (isStandard(choice)) {
+    const curve = toneCurve(gamma);
+    return (rgb, px, from, to, k) => toneSpan(rgb, px, from, to, curve, k);
+  }
+  const lut = lutFor(choice, draw, (err) => showError(`Loading the ${choice.view} view failed`, err));
+  return lut && ((rgb, px, from, to, k) => lutSpan(rgb, px, from, to, lut, k));
+}
+
 function draw() {
   if (!image.rgb) return;
-  const { exposure, gamma } = tone();
-  const lut = toneCurve(gamma);
+  const { exposure, gamma, view, look } = tone();
+  const span = spanFunction({ view, look }, gamma);
+  if (!span) return;
   const k = 2 ** exposure;
-  const ctx = $("preview").getContext("2d");
+  const canvas = $("preview");
+  const ctx = canvas.getContext("2d");
   const out = ctx.createImageData(image.width, image.height);
   const { width, height } = image;
   const split = splitColumn();
   for (let y = 0; y < height; y++) {
-    toneSpan(image.rgb, out.data, y * width, y * width + split, lut, k);
-    if (split < width) toneSpan(comparison().rgb, out.data, y * width + split, (y + 1) * width, lut, k);
+    span(image.rgb, out.data, y * width, y * width + split, k);
+    if (split < width) span(comparison().rgb, out.data, y * width + split, (y + 1) * width, k);
   }
   ctx.putImageData(out, 0, 0);
+  canvas.dataset.view = `${view}|${look}`; // what the canvas shows, for whoever waits on it
   const line = $("split-line");
   line.hidden = split === width;
   line.style.left = `${(100 * split) / width}%`;
 }
 
 function onToneChange() {
-  const { exposure, gamma } = tone();
+  const { exposure, gamma, view, look } = tone();
+  const standard = isStandard({ view, look });
   setText($("exposure-value"), exposure.toFixed(1));
-  setText($("gamma-value"), gamma ? gamma.toFixed(2) : "sRGB");
+  setText($("gamma-value"), gamma ? gamma.toFixed(2) : standard ? "sRGB" : view);
   $("gamma").classList.toggle("inactive", !gamma);
+  $("gamma").disabled = !standard;
+  $("gamma-srgb").disabled = !standard;
   draw();
   updateDownloads();
 }
@@ -257,9 +277,13 @@ function probeAt(event) {
 function updateDownloads() {
   const job = wanted;
   const ready = job && wantedVersion(job) > 0;
-  const { exposure, gamma } = tone();
+  const { exposure, gamma, view, look } = tone();
   const params = new URLSearchParams({ exposure: String(exposure) });
   if (gamma) params.set("gamma", String(gamma));
+  if (!isStandard({ view, look })) {
+    params.set("view", view);
+    params.set("look", look);
+  }
   const denoised = showsDenoised(job);
   if (denoised) params.set("denoised", "true");
   const links = {
@@ -358,6 +382,9 @@ export function setupPreview() {
     flip(e.currentTarget);
     onToneChange();
   });
+  $("view").addEventListener("change", onToneChange);
+  $("look").addEventListener("change", onToneChange);
+  loadViews().catch((err) => showError("Loading the display views failed", err));
   $("denoised-toggle").addEventListener("click", (e) => {
     flip(e.currentTarget);
     updateDownloads();

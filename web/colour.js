@@ -1,0 +1,99 @@
+// Display views and looks (GET colour/views), and each view baked into a 3D LUT on a log2 shaper
+// (GET colour/views/{view}/lut), fetched once per view and look and applied here, so exposure
+// costs no request whatever the view. The standard view without a look is the exact sRGB curve
+// preview.js applies itself.
+
+import { API, fetchFile } from "./api.js";
+import { $, el } from "./dom.js";
+
+export const STANDARD = { view: "standard", look: "none" };
+const luts = new Map(); // "view|look" -> LUT, or the promise of one while it loads
+
+// Fills the view and look selects from the farm's list (the page starts with standard / none).
+export async function loadViews() {
+  const { views, looks, default_view: view, default_look: look } = await (
+    await fetchFile(`${API}/colour/views`)
+  ).json();
+  for (const [id, items, chosen] of [
+    ["view", views, view],
+    ["look", looks, look],
+  ]) {
+    const select = $(id);
+    select.replaceChildren(...items.map((v) => el("option", { value: v.name, title: v.description }, v.name)));
+    select.value = chosen;
+  }
+}
+
+export function chosenView() {
+  return { view: $("view").value || STANDARD.view, look: $("look").value || STANDARD.look };
+}
+
+export const isStandard = ({ view, look }) => view === STANDARD.view && look === STANDARD.look;
+
+async function fetchLut(view, look) {
+  const url = `${API}/colour/views/${encodeURIComponent(view)}/lut?look=${encodeURIComponent(look)}`;
+  const res = await fetchFile(url);
+  const number = (name) => Number(res.headers.get(`X-Lut-${name}`));
+  const size = number("Size");
+  const table = new Float32Array(await res.arrayBuffer());
+  if (table.length !== size ** 3 * 3) throw new Error(`${view} LUT: size does not match its headers`);
+  return { size, log2Min: number("Log2-Min"), log2Max: number("Log2-Max"), midGrey: number("Mid-Grey"), table };
+}
+
+// The LUT of `choice` if it is here; else null, fetching it and calling `ready` once it came.
+export function lutFor({ view, look }, ready, failed) {
+  const key = `${view}|${look}`;
+  const known = luts.get(key);
+  if (known && !(known instanceof Promise)) return known;
+  if (!known) {
+    const loading = fetchLut(view, look).then(
+      (lut) => {
+        luts.set(key, lut);
+        ready();
+      },
+      (err) => {
+        luts.delete(key);
+        failed(err);
+      },
+    );
+    luts.set(key, loading);
+  }
+  return null;
+}
+
+// Display values of pixels [from, to) of linear `rgb`, scaled by k, into RGBA `px`: each channel
+// through the log2 shaper to a lattice coordinate, then trilinear interpolation.
+export function lutSpan(rgb, px, from, to, lut, k) {
+  const { size: n, table } = lut;
+  const perStop = (n - 1) / (lut.log2Max - lut.log2Min);
+  const lowest = lut.midGrey * 2 ** lut.log2Min;
+  const top = n - 1;
+  const sg = n * 3;
+  const sb = n * n * 3;
+  const index = [0, 0, 0];
+  const frac = [0, 0, 0];
+  for (let i = from * 3, o = from * 4; i < to * 3; i += 3, o += 4) {
+    for (let c = 0; c < 3; c++) {
+      const x = rgb[i + c] * k;
+      // NaN and values at or below the lowest lattice point take the first one; +inf the last.
+      let u = x > lowest ? (Math.log2(x / lut.midGrey) - lut.log2Min) * perStop : 0;
+      if (u > top) u = top;
+      const j = u >= top ? top - 1 : Math.floor(u);
+      index[c] = j;
+      frac[c] = u - j;
+    }
+    const [fr, fg, fb] = frac;
+    const base = index[2] * sb + index[1] * sg + index[0] * 3;
+    for (let c = 0; c < 3; c++) {
+      const p = base + c;
+      const c00 = table[p] + (table[p + 3] - table[p]) * fr;
+      const c10 = table[p + sg] + (table[p + sg + 3] - table[p + sg]) * fr;
+      const c01 = table[p + sb] + (table[p + sb + 3] - table[p + sb]) * fr;
+      const c11 = table[p + sb + sg] + (table[p + sb + sg + 3] - table[p + sb + sg]) * fr;
+      const c0 = c00 + (c10 - c00) * fg;
+      const c1 = c01 + (c11 - c01) * fg;
+      px[o + c] = (c0 + (c1 - c0) * fb) * 255;
+    }
+    px[o + 3] = 255;
+  }
+}
