@@ -56,9 +56,11 @@ ERRORS = {
     "job_events": {404},
     "list_workers": set(),
     "farm_info": {401, 403},
+    "colour_views": set(),
+    "colour_lut": {422},
 }
 READS = {"list_scenes", "get_scene", "list_jobs", "get_job", "image_png", "image_exr"}
-READS |= {"image_float", "job_events", "list_workers"}
+READS |= {"image_float", "job_events", "list_workers", "colour_views", "colour_lut"}
 
 
 @pytest.mark.parametrize("public_read", [True, False])
@@ -115,6 +117,7 @@ def test_reads_need_the_token_only_when_public_reads_are_off(public_read):
         ("/api/v1/jobs/{job_id}/image.exr", "image/x-exr"),
         ("/api/v1/jobs/{job_id}/image.f32", "application/octet-stream"),
         ("/api/v1/scenes/{scene_id}/bundle", "application/octet-stream"),
+        ("/api/v1/colour/views/{view}/lut", "application/octet-stream"),
     ],
 )
 def test_files_are_described_as_binary(path, media_type):

@@ -717,6 +717,7 @@ def test_a_private_farms_preview_and_downloads_send_the_token(
     expect(row.locator(".job-state")).to_have_text("finished", timeout=RENDER_TIMEOUT_MS)
     row.click()
     _shown(page, _job(private_farm, job_id))
+    expect(page.locator("#view option")).to_have_count(3)  # the views, asked again with the token
 
     # Both named after the job, its path characters replaced.
     for link, suffix in (("#download-png", "png"), ("#download-exr", "exr")):

@@ -9,7 +9,8 @@ import { $, el } from "./dom.js";
 export const STANDARD = { view: "standard", look: "none" };
 const luts = new Map(); // "view|look" -> LUT, or the promise of one while it loads
 
-// Fills the view and look selects from the farm's list (the page starts with standard / none).
+// Fills the view and look selects from the farm's list (the page starts with standard / none),
+// keeping what is chosen if the farm still offers it.
 export async function loadViews() {
   const { views, looks, default_view: view, default_look: look } = await (
     await fetchFile(`${API}/colour/views`)
@@ -19,8 +20,9 @@ export async function loadViews() {
     ["look", looks, look],
   ]) {
     const select = $(id);
+    const before = select.value;
     select.replaceChildren(...items.map((v) => el("option", { value: v.name, title: v.description }, v.name)));
-    select.value = chosen;
+    select.value = items.some((v) => v.name === before) ? before : chosen;
   }
 }
 

@@ -2,6 +2,7 @@
 // and polls the farm.
 
 import { setToken } from "./api.js";
+import { loadViews } from "./colour.js";
 import { offerComparisons } from "./compare.js";
 import { $, setText, setupBanner, showError } from "./dom.js";
 import { plural } from "./format.js";
@@ -60,6 +61,7 @@ function setupToken() {
   // Reads may need the token too (when the farm is not public): reread, and restart the stream.
   input.addEventListener("change", () => {
     loadScenes().catch((err) => showError("Loading scenes failed", err));
+    loadViews().catch((err) => showError("Loading the display views failed", err));
     watchJob(selectedJob()?.id);
     retryImage();
   });
@@ -78,6 +80,7 @@ function start() {
     renderSummary();
   });
   loadScenes().catch((err) => showError("Loading scenes failed", err));
+  loadViews().catch((err) => showError("Loading the display views failed", err));
   poll(refreshJobs, "Loading jobs failed");
   poll(async () => {
     await refreshWorkers();

@@ -4,7 +4,7 @@
 // under the cursor, and B (another job, or this one earlier) right of a split when comparing.
 
 import { fetchFile, fetchFloatImage, fileNameOf, jobUrl } from "./api.js";
-import { chosenView, isStandard, loadViews, lutFor, lutSpan } from "./colour.js";
+import { chosenView, isStandard, lutFor, lutSpan } from "./colour.js";
 import { comparison, setupCompare } from "./compare.js";
 import { $, setText, showError } from "./dom.js";
 
@@ -384,7 +384,6 @@ export function setupPreview() {
   });
   $("view").addEventListener("change", onToneChange);
   $("look").addEventListener("change", onToneChange);
-  loadViews().catch((err) => showError("Loading the display views failed", err));
   $("denoised-toggle").addEventListener("click", (e) => {
     flip(e.currentTarget);
     updateDownloads();

@@ -7,6 +7,7 @@ fiiray.write_image("cornell.png", image)
 
 from importlib.metadata import version
 
+from fiiray import colour
 from fiiray._native import CancelToken, RenderCancelled
 from fiiray.denoise import DenoiseError, denoise, denoise_buffers
 from fiiray.errors import SceneError
@@ -26,6 +27,7 @@ __all__ = [
     "RenderSettings",
     "Scene",
     "SceneError",
+    "colour",
     "denoise",
     "denoise_buffers",
     "load_scene",
