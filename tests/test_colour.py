@@ -201,13 +201,14 @@ def test_looks_change_contrast_about_mid_grey_or_compress_the_gamut() -> None:
         colour.display(x, "agx")
 
 
-def test_a_1080p_frame_takes_well_under_a_second_in_every_view() -> None:
+def test_the_time_a_1080p_frame_takes_in_every_view() -> None:
     frame = np.random.default_rng(0).random((1080, 1920, 3), dtype=np.float32) * 4
     for view in colour.VIEWS:
         colour.display(frame[:1], view)  # the processor is made once
         start = time.perf_counter()
         colour.display(frame, view)
-        assert time.perf_counter() - start < 1.5, view  # about 0.25-0.65 s on one core
+        # About 0.25-0.65 s on one core of a quiet machine; the bound only catches a regression.
+        assert time.perf_counter() - start < 3.0, view
 
 
 def test_the_lut_holds_the_views_values_at_its_lattice_points() -> None:

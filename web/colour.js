@@ -63,29 +63,46 @@ export function lutFor({ view, look }, ready, failed) {
   return null;
 }
 
+const logs = new WeakMap(); // linear image -> its log2, made once: exposure is then a shift
+
+function log2Image(rgb) {
+  let log2 = logs.get(rgb);
+  if (!log2) {
+    log2 = new Float32Array(rgb.length);
+    for (let i = 0; i < rgb.length; i++) log2[i] = Math.log2(rgb[i]); // 0: -inf, < 0 and NaN: NaN
+    logs.set(rgb, log2);
+  }
+  return log2;
+}
+
+// Lattice coordinate in [0, n - 1] of a channel whose log2 (exposure included) is `stops`:
+// NaN and values at or below the lowest lattice point take the first one, +inf the last.
+function coordinate(stops, perStop, top) {
+  const u = stops * perStop;
+  return u > 0 ? (u > top ? top : u) : 0;
+}
+
 // Display values of pixels [from, to) of linear `rgb`, scaled by k, into RGBA `px`: each channel
 // through the log2 shaper to a lattice coordinate, then trilinear interpolation.
 export function lutSpan(rgb, px, from, to, lut, k) {
   const { size: n, table } = lut;
+  const log2 = log2Image(rgb);
   const perStop = (n - 1) / (lut.log2Max - lut.log2Min);
-  const lowest = lut.midGrey * 2 ** lut.log2Min;
+  const shift = Math.log2(k) - Math.log2(lut.midGrey) - lut.log2Min; // stops above the first point
   const top = n - 1;
   const sg = n * 3;
   const sb = n * n * 3;
-  const index = [0, 0, 0];
-  const frac = [0, 0, 0];
   for (let i = from * 3, o = from * 4; i < to * 3; i += 3, o += 4) {
-    for (let c = 0; c < 3; c++) {
-      const x = rgb[i + c] * k;
-      // NaN and values at or below the lowest lattice point take the first one; +inf the last.
-      let u = x > lowest ? (Math.log2(x / lut.midGrey) - lut.log2Min) * perStop : 0;
-      if (u > top) u = top;
-      const j = u >= top ? top - 1 : Math.floor(u);
-      index[c] = j;
-      frac[c] = u - j;
-    }
-    const [fr, fg, fb] = frac;
-    const base = index[2] * sb + index[1] * sg + index[0] * 3;
+    const ur = coordinate(log2[i] + shift, perStop, top);
+    const ug = coordinate(log2[i + 1] + shift, perStop, top);
+    const ub = coordinate(log2[i + 2] + shift, perStop, top);
+    const ir = ur >= top ? top - 1 : ur | 0;
+    const ig = ug >= top ? top - 1 : ug | 0;
+    const ib = ub >= top ? top - 1 : ub | 0;
+    const fr = ur - ir;
+    const fg = ug - ig;
+    const fb = ub - ib;
+    const base = ib * sb + ig * sg + ir * 3;
     for (let c = 0; c < 3; c++) {
       const p = base + c;
       const c00 = table[p] + (table[p + 3] - table[p]) * fr;
