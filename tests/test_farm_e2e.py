@@ -34,7 +34,7 @@ from farm_harness import (
 import fiiray
 from bench.metrics import relative_mse
 from fiiray import farm_protocol as fp
-from fiiray.imageio import read_channels
+from fiiray.imageio import read_channels, tone_map
 from fiiray.service.redis_server import RedisServer
 
 CORNELL = SCENES / "cornell-box"
@@ -417,11 +417,16 @@ def test_submit_command_denoises_and_keeps_the_raw_image(shared, tmp_path):
     out = tmp_path / "cornell.png"
     args = ["submit", str(CORNELL_FILE), "--spp", "4", "--resolution", "32x24", "--seed", "4"]
     args += ["--denoise", "--server", shared.url, "--token", TOKEN, "-o", str(out)]
-    result = run_cli(*args)
+    result = run_cli(*args, "--view", "filmic")
     assert result.returncode == 0, result.stderr
     raw = fiiray.read_image(tmp_path / "cornell.raw.png")
     denoised = fiiray.read_image(out)
     assert raw.shape == denoised.shape == (24, 32, 3) and not np.array_equal(raw, denoised)
+    # Both PNGs through the chosen view: the raw one is the filmic view of the job's image.
+    jobs = [j for j in shared.client.get("/api/v1/jobs").json() if j["denoise"]]
+    job = max(jobs, key=lambda j: j["created_at"])
+    expected = tone_map(shared.image(job["id"])[..., :3], view="filmic")
+    np.testing.assert_array_equal(np.round(raw * 255).astype(np.uint8), expected)
 
 
 # --- crashes: each test has a farm of its own -------------------------------------------------

@@ -14,6 +14,7 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+from fiiray.colour import DEFAULT_LOOK, DEFAULT_VIEW, LOOKS, VIEWS
 from fiiray.settings import INTEGRATORS, PSSMLT_INTEGRATORS
 
 POLL_SECONDS = 0.5
@@ -54,6 +55,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--token", default=os.environ.get("FIIRAY_API_TOKEN"))
     s.add_argument("--wait", action="store_true", help="wait for the job, with a progress bar")
     s.add_argument("-o", "--output", type=Path, help="write the final image (.exr or .png)")
+    s.add_argument(
+        "--view", choices=list(VIEWS), default=DEFAULT_VIEW, help="display view of a .png -o"
+    )
+    s.add_argument("--look", choices=list(LOOKS), default=DEFAULT_LOOK, help="look of a .png -o")
     s.set_defaults(func=cmd_submit)
 
 
@@ -182,15 +187,16 @@ def cmd_submit(args: argparse.Namespace) -> int:
             if ext not in (".png", ".exr"):
                 raise CliError(f"-o {args.output}: use .png or .exr")
             image = f"/api/v1/jobs/{job['id']}/image{ext}"
+            display = {"view": args.view, "look": args.look} if ext == ".png" else {}
             if not args.denoise:
-                _write(client.get(image), args.output)
+                _write(client.get(image, params=display), args.output)
                 return 0
             _wait_for_final_denoise(client, job)
-            _write(client.get(image, params={"denoised": "true"}), args.output)
+            _write(client.get(image, params={"denoised": "true", **display}), args.output)
             if ext == ".png":
                 from fiiray.render_output import raw_path
 
-                _write(client.get(image), raw_path(args.output))
+                _write(client.get(image, params=display), raw_path(args.output))
     return 0
 
 
