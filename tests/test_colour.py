@@ -106,9 +106,12 @@ def test_the_aces_view_is_the_aces_1_0_sdr_video_output_transform() -> None:
     cpu.applyRGB(xyz)
     display = xyz.astype(np.float64) @ np.linalg.inv(rgb_to_xyz(REC709, D65)).T
     np.testing.assert_allclose(colour.display(COLOURS, "aces"), srgb(display), atol=3e-4)
-    # Mid grey lands at about 10% of the display's white (10 nits of 100), as in ACES 1.0.
-    grey = srgb_decode(colour.display(COLOURS[:1], "aces"))[0]
-    np.testing.assert_allclose(grey, 0.104, atol=0.002)
+    # Published values (ACES Central, "Understanding the sRGB RRT/ODT"): scene 1.0 shows as
+    # 0.812, the inverse of display white is 16.292; mid grey 0.18 lands at about 0.36.
+    grey, white, top = colour.display(np.array([[0.18] * 3, [1.0] * 3, [16.292] * 3]), "aces")
+    np.testing.assert_allclose(white, 0.812, atol=5e-4)
+    np.testing.assert_allclose(top, 1.0, atol=2e-3)
+    np.testing.assert_allclose(grey, 0.36, atol=0.005)
 
 
 def filmic_by_formula(x: np.ndarray) -> np.ndarray:

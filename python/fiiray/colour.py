@@ -60,9 +60,7 @@ def _contrast(contrast: float) -> ocio.ExposureContrastTransform:
 VIEWS: dict[str, Transform] = {
     "standard": Transform(
         "the sRGB curve of the clamped linear values, no tone mapping (the default)",
-        lambda: ocio.GroupTransform(
-            [ocio.ColorSpaceTransform(src=WORKING_SPACE, dst="sRGB Encoded Rec.709 (sRGB)")]
-        ),
+        lambda: ocio.ColorSpaceTransform(src=WORKING_SPACE, dst="sRGB Encoded Rec.709 (sRGB)"),
     ),
     "filmic": Transform(
         "fiiRay's filmic curve: 16.5 stops (2^-10 to 2^6.5 of mid grey) rolled off to black "
@@ -138,6 +136,8 @@ def display(
     grey; a fourth (alpha) is kept linear, clamped to [0, 1]."""
     x = np.asarray(rgb)
     channels = x.shape[-1]
+    if channels not in (1, 3, 4):
+        raise ValueError(f"display takes grey, RGB or RGBA (..., 1, 3 or 4); got shape {x.shape}")
     pixels = np.empty((*x.shape[:-1], 3), dtype=np.float32)
     pixels[...] = x[..., :1] if channels == 1 else x[..., :3]
     if exposure != 0.0:

@@ -14,8 +14,8 @@ Defined here from first principles (no other renderer's curve or LUT):
 4. Decode e to display-linear, undo the inset (its inverse matrix; mid-tones, where the curve's
    log-log slope is about 1, get their saturation back), clamp to [0, 1] and encode as sRGB.
 
-Step 3 is sampled into a 1D LUT of LUT_SIZE entries over t (linear interpolation; error well
-below an 8-bit level); the rest are OpenColorIO's own matrix, log and exponent transforms.
+Step 3 is sampled into a 1D LUT of LUT_SIZE entries over t (linear interpolation; 2e-7 from
+the formula on greys); the rest are OpenColorIO's own matrix, log and exponent transforms.
 """
 
 from __future__ import annotations
