@@ -16,6 +16,7 @@ from pathlib import Path
 from bench import (
     blender,
     build,
+    colour,
     convergence,
     denoise,
     farm,
@@ -43,6 +44,7 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "textures": ("(j) Textures: memory, load time, cost of a lookup", textures.run),
     "blender": ("(k) Blender add-on: export, and fiiRay vs Cycles at equal error", blender.run),
     "denoise": ("(l) Denoising: raw vs Open Image Denoise", denoise.run),
+    "colour": ("(m) Colour: view transforms", colour.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

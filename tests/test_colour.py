@@ -5,7 +5,6 @@ evaluated in numpy; the EXR chromaticities, the LUT the viewer applies, and the 
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -202,16 +201,6 @@ def test_looks_change_contrast_about_mid_grey_or_compress_the_gamut() -> None:
         colour.display(x, "standard", "punchy")
     with pytest.raises(ValueError, match="unknown view 'agx'; use one of: standard, filmic, aces"):
         colour.display(x, "agx")
-
-
-def test_the_time_a_1080p_frame_takes_in_every_view() -> None:
-    frame = np.random.default_rng(0).random((1080, 1920, 3), dtype=np.float32) * 4
-    for view in colour.VIEWS:
-        colour.display(frame[:1], view)  # the processor is made once
-        start = time.perf_counter()
-        colour.display(frame, view)
-        # About 0.25-0.65 s on one core of a quiet machine; the bound only catches a regression.
-        assert time.perf_counter() - start < 3.0, view
 
 
 def test_the_lut_holds_the_views_values_at_its_lattice_points() -> None:
