@@ -4,9 +4,11 @@ it to the film (camera estimates and light-tracing splats alike), on every integ
 from __future__ import annotations
 
 import numpy as np
+import OpenImageIO as oiio
 import pytest
 from analytic_scenes import lit_room
 from app_harness import AUTH, client_for, upload
+from cli_runner import run_cli
 
 from fiiray import _native
 from fiiray.render import render_chunk
@@ -106,3 +108,19 @@ def test_a_farm_job_carries_its_clamp_to_the_workers(tmp_path, redis_url) -> Non
     # The job's settings are what its chunks send to the native renderer.
     assert plain["settings"]["clamp"] == 0 and not plain["biased"]
     assert clamped["settings"]["clamp"] == 3.0 and clamped["biased"]
+
+
+def test_a_clamped_render_says_so_in_its_files(tmp_path) -> None:
+    scene = "scenes/cornell-box/cornell-box.xml"
+    common = ["--resolution", "8x6", "--spp", "1", "-q"]
+    clamped, plain = tmp_path / "clamped.exr", tmp_path / "plain.exr"
+    assert run_cli("render", scene, "-o", str(clamped), "--clamp", "2", *common).returncode == 0
+    assert run_cli("render", scene, "-o", str(plain), *common).returncode == 0
+    specs = {}
+    for path in (clamped, plain):
+        image = oiio.ImageInput.open(str(path))
+        specs[path] = image.spec()
+        image.close()
+    assert specs[clamped].get_int_attribute("fiiray:biased") == 1
+    assert specs[clamped].get_float_attribute("fiiray:clamp") == 2.0
+    assert specs[plain].getattribute("fiiray:biased") is None

@@ -328,7 +328,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     from fiiray.imageio import write_image
     from fiiray.progressive import render_progressive
     from fiiray.render import resolve_settings
-    from fiiray.render_output import raw_path, write_render
+    from fiiray.render_output import raw_path, render_metadata, write_render
 
     overrides: dict[str, Any] = {}
     if args.spp is not None:
@@ -402,7 +402,12 @@ def cmd_render(args: argparse.Namespace) -> int:
     files = []
     try:
         for output in args.output:
-            display = {"exposure": args.exposure, "view": args.view, "look": args.look}
+            display = {
+                "exposure": args.exposure,
+                "view": args.view,
+                "look": args.look,
+                "metadata": render_metadata(settings),
+            }
             if denoise_error is not None:
                 write_image(raw_path(output), result.buffers.image(), **display)
                 files.append(raw_path(output))

@@ -9,7 +9,7 @@ go through a display view and look (`fiiray.colour`, OpenColorIO).
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -126,6 +126,7 @@ def write_image(
     layers: Sequence[ImageLayer] = (),
     view: str = DEFAULT_VIEW,
     look: str = DEFAULT_LOOK,
+    metadata: Mapping[str, str | float | int] | None = None,
 ) -> None:
     """Write linear radiance `rgb` (H, W, 3) to `path`; the extension picks the encoding.
 
@@ -134,7 +135,8 @@ def write_image(
     names its primaries and white in `chromaticities`. .png stores 8-bit display values after
     `tone_map` (the view and look, or the given gamma); float formats ignore view and look,
     which are checked all the same. `layers` (EXR only) are stored as they are, beside the
-    beauty, as `layer.channel` channels.
+    beauty, as `layer.channel` channels. `metadata` become the file's attributes (EXR header
+    fields, PNG text), e.g. `render_metadata`'s.
     """
     p = check_image_path(path)
     a = _as_image_array(rgb)
@@ -161,6 +163,8 @@ def write_image(
         h, w, c = a.shape
         pixels = tone_map(a, exposure, gamma, view, look)
         spec = oiio.ImageSpec(w, h, c, oiio.UINT8)
+    for name, value in (metadata or {}).items():
+        spec.attribute(name, value)
     out = oiio.ImageOutput.create(str(p))
     if out is None:
         raise OSError(f"cannot write image '{p}': {oiio.geterror() or 'no writer for this format'}")
@@ -181,11 +185,12 @@ def encode_image(
     layers: Sequence[ImageLayer] = (),
     view: str = DEFAULT_VIEW,
     look: str = DEFAULT_LOOK,
+    metadata: Mapping[str, str | float | int] | None = None,
 ) -> bytes:
     """The bytes of the file `write_image` would write for this extension (e.g. ".png")."""
     with tempfile.TemporaryDirectory(prefix="fiiray-image-") as folder:
         path = Path(folder) / f"image{extension}"
-        write_image(path, rgb, exposure, gamma, layers, view, look)
+        write_image(path, rgb, exposure, gamma, layers, view, look, metadata)
         return path.read_bytes()
 
 
