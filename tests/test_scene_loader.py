@@ -1250,3 +1250,31 @@ def test_a_scene_without_a_version_is_read_as_the_original_format_with_a_warning
     warnings = parse_scene(path).warnings
     assert any("the scene has no version: it is read as version 1" in w for w in warnings)
     assert not any("no version" in w for w in parse_scene(write_scene(tmp_path / "v2")).warnings)
+
+
+@pytest.mark.parametrize(
+    ("two_sided", "flip", "warned"),
+    [(True, False, False), (False, False, True), (False, True, False)],
+)
+def test_an_emitter_facing_away_from_everything_is_warned_about(
+    tmp_path: Path, two_sided: bool, flip: bool, warned: bool
+) -> None:
+    # The lamp quad floats above the floor and the camera with its front side up, into the void,
+    # unless it is two-sided or turned over.
+    sides = "<twoSided>true</twoSided>" if two_sided else ""
+    lamp = f'<mat type="emitter" name="lamp"><radiance r="5" g="5" b="5"/>{sides}</mat>'
+    turn = '<scale x="1" y="-1" z="1"/>' if flip else ""  # a mirror reverses the winding
+    objects = f"""  <objects>
+    <obj name="floor"><prim name="tri" type="mesh" instance="0"/></obj>
+    <obj name="light"><translate x="1" y="2" z="3"/>{turn}
+      <prim name="quad" type="mesh" material="lamp"/></obj>
+  </objects>"""
+    materials = f"""  <materials>
+    <mat><type>diffuse</type><name>white</name><color r="0.8" g="0.8" b="0.8"/></mat>
+    {lamp}
+  </materials>"""
+    scene = load_scene(write_scene(tmp_path, materials=materials, objects=objects))
+    away = [w for w in scene.warnings if "faces away from everything" in w]
+    assert bool(away) == warned, scene.warnings
+    if warned:
+        assert "'lamp'" in away[0] and "twoSided" in away[0] and "winding" in away[0]

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from fiiray.emitter_checks import emitters_facing_away
 from fiiray.errors import SceneError, did_you_mean
 from fiiray.image_input import ImageInputError, read_environment_map, read_texture_image
 from fiiray.meshio import MeshData, read_meshes
@@ -1435,6 +1436,8 @@ def build_scene(description: SceneDescription, native: ModuleType | None = None)
                 np.ascontiguousarray(instance.transform, dtype=np.float64),
                 material_ids[instance.material],
             )
+    for instance, problem in emitters_facing_away(description):
+        warn(instance.origin, problem)
     camera = description.camera
     with _native_errors(camera.origin, "the camera was refused"):
         builder.set_camera(camera.type, dict(camera.params))
