@@ -297,6 +297,9 @@ def test_material_nodes_textures_lamps_world_and_orthographic_camera_map_as_docu
         "beckmann",
     )
     assert (frosted.findtext("alpha"), frosted.findtext("ior")) == ("0.25", "1.45")
+    screen = texture_of("screen", "radiance")
+    assert screen.get("type") == "scale" and screen.find("scale").get("r") == "3.0"
+    assert texs[screen.find("texture").get("texture")].get("colorSpace") == "srgb"
     glowing = mats["glowing"]
     assert [glowing.find("radiance").get(c) for c in "rgb"] == ["4.0", "2.0", "1.0"]
     assert glowing.find("color").get("r") == "0.3"

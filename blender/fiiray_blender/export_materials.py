@@ -166,6 +166,10 @@ class MaterialExporter:
             ga, gb = _grey(va), _grey(vb)
             return tuple(x * y for x, y in zip(ga, gb, strict=True))  # type: ignore[return-value]
         texture, factor = (va, vb) if isinstance(va, TextureRef) else (vb, va)
+        return self._scaled(texture, factor)
+
+    def _scaled(self, texture: TextureRef, factor: Value) -> TextureRef:
+        """A `scale` texture: `texture` times a constant colour or number."""
         name = self.textures.unique_name(f"{texture.name}.scaled")
         element = ET.SubElement(
             self.document.section("textures"), "texture", type="scale", name=name
@@ -304,16 +308,21 @@ class MaterialExporter:
         )
         return name
 
-    def _emission_radiance(self, node: bpy.types.Node, where: str) -> tuple[float, float, float]:
+    def _emission_radiance(self, node: bpy.types.Node, where: str) -> Value:
+        """An Emission node's radiance: Color times Strength, a texture scaled by the strength
+        where the colour is one (a screen, a sign)."""
         rgb = self.value(node.inputs["Color"], where)
         strength = self.value(node.inputs["Strength"], where)
-        if isinstance(rgb, TextureRef) or isinstance(strength, TextureRef):
+        if isinstance(strength, TextureRef):
             self.report.warn(
-                f"{where}: textured emission is not supported; the socket's own value is used"
+                f"{where}: a textured emission strength is not supported; the socket's own "
+                "value is used"
             )
-            rgb, strength = constant(node.inputs["Color"]), constant(node.inputs["Strength"])
-        rgb, strength = _grey(rgb), _scalar(strength)
-        return tuple(max(c * strength, 0.0) for c in rgb)  # type: ignore[return-value]
+            strength = constant(node.inputs["Strength"])
+        strength = max(_scalar(strength), 0.0)
+        if isinstance(rgb, TextureRef):
+            return rgb if strength == 1.0 else self._scaled(rgb, strength)
+        return tuple(max(c * strength, 0.0) for c in _grey(rgb))  # type: ignore[return-value]
 
     def _emission(
         self, node: bpy.types.Node, name: str, where: str, top: bool, diffuse: Value
@@ -325,7 +334,7 @@ class MaterialExporter:
             )
             return self._diffuse(name, (0.0, 0.0, 0.0))
         name, element = self._new("emitter", name)
-        xml_scene.color(element, "radiance", radiance)
+        self._param(element, "radiance", radiance)
         xml_scene.text(element, "twoSided", "true")  # Cycles' mesh lights emit from both sides
         self._param(element, "color", diffuse)
         self.emissive.add(name)

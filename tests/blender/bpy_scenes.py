@@ -466,6 +466,15 @@ def build_materials(scene: bpy.types.Scene, texture_dir: Path, hdri: Path) -> No
     links.new(add.outputs[0], nodes["Material Output"].inputs["Surface"])
     materials.append(material)
 
+    # A screen: an image glowing at strength 3.
+    material, nodes, links = _shader_material("screen")
+    emission, image = nodes.new("ShaderNodeEmission"), nodes.new("ShaderNodeTexImage")
+    image.image = colour
+    emission.inputs["Strength"].default_value = 3.0
+    links.new(image.outputs["Color"], emission.inputs["Color"])
+    links.new(emission.outputs[0], nodes["Material Output"].inputs["Surface"])
+    materials.append(material)
+
     material, nodes, links = _shader_material("tinted")
     diffuse, multiply, image = (
         nodes.new("ShaderNodeBsdfDiffuse"),
