@@ -300,6 +300,8 @@ def test_material_nodes_textures_lamps_world_and_orthographic_camera_map_as_docu
     screen = texture_of("screen", "radiance")
     assert screen.get("type") == "scale" and screen.find("scale").get("r") == "3.0"
     assert texs[screen.find("texture").get("texture")].get("colorSpace") == "srgb"
+    emissive_map = texture_of("emissive-map", "emissionColor")
+    assert emissive_map.get("type") == "scale" and emissive_map.find("scale").get("g") == "2.0"
     glowing = mats["glowing"]
     assert [glowing.find("radiance").get(c) for c in "rgb"] == ["4.0", "2.0", "1.0"]
     assert glowing.find("color").get("r") == "0.3"

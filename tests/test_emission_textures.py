@@ -99,3 +99,21 @@ def test_light_samples_and_light_paths_carry_the_texel_they_start_on() -> None:
     )
     # Texels are drawn as often as their area says (uniform points), each carrying its own value.
     assert set(np.unique(emitted["radiance"][starts, 0])) == set(SLIDE.ravel())
+
+
+def test_a_principled_emissive_map_glows_with_its_texels_times_the_strength() -> None:
+    b = _native.SceneBuilder()
+    texels = np.ascontiguousarray(np.repeat(SLIDE[..., None], 3, -1) / 4)
+    emissive = b.add_texture("image", {"filter": "nearest"}, texels)
+    material = b.add_material("principled", {"emissionColor": emissive, "emissionStrength": 8.0})
+    quad = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    uvs = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)
+    faces = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+    b.add_instance(b.add_mesh(quad, faces, None, uvs), np.eye(4), material)
+    b.set_camera("orthographic", {"pos": (0, 0, 3), "lookAt": (0, 0, 0), "up": (0, 1, 0)})
+    scene = b.build(threads=1)
+    settings = {"width": 4, "height": 4, "max_depth": 1, "filter": "box"}
+    out = _native.render_chunk(scene, settings, (0, 0, 4, 4), (0, 2), seed=1)
+    red = (out["radiance"] / out["weight"][..., None])[..., 0]
+    # The 2 x 2 texels fill the view, each over 2 x 2 pixels: radiance = texel x 8.
+    np.testing.assert_allclose(red, np.kron(SLIDE * 2, np.ones((2, 2))), rtol=1e-6)

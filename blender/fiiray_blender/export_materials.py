@@ -448,7 +448,7 @@ class MaterialExporter:
                 value = 1.0 if emission else 0.0
             self._param(element, tag, _clamp(value, low, high))
         if emission:
-            xml_scene.color(element, "emissionColor", emission)
+            self._param(element, "emissionColor", emission)
             self.emissive.add(principled)
         if not top and cut_out:
             self.report.warn(f"{where}: alpha inside a mix is not supported; opaque")
@@ -462,20 +462,23 @@ class MaterialExporter:
             return mask
         return result
 
-    def _emission_radiance_principled(
-        self, node: bpy.types.Node, where: str
-    ) -> tuple[float, float, float] | None:
+    def _emission_radiance_principled(self, node: bpy.types.Node, where: str) -> Value | None:
+        """Emission Color times Emission Strength (an emissive map scaled by the strength),
+        or None where nothing is emitted."""
         strength = _scalar(self.value(node.inputs["Emission Strength"], where))
-        rgb = self.value(node.inputs["Emission Color"], where)
-        if isinstance(strength, TextureRef) or isinstance(rgb, TextureRef):
+        if isinstance(strength, TextureRef):
             self.report.warn(
-                f"{where}: textured emission is not supported; the socket's own value is used"
+                f"{where}: a textured Emission Strength is not supported; the socket's own "
+                "value is used"
             )
-            strength, rgb = (
-                constant(node.inputs["Emission Strength"]),
-                constant(node.inputs["Emission Color"]),
-            )
-        radiance = tuple(max(c * float(strength), 0.0) for c in _grey(rgb))  # type: ignore[union-attr]
+            strength = constant(node.inputs["Emission Strength"])
+        strength = max(float(strength), 0.0)  # type: ignore[arg-type]
+        rgb = self.value(node.inputs["Emission Color"], where)
+        if strength == 0.0:
+            return None
+        if isinstance(rgb, TextureRef):
+            return rgb if strength == 1.0 else self._scaled(rgb, strength)
+        radiance = tuple(max(c * strength, 0.0) for c in _grey(rgb))
         return radiance if max(radiance) > 0 else None  # type: ignore[return-value]
 
     def _normal_wrapped(

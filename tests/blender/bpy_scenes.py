@@ -475,6 +475,15 @@ def build_materials(scene: bpy.types.Scene, texture_dir: Path, hdri: Path) -> No
     links.new(emission.outputs[0], nodes["Material Output"].inputs["Surface"])
     materials.append(material)
 
+    # An emissive map (as glTF imports give): the Principled BSDF's Emission Color from an image.
+    material = _material("emissive-map", (0.2, 0.2, 0.2))
+    image = material.node_tree.nodes.new("ShaderNodeTexImage")
+    image.image = colour
+    principled = material.node_tree.nodes["Principled BSDF"]
+    principled.inputs["Emission Strength"].default_value = 2.0
+    material.node_tree.links.new(image.outputs["Color"], principled.inputs["Emission Color"])
+    materials.append(material)
+
     material, nodes, links = _shader_material("tinted")
     diffuse, multiply, image = (
         nodes.new("ShaderNodeBsdfDiffuse"),

@@ -25,4 +25,7 @@ const std::vector<const TextureType*>& texture_types();
 // Validates parameters and builds a texture; `image` only for the image type.
 TexturePtr make_texture(const std::string& type, const ParamMap& params, ImageData* image);
 
+// The `scale` texture's product of two inputs, for materials that scale a texture themselves.
+TexturePtr scaled_texture(SpectrumInput a, SpectrumInput b);
+
 }  // namespace fiiray

@@ -50,6 +50,7 @@
 #include "fiiray/bsdfs.h"
 #include "fiiray/material_types.h"
 #include "fiiray/sampling.h"
+#include "fiiray/texture_types.h"
 #include "fresnel_f82.h"
 #include "microfacet_albedo.h"
 #include "microfacet_interface.h"
@@ -437,7 +438,8 @@ const MaterialType& principled_material() {
     static const ParamSpec sheen = factor("sheenWeight", 0.0, "weight of the sheen (microfibre) layer on top of everything");
     static const ParamSpec sheen_roughness = factor("sheenRoughness", 0.5, "roughness of the sheen's fibres (clamped to >= 0.05)");
     static const ParamSpec sheen_tint = colour("sheenTint", 1.0f, "colour of the sheen");
-    static const ParamSpec emission_colour = colour_param("emissionColor", 1.0f, 0.0f, 1e6f, "colour of the emitted light (constant)");
+    static const ParamSpec emission_colour =
+        colour_param("emissionColor", 1.0f, 0.0f, 1e6f, "colour of the emitted light (an emissive map)").textured();
     static const ParamSpec emission_strength = number_param("emissionStrength", 0.0, 0.0, 1e6, "radiance of the emission = emissionColor x this; 0: none");
     static const ParamSpec alpha = factor("alpha", 1.0, "opacity: below 1 rays pass the surface with probability 1 - alpha, as with `mask`");
     static const MaterialType type{
@@ -464,8 +466,11 @@ const MaterialType& principled_material() {
             in.sheen_roughness = p.number_input(sheen_roughness);
             in.sheen_tint = p.colour_input(sheen_tint);
             Material m = reflector(std::make_shared<Principled>(std::move(in)));
-            // Emission is what area lights read: a constant (Blender's is under the coat; here it is not).
-            m.emission = SpectrumInput(p.colour(emission_colour) * static_cast<float>(p.number(emission_strength)));
+            // Emission is what area lights read (Blender's is under the coat; here it is not).
+            SpectrumInput emitted = p.colour_input(emission_colour);
+            Spectrum strength(static_cast<float>(p.number(emission_strength)));
+            m.emission = emitted.is_constant() ? SpectrumInput(emitted.max_value() * strength)
+                                               : SpectrumInput(scaled_texture(std::move(emitted), strength));
             m.two_sided = true;  // Blender's emissive meshes glow on both sides
             FloatInput opacity = p.number_input(alpha);
             if (!(opacity.is_constant() && opacity.eval({}) == 1)) {
