@@ -13,6 +13,7 @@ import numpy as np
 import plyfile
 import pytest
 
+from fiiray import _native
 from fiiray.errors import SceneError
 from fiiray.meshio import (
     MeshData,
@@ -661,3 +662,30 @@ def test_damaged_files_raise_only_scene_errors(tmp_path: Path, extension: str) -
             read_mesh(path)
         except SceneError as error:
             assert error.file == str(path)
+
+
+@pytest.mark.parametrize("threads", [2, 3, 7])
+def test_obj_stretches_parsed_in_parallel_give_the_same_mesh_and_errors(threads: int) -> None:
+    # Negative indices that reach back across the stretches' seams, v/vt/vn combinations that
+    # repeat in every stretch, and an error late in the file, at its line.
+    rng = np.random.default_rng(threads)
+    lines = []
+    for nv in range(1, 401):
+        lines.append(f"v {nv - 1} {rng.random():.6f} 0")
+        lines.append(f"vt {rng.random():.4f} 0.5")
+        if nv >= 4:
+            corners = [f"{-rng.integers(1, nv)}/{-rng.integers(1, nv)}" for _ in range(3)]
+            lines.append("f " + " ".join([*corners, f"{rng.integers(1, nv)}/1"]))
+    text = ("\n".join(lines) + "\n").encode()
+    whole = _native.parse_obj(text, threads=1)
+    split = _native.parse_obj(text, threads=threads)
+    for key in ("positions", "uvs", "indices"):
+        np.testing.assert_array_equal(split[key], whole[key], err_msg=key)
+    assert split["normals"] is None and whole["normals"] is None
+    bad = text.replace(b"v 390 ", b"v 390 x ", 1)
+    errors = [_native.parse_obj(bad, threads=t) for t in (1, threads)]
+    assert errors[0] == errors[1] and "is not a number" in errors[0]["error"]
+    assert errors[0]["line"] == bad[: bad.index(b"v 390 ")].count(b"\n") + 1
+    far = text + b"f 1/1 2/2 -2000/1\n"
+    errors = [_native.parse_obj(far, threads=t) for t in (1, threads)]
+    assert errors[0] == errors[1] and "(400 before this face)" in errors[0]["error"]

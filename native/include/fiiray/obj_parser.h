@@ -37,7 +37,8 @@ struct ObjError {
     std::string token, part;
 };
 
-// Parses `text`; on a malformed file fills `error` and returns nothing.
-std::optional<ObjMesh> parse_obj(std::string_view text, ObjError& error);
+// Parses `text`; on a malformed file fills `error` (its first error) and returns nothing.
+// Stretches of lines are parsed on `threads` threads (0: one per few MB, up to every core).
+std::optional<ObjMesh> parse_obj(std::string_view text, ObjError& error, int threads = 0);
 
 }  // namespace fiiray

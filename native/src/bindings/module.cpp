@@ -33,13 +33,13 @@ py::array_t<T> moved_array(std::vector<T>& v, std::vector<ssize_t> shape) {
 
 // An OBJ file's mesh as arrays (positions, uvs and normals None when absent), or what is wrong
 // with it: error (with "{token}" and "{part}" where the offending text goes), line, token, part.
-py::dict parse_obj_py(const py::bytes& data) {
+py::dict parse_obj_py(const py::bytes& data, int threads) {
     std::string_view text = data;
     ObjError error;
     std::optional<ObjMesh> mesh;
     {
         py::gil_scoped_release release;
-        mesh = parse_obj(text, error);
+        mesh = parse_obj(text, error, threads);
     }
     py::dict out;
     if (!mesh) {
@@ -788,8 +788,9 @@ PYBIND11_MODULE(_native, m) {
         },
         py::arg("sampler"), py::arg("seed"), py::arg("px"), py::arg("py"), py::arg("first"), py::arg("count"),
         py::arg("pairs"));
-    m.def("parse_obj", &parse_obj_py, py::arg("data"),
-          "Wavefront OBJ bytes as one triangle mesh (obj_parser.h), or its first error");
+    m.def("parse_obj", &parse_obj_py, py::arg("data"), py::arg("threads") = 0,
+          "Wavefront OBJ bytes as one triangle mesh (obj_parser.h), or its first error; threads "
+          "parse stretches of lines (0: as many as the file's size calls for)");
     m.def("make_bsdf", &make_bsdf_py, py::arg("type"), py::arg("params") = py::dict());
     m.def("parameter_schema", &schema_to_python,
           "Every material and camera type with its parameters: a list of plain dicts (see fiiray.schema).");

@@ -4,13 +4,12 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <thread>
+#include "fiiray/threads.h"
 
 namespace fiiray {
 namespace {
 
-// Indices that name nothing: 0 as written, a negative one reaching before the first entry, or
-// one past what 32-bit vertex numbers hold.
-constexpr int32_t kInvalid = std::numeric_limits<int32_t>::min();
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f' || c == '\r'; }
 
@@ -116,29 +115,43 @@ private:
     uint32_t count_ = 0;
 };
 
-class Parser {
-public:
-    Parser(std::string_view text, ObjError& error) : text_(text), error_(error) {
-        eol_ = text.find('\n') != std::string_view::npos || text.find('\r') == std::string_view::npos ? '\n' : '\r';
-    }
+// Index encodings of a stretch's corners: an absolute index (written positive) as itself, 0-based;
+// one written negative relative to the stretch's start, until the stretches before it are
+// counted; 0 as written.
+constexpr int64_t kRelative = int64_t(1) << 40;
+constexpr int64_t kZero = std::numeric_limits<int64_t>::min();
 
-    std::optional<ObjMesh> run() {
+// What one stretch of whole lines holds, parsed on its own (so stretches parse in parallel).
+struct Stretch {
+    std::vector<float> positions, uvs, normals;
+    std::vector<int64_t> v, vt, vn;  // per face corner, encoded as above (vt, vn: kZero if absent)
+    bool all_vt = true, all_vn = true;
+    std::vector<uint32_t> face_first;  // each face's first corner, within the stretch
+    std::vector<int64_t> face_line;    // 0-based, within the stretch
+    std::vector<size_t> face_offset;   // where the face's line starts in the whole text
+    int64_t lines = 0;
+    std::optional<ObjError> error;  // its line within the stretch (1-based)
+};
+
+class StretchParser {
+public:
+    StretchParser(std::string_view text, size_t begin, size_t end, char eol, Stretch& out)
+        : text_(text), begin_(begin), end_(end), eol_(eol), out_(out) {}
+
+    void run() {
         int64_t line = 0;
-        for (size_t start = 0; start < text_.size(); ++line) {
-            const char* found = static_cast<const char*>(std::memchr(text_.data() + start, eol_, text_.size() - start));
-            size_t end = found ? size_t(found - text_.data()) : text_.size();
-            if (!statement(text_.substr(start, end - start), line, start)) return std::nullopt;
+        for (size_t start = begin_; start < end_; ++line) {
+            const char* found = static_cast<const char*>(std::memchr(text_.data() + start, eol_, end_ - start));
+            size_t end = found ? size_t(found - text_.data()) : end_;
+            if (!statement(text_.substr(start, end - start), line, start)) return;
             start = end + 1;
         }
-        return finish();
+        out_.lines = line;
     }
 
 private:
     bool fail(int64_t line, std::string message, std::string_view token = {}, std::string_view part = {}) {
-        error_.line = line + 1;
-        error_.message = std::move(message);
-        error_.token = std::string(token);
-        error_.part = std::string(part);
+        out_.error = ObjError{line + 1, std::move(message), std::string(token), std::string(part)};
         return false;
     }
 
@@ -152,9 +165,9 @@ private:
         Tokens tokens(content);
         std::string_view keyword;
         if (!tokens.next(keyword)) return true;
-        if (keyword == "v") return vector(tokens, line, "v", 3, 3, positions_);
-        if (keyword == "vt") return vector(tokens, line, "vt", 1, 2, uvs_);
-        if (keyword == "vn") return vector(tokens, line, "vn", 3, 3, normals_);
+        if (keyword == "v") return vector(tokens, line, "v", 3, 3, out_.positions);
+        if (keyword == "vt") return vector(tokens, line, "vt", 1, 2, out_.uvs);
+        if (keyword == "vn") return vector(tokens, line, "vn", 3, 3, out_.normals);
         if (keyword == "f") return face(tokens, line, offset);
         return true;
     }
@@ -184,15 +197,14 @@ private:
         return true;
     }
 
-    // An index as written to 0-based, negative ones against the count defined so far.
-    static int32_t resolve(int64_t index, size_t defined) {
-        if (index > 0) return index - 1 <= std::numeric_limits<int32_t>::max() ? int32_t(index - 1) : kInvalid;
-        if (index == 0 || -index > int64_t(defined)) return kInvalid;
-        return int32_t(int64_t(defined) + index);
+    static int64_t encode(int64_t index, size_t defined) {
+        if (index > 0) return index - 1;
+        if (index == 0 || index < -kRelative / 2) return kZero;  // far out of range either way
+        return int64_t(defined) + index - kRelative;
     }
 
     bool face(Tokens& tokens, int64_t line, size_t offset) {
-        size_t first = v_.size();
+        size_t first = out_.v.size();
         for (std::string_view token; tokens.next(token);) {
             CornerText c;
             if (!split_corner(token, c))
@@ -203,25 +215,115 @@ private:
             for (int k = 0; k < 3; ++k)
                 if (given[k] && !parse_index(parts[k], raw[k]))
                     return fail(line, "face corner {token} has {part}, not a whole number", token, parts[k]);
-            v_.push_back(resolve(raw[0], positions_.size() / 3));
-            vt_.push_back(c.has_vt ? resolve(raw[1], uvs_.size() / 2) : kInvalid);
-            vn_.push_back(c.has_vn ? resolve(raw[2], normals_.size() / 3) : kInvalid);
-            all_vt_ = all_vt_ && c.has_vt;
-            all_vn_ = all_vn_ && c.has_vn;
+            out_.v.push_back(encode(raw[0], out_.positions.size() / 3));
+            out_.vt.push_back(c.has_vt ? encode(raw[1], out_.uvs.size() / 2) : kZero);
+            out_.vn.push_back(c.has_vn ? encode(raw[2], out_.normals.size() / 3) : kZero);
+            out_.all_vt = out_.all_vt && c.has_vt;
+            out_.all_vn = out_.all_vn && c.has_vn;
         }
-        size_t size = v_.size() - first;
+        size_t size = out_.v.size() - first;
         if (size < 3)
             return fail(line, "the face has " + std::to_string(size) + " vertices; a face needs at least 3");
-        face_first_.push_back(uint32_t(first));
-        face_line_.push_back(line);
-        face_offset_.push_back(offset);
+        out_.face_first.push_back(uint32_t(first));
+        out_.face_line.push_back(line);
+        out_.face_offset.push_back(offset);
+        return true;
+    }
+
+    std::string_view text_;
+    size_t begin_, end_;
+    char eol_;
+    Stretch& out_;
+};
+
+// Stretches of whole lines, about equal in bytes; small files stay one.
+std::vector<std::pair<size_t, size_t>> split_lines(std::string_view text, char eol, int stretches) {
+    std::vector<std::pair<size_t, size_t>> out;
+    size_t begin = 0;
+    for (int k = 1; k < stretches && begin < text.size(); ++k) {
+        size_t cut = std::max(begin, text.size() * size_t(k) / size_t(stretches));
+        size_t found = text.find(eol, cut);
+        if (found == std::string_view::npos) break;
+        out.emplace_back(begin, found + 1);
+        begin = found + 1;
+    }
+    out.emplace_back(begin, text.size());
+    return out;
+}
+
+class Parser {
+public:
+    Parser(std::string_view text, ObjError& error) : text_(text), error_(error) {
+        eol_ = text.find('\n') != std::string_view::npos || text.find('\r') == std::string_view::npos ? '\n' : '\r';
+    }
+
+    std::optional<ObjMesh> run(int threads) {
+        // Below a few MB a thread costs more than it saves.
+        constexpr size_t kBytesPerThread = size_t(4) << 20;
+        int stretches = threads > 0 ? threads : int(std::min<size_t>(resolve_threads(0), text_.size() / kBytesPerThread + 1));
+        std::vector<std::pair<size_t, size_t>> ranges = split_lines(text_, eol_, std::max(1, stretches));
+        std::vector<Stretch> parts(ranges.size());
+        std::vector<std::thread> workers;
+        for (size_t k = 1; k < ranges.size(); ++k)
+            workers.emplace_back([&, k] { StretchParser(text_, ranges[k].first, ranges[k].second, eol_, parts[k]).run(); });
+        StretchParser(text_, ranges[0].first, ranges[0].second, eol_, parts[0]).run();
+        for (std::thread& w : workers) w.join();
+        if (!merge(parts)) return std::nullopt;
+        return finish();
+    }
+
+private:
+    bool fail(int64_t line, std::string message, std::string_view token = {}, std::string_view part = {}) {
+        error_.line = line + 1;
+        error_.message = std::move(message);
+        error_.token = std::string(token);
+        error_.part = std::string(part);
+        return false;
+    }
+
+    // Joins the stretches in order: relative indices become absolute, lines count from the top.
+    // The first stretch with an error reports it, at its line in the file.
+    bool merge(std::vector<Stretch>& parts) {
+        int64_t lines = 0;
+        size_t counts[3] = {0, 0, 0};
+        for (Stretch& part : parts) {
+            if (part.error) {
+                error_ = std::move(*part.error);
+                error_.line += lines;
+                return false;
+            }
+            auto append = [](std::vector<int64_t>& to, const std::vector<int64_t>& from, size_t before) {
+                for (int64_t x : from)
+                    to.push_back(x == kZero ? kZero : x >= 0 ? x : x + kRelative + int64_t(before));
+            };
+            uint32_t corner_base = uint32_t(v_.size());
+            append(v_, part.v, counts[0]);
+            append(vt_, part.vt, counts[1]);
+            append(vn_, part.vn, counts[2]);
+            all_vt_ = all_vt_ && part.all_vt;
+            all_vn_ = all_vn_ && part.all_vn;
+            for (size_t f = 0; f < part.face_first.size(); ++f) {
+                face_first_.push_back(corner_base + part.face_first[f]);
+                face_line_.push_back(part.face_line[f] + lines);
+                face_offset_.push_back(part.face_offset[f]);
+            }
+            counts[0] += part.positions.size() / 3;
+            counts[1] += part.uvs.size() / 2;
+            counts[2] += part.normals.size() / 3;
+            positions_.insert(positions_.end(), part.positions.begin(), part.positions.end());
+            uvs_.insert(uvs_.end(), part.uvs.begin(), part.uvs.end());
+            normals_.insert(normals_.end(), part.normals.begin(), part.normals.end());
+            lines += part.lines;
+            part = Stretch();  // its memory back before the next one is copied
+        }
         return true;
     }
 
     // The first corner whose index names no entry (`total` of them), as an error.
-    bool check(const std::vector<int32_t>& indices, size_t total, int kind) {
+    bool check(const std::vector<int64_t>& indices, size_t total, int kind) {
         for (size_t i = 0; i < indices.size(); ++i)
-            if (indices[i] == kInvalid || size_t(indices[i]) >= total) return index_error(i, total, kind);
+            if (indices[i] < 0 || size_t(indices[i]) >= total || indices[i] > std::numeric_limits<int32_t>::max())
+                return index_error(i, total, kind);
         return true;
     }
 
@@ -277,8 +379,8 @@ private:
         } else {
             CornerTable table(v_.size());
             for (size_t i = 0; i < v_.size(); ++i) {
-                int32_t vt = keep_vt ? vt_[i] : 0, vn = keep_vn ? vn_[i] : 0;
-                auto [index, added] = table.insert(v_[i], vt, vn);
+                int64_t vt = keep_vt ? vt_[i] : 0, vn = keep_vn ? vn_[i] : 0;
+                auto [index, added] = table.insert(int32_t(v_[i]), int32_t(vt), int32_t(vn));
                 vertex[i] = index;
                 if (!added) continue;
                 mesh.positions.insert(mesh.positions.end(), &positions_[size_t(v_[i]) * 3], &positions_[size_t(v_[i]) * 3] + 3);
@@ -300,7 +402,7 @@ private:
     ObjError& error_;
     char eol_;
     std::vector<float> positions_, uvs_, normals_;
-    std::vector<int32_t> v_, vt_, vn_;  // per face corner, 0-based or kInvalid
+    std::vector<int64_t> v_, vt_, vn_;  // per face corner, 0-based; negative: names nothing
     bool all_vt_ = true, all_vn_ = true;
     std::vector<uint32_t> face_first_;  // each face's first corner
     std::vector<int64_t> face_line_;    // 0-based
@@ -309,6 +411,8 @@ private:
 
 }  // namespace
 
-std::optional<ObjMesh> parse_obj(std::string_view text, ObjError& error) { return Parser(text, error).run(); }
+std::optional<ObjMesh> parse_obj(std::string_view text, ObjError& error, int threads) {
+    return Parser(text, error).run(threads);
+}
 
 }  // namespace fiiray
