@@ -11,6 +11,7 @@ from __future__ import annotations
 import tempfile
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +34,18 @@ _SCENE = """<?xml version="1.0" encoding="utf-8"?>
   </camera>
   <materials><mat><type>diffuse</type><name>grey</name></mat></materials>
   <objects><obj name="ground"><prim name="terrain" type="mesh"/></obj></objects>
+</scene>
+"""
+
+
+_MITSUBA_SCENE = """<scene version="3.0.0">
+  <sensor type="perspective"><float name="fov" value="40"/>
+    <transform name="to_world"><lookat origin="0,-3,2" target="0,0,0" up="0,0,1"/></transform>
+    <film type="hdrfilm">
+      <integer name="width" value="64"/><integer name="height" value="64"/>
+    </film>
+  </sensor>
+  <shape type="{kind}"><string name="filename" value="{file}"/></shape>
 </scene>
 """
 
@@ -76,6 +89,10 @@ def _time_load(scene: Path) -> tuple[float, float, float]:
     return total, parse, build
 
 
+def _mitsuba_call(mi: Any, function: str, argument: object) -> object:
+    return getattr(mi, function)(argument)
+
+
 def _seconds(read: Callable[[], object]) -> float:
     start = time.perf_counter()
     read()
@@ -100,17 +117,34 @@ def _mesh_file_rows(folder: Path, mesh: meshes.Mesh, repeats: int) -> tuple[list
         note = ""
     except ImportError:
         mi, note = None, "Mitsuba 3 is not installed (the peers extra): its column is empty."
+    from fiiray import load_scene
+
     readers = {"obj": read_obj, "ply": read_ply}
     rows: list[list[Any]] = []
     for kind, path in files.items():
-        ours, theirs = float("inf"), None
-        for _ in range(repeats):
-            ours = min(ours, _seconds(lambda: readers[kind](path)))  # noqa: B023 - called at once
-            if mi is not None:
-                load = _seconds(lambda: mi.load_dict({"type": kind, "filename": str(path)}))  # noqa: B023
-                theirs = load if theirs is None else min(theirs, load)
-        ratio = None if theirs is None else theirs / ours
-        rows.append([f".{kind}", path.stat().st_size / 2**20, ours, theirs, ratio])
+        # The mesh alone, and a Mitsuba scene holding it loaded whole (acceleration structure
+        # included) by each renderer.
+        scene = folder / f"mitsuba-{kind}.xml"
+        scene.write_text(_MITSUBA_SCENE.format(kind=kind, file=path.name), encoding="utf-8")
+        cases: dict[str, tuple[Callable[[], object], Callable[[], object]]] = {
+            "mesh": (
+                partial(readers[kind], path),
+                partial(_mitsuba_call, mi, "load_dict", {"type": kind, "filename": str(path)}),
+            ),
+            "scene": (
+                partial(load_scene, scene),
+                partial(_mitsuba_call, mi, "load_file", str(scene)),
+            ),
+        }
+        for what, (ours_fn, theirs_fn) in cases.items():
+            ours, theirs = float("inf"), None
+            for _ in range(repeats):
+                ours = min(ours, _seconds(ours_fn))
+                if mi is not None:
+                    load = _seconds(theirs_fn)
+                    theirs = load if theirs is None else min(theirs, load)
+            ratio = None if theirs is None else theirs / ours
+            rows.append([f".{kind} {what}", path.stat().st_size / 2**20, ours, theirs, ratio])
     return rows, note
 
 
@@ -156,9 +190,11 @@ def run(cfg: BenchConfig) -> Section:
         "",
         f"The same {mesh.triangles:,}-triangle mesh with uvs as a text OBJ and a binary PLY, read "
         "by fiiray.meshio (read_obj: the native parser; read_ply: plyfile) and by Mitsuba 3's "
-        "`obj` / `ply` shapes (mi.load_dict, which also computes vertex normals), best of "
-        f"{cfg.repeats}, alternating. {file_note}",
+        "`obj` / `ply` shapes (mi.load_dict, which also computes vertex normals); then a "
+        "Mitsuba scene file holding it, loaded whole by fiiray.load_scene and mi.load_file "
+        f"(each building its acceleration structure). Best of {cfg.repeats}, alternating. "
+        f"{file_note}",
         "",
-        table(["file", "MiB", "fiiRay s", "Mitsuba 3 s", "Mitsuba / fiiRay"], file_rows),
+        table(["file, loaded as", "MiB", "fiiRay s", "Mitsuba 3 s", "Mitsuba / fiiRay"], file_rows),
     ]
     return Section("(c) Scene load time", "\n".join(body), notes=notes)

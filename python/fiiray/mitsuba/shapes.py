@@ -65,7 +65,9 @@ def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
         n2 = np.linalg.norm(e2, axis=1)
         cos = np.einsum("ij,ij->i", e1, e2) / np.maximum(n1 * n2, 1e-300)
         angle = np.arccos(np.clip(cos, -1.0, 1.0))
-        np.add.at(normals, indices[:, k], face * angle[:, None])
+        weighted = face * angle[:, None]
+        for axis in range(3):  # bincount sums per vertex far faster than np.add.at
+            normals[:, axis] += np.bincount(indices[:, k], weighted[:, axis], minlength=len(p))
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     fallback = np.tile([0.0, 0.0, 1.0], (len(p), 1))
     return np.where(length > 0, normals / np.maximum(length, 1e-300), fallback)
@@ -74,15 +76,17 @@ def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
 def _is_closed(mesh: MeshData) -> bool:
     """Whether every edge (vertices welded by position) is shared by exactly two triangles."""
     scale = float(np.abs(mesh.positions).max(initial=0.0)) or 1.0
-    snapped = np.round(mesh.positions / scale, 6)
-    _, weld = np.unique(snapped, axis=0, return_inverse=True)
+    # Positions snapped to 2^-19 of the mesh's extent, packed 21 bits a coordinate into one
+    # integer key: one-dimensional uniques sort far faster than rows do.
+    snapped = np.rint(mesh.positions.astype(np.float64) * (2**19 / scale)).astype(np.int64) + 2**19
+    keys = (snapped[:, 0] << 42) | (snapped[:, 1] << 21) | snapped[:, 2]
+    _, weld = np.unique(keys, return_inverse=True)
     tri = weld.reshape(-1)[mesh.indices]
     tri = tri[(tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])]
     edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
-    edges = edges[edges[:, 0] != edges[:, 1]]
     if edges.size == 0:
         return False
-    _, counts = np.unique(edges, axis=0, return_counts=True)
+    _, counts = np.unique(edges[:, 0] * (int(weld.max()) + 1) + edges[:, 1], return_counts=True)
     return bool((counts == 2).all())
 
 
