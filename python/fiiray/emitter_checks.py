@@ -19,6 +19,13 @@ def _world_points(description: SceneDescription, instance: InstanceSpec) -> np.n
     return positions @ m[:3, :3].T + m[:3, 3]
 
 
+def _box_corners(points: np.ndarray) -> np.ndarray:
+    """The 8 corners of the points' bounding box (none for no points)."""
+    if points.size == 0:
+        return np.empty((0, 3))
+    return np.array(list(product(*np.stack([points.min(axis=0), points.max(axis=0)]).T)))
+
+
 def _faces_anything(points: np.ndarray, indices: np.ndarray, targets: np.ndarray) -> bool:
     """Whether some triangle has some target point strictly in front of its plane."""
     a, b, c = points[indices[:, 0]], points[indices[:, 1]], points[indices[:, 2]]
@@ -39,21 +46,27 @@ def emitters_facing_away(description: SceneDescription) -> Iterator[tuple[Instan
     lit = [i for i in description.instances if i.material in emitting]
     if not lit:
         return
-    # What light could reach: the corners of every other instance's bounds, and the camera.
+    # What light could reach: the corners of every other instance's bounds (each mesh's box
+    # found once, its corners placed per instance, so many instances cost little), and the
+    # camera.
+    boxes: dict[str, np.ndarray] = {}
     corners = []
     for instance in description.instances:
         if instance.material in emitting:
             continue
-        points = _world_points(description, instance)
-        if points.size:
-            box = np.stack([points.min(axis=0), points.max(axis=0)])
-            corners.append(np.array(list(product(*box.T))))
+        if instance.mesh not in boxes:
+            positions = description.meshes[instance.mesh].mesh.positions.astype(np.float64)
+            boxes[instance.mesh] = _box_corners(positions)
+        m = instance.transform
+        corners.append(boxes[instance.mesh] @ m[:3, :3].T + m[:3, 3])
+    placed = np.concatenate(corners) if corners else np.empty((0, 3))
+    # Their union's corners stand for them all (so the test stays small with many instances;
+    # it can only miss a warning, never give a wrong one).
+    union = _box_corners(placed)
     camera = description.camera.params.get("pos")
-    if camera is not None:
-        corners.append(np.asarray([camera], dtype=np.float64))
-    if not corners:
+    targets = union if camera is None else np.vstack([union, np.asarray([camera], np.float64)])
+    if targets.size == 0:
         return
-    targets = np.concatenate(corners)
     for instance in lit:
         indices = description.meshes[instance.mesh].mesh.indices
         points = _world_points(description, instance)
