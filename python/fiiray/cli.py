@@ -363,6 +363,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         print("fiiray: stopped before the first pass finished; no image written", file=sys.stderr)
         return EXIT_INTERRUPTED if interrupted else EXIT_FAILURE
     done = result.buffers.samples[1]
+    fireflies = _firefly_report(result.buffers)
+    metadata = None if fireflies is None else fireflies.metadata()
     denoised, denoise_error = None, None
     if args.denoise:
         from fiiray.denoise import DenoiseError, denoise_buffers
@@ -379,7 +381,9 @@ def cmd_render(args: argparse.Namespace) -> int:
                 files.append(raw_path(output))
             else:
                 exposure = args.exposure
-                files += write_render(output, result.buffers, denoised=denoised, exposure=exposure)
+                files += write_render(
+                    output, result.buffers, denoised=denoised, exposure=exposure, metadata=metadata
+                )
     except (OSError, ValueError) as e:
         raise CliError(_one_line(e), EXIT_FAILURE) from e
     written = ", ".join(str(f) for f in files)
@@ -395,7 +399,18 @@ def cmd_render(args: argparse.Namespace) -> int:
         f"{result.passes} passes, {result.elapsed:.2f} s)",
         file=sys.stderr,
     )
+    if fireflies is not None:
+        print(f"fiiray: {fireflies.summary()}", file=sys.stderr)
     return EXIT_INTERRUPTED if interrupted else EXIT_OK
+
+
+def _firefly_report(buffers: Any) -> Any:
+    """The render's fireflies (fiiray.fireflies), or None for light tracing's splats."""
+    from fiiray.fireflies import find_fireflies
+
+    if buffers.splat is not None:
+        return None
+    return find_fireflies(buffers.radiance, buffers.radiance_sq, buffers.samples[1])
 
 
 def _write_strategy_images(

@@ -7,7 +7,7 @@ module only decides the pixel encoding per extension.
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -113,6 +113,7 @@ def write_image(
     exposure: float = 0.0,
     gamma: float | None = None,
     layers: Sequence[ImageLayer] = (),
+    metadata: Mapping[str, str] | None = None,
 ) -> None:
     """Write linear radiance `rgb` (H, W, 3) to `path`; the extension picks the encoding.
 
@@ -120,11 +121,12 @@ def write_image(
     flag means the same thing for every format; the default 0 leaves values untouched).
     .png stores 8-bit sRGB (or the given gamma) after `tone_map`.
     `layers` (EXR only) are stored as they are, beside the beauty, as `layer.channel` channels.
+    `metadata` (EXR only) becomes string attributes of the file's header.
     """
     p = check_image_path(path)
     a = _as_image_array(rgb)
-    if layers and p.suffix.lower() != ".exr":
-        raise ValueError(f"image '{p}': only .exr files hold layers besides the image")
+    if (layers or metadata) and p.suffix.lower() != ".exr":
+        raise ValueError(f"image '{p}': only .exr files hold layers and metadata")
     names: list[str] | None = None
     if _FORMATS[p.suffix.lower()]:
         pixels = a.astype(np.float32)
@@ -139,6 +141,8 @@ def write_image(
         if p.suffix.lower() == ".exr":
             # Lossless and well supported; the default would also be lossless but say it explicitly.
             spec.attribute("compression", "zip")
+            for name, value in (metadata or {}).items():
+                spec.attribute(name, value)
     else:
         h, w, c = a.shape
         pixels = tone_map(a, exposure, gamma)

@@ -8,6 +8,7 @@ the raw image of a denoised render goes to NAME.raw.EXT beside it.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from os import PathLike
 from pathlib import Path
 
@@ -30,9 +31,11 @@ def write_render(
     *,
     denoised: np.ndarray | None = None,
     exposure: float = 0.0,
+    metadata: Mapping[str, str] | None = None,
 ) -> list[Path]:
     """Write the render of `buffers` (its denoised image in `denoised`, if any) to `path`;
-    returns the files written. Exposure scales the beauty and the raw image, not the AOVs."""
+    returns the files written. Exposure scales the beauty and the raw image, not the AOVs;
+    `metadata` goes into an .exr's header (other formats have none)."""
     p = check_image_path(path)
     raw = buffers.image()
     if p.suffix.lower() == ".exr":
@@ -40,7 +43,8 @@ def write_render(
         if denoised is not None:
             scaled = (raw * np.float32(2.0**exposure)).astype(np.float32)
             layers.insert(0, raw_layer(scaled))
-        write_image(p, raw if denoised is None else denoised, exposure=exposure, layers=layers)
+        beauty = raw if denoised is None else denoised
+        write_image(p, beauty, exposure=exposure, layers=layers, metadata=metadata)
         return [p]
     if denoised is None:
         write_image(p, raw, exposure=exposure)
