@@ -4,7 +4,12 @@ with `denoise: true`, in a thread of its own, so the merger never waits for it.
 Previews (at OIDN's fast quality): after each merge, and every POLL_SECONDS, the thread compares
 each such job's image version with the one it denoised last and denoises the newest state of
 those that moved (the farm takes the snapshot under its lock; the denoising runs outside it).
-Intermediate versions are skipped, never queued.
+Intermediate versions are skipped, never queued. Only the bounding box of the pixels that have
+samples is denoised (outside it the image is black, raw and denoised alike): the first preview
+of a job in tiles costs one tile's denoising, not the frame's. Each preview also feeds the
+job's denoised-change measure (service/denoise_stop.py). The denoiser loads Open Image Denoise
+when the first denoising job is submitted, while its first chunk renders, not at its first
+preview.
 Final images: a job that ended is denoised from its final EXR (the beauty and its Albedo and
 Normal layers) into image.denoised.exr (the raw image kept as the Raw layer, the AOV layers
 beside) and image.denoised.png; a restarted service does this again for ended jobs that lack
@@ -26,6 +31,8 @@ import numpy as np
 from fiiray.aov_layers import AOV_LAYERS, aov_layers, raw_layer
 from fiiray.denoise import DenoiseError, denoise
 from fiiray.imageio import ImageLayer, read_channels, write_image
+from fiiray.render import Rect
+from fiiray.service.denoise_stop import DenoisedChanges
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +50,8 @@ class DenoiseInput:
     version: int
     image: np.ndarray
     aovs: dict[str, np.ndarray]
+    level: int = 0  # the fewest samples of any pixel
+    bounds: Rect | None = None  # the pixels that have samples, (x0, y0, x1, y1); None: all
 
 
 @dataclass(frozen=True)
@@ -60,6 +69,7 @@ class DenoiseSource(Protocol):
     def denoise_versions(self) -> dict[str, int]: ...
     def denoise_input(self, job_id: str) -> DenoiseInput | None: ...
     def final_image_path(self, job_id: str, ext: str) -> Path: ...
+    def record_denoised_change(self, job_id: str, change: float) -> None: ...
 
 
 def denoised_path(final_image: Path) -> Path:
@@ -69,7 +79,14 @@ def denoised_path(final_image: Path) -> Path:
 
 def _denoise_snapshot(snapshot: DenoiseInput, quality: str) -> Denoised:
     aovs = snapshot.aovs
-    image = denoise(snapshot.image, aovs["albedo"], aovs["normal"], quality=quality)
+    h, w = snapshot.image.shape[:2]
+    x0, y0, x1, y1 = snapshot.bounds or (0, 0, w, h)
+    crop = (slice(y0, y1), slice(x0, x1))
+    image = np.zeros_like(snapshot.image)
+    if x1 > x0 and y1 > y0:
+        image[crop] = denoise(
+            snapshot.image[crop], aovs["albedo"][crop], aovs["normal"][crop], quality=quality
+        )
     layers = [raw_layer(snapshot.image), *aov_layers(aovs)]
     return Denoised(snapshot.version, image, layers)
 
@@ -85,6 +102,15 @@ def _read_final(path: Path) -> DenoiseInput:
     return DenoiseInput(-1, np.stack([channels[c] for c in "RGB"], axis=-1), aovs)
 
 
+def _load_denoiser() -> None:
+    """Denoise a tiny image: Open Image Denoise creates its device and loads its weights."""
+    tiny = np.zeros((8, 8, 3), np.float32)
+    try:
+        denoise(tiny, tiny, tiny, quality=PREVIEW_QUALITY)
+    except DenoiseError as e:  # each job that needs it reports it
+        log.warning("the denoiser could not be loaded: %s", e)
+
+
 class FarmDenoiser:
     def __init__(self, source: DenoiseSource) -> None:
         self.source = source
@@ -92,6 +118,8 @@ class FarmDenoiser:
         self._previews: dict[str, Denoised] = {}
         self._errors: dict[str, str] = {}
         self._finals: list[str] = []
+        self._changes = DenoisedChanges()
+        self._warm_up = False
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -119,6 +147,9 @@ class FarmDenoiser:
         """Denoise the ended jobs' final images, then every preview whose version moved."""
         with self._lock:
             finals, self._finals = self._finals, []
+            warm_up, self._warm_up = self._warm_up, False
+        if warm_up:
+            _load_denoiser()
         for job_id in finals:
             self._finish(job_id)
         for job_id, version in self.source.denoise_versions().items():
@@ -134,6 +165,12 @@ class FarmDenoiser:
         """Look at the jobs now rather than at the next poll (the farm merged something)."""
         self._wake.set()
 
+    def warm_up(self) -> None:
+        """Load the denoiser now (a denoising job came): its first preview need not wait."""
+        with self._lock:
+            self._warm_up = True
+        self._wake.set()
+
     def job_ended(self, job_id: str) -> None:
         """Denoise the job's final image (from its file) and drop its preview."""
         with self._lock:
@@ -143,7 +180,9 @@ class FarmDenoiser:
     def forget(self, job_id: str) -> None:
         with self._lock:
             self._previews.pop(job_id, None)
+            self._changes.forget(job_id)
             self._errors.pop(job_id, None)
+            self._changes.forget(job_id)
 
     def preview(self, job_id: str) -> Denoised | None:
         with self._lock:
@@ -157,6 +196,9 @@ class FarmDenoiser:
         denoised = _denoise_snapshot(snapshot, PREVIEW_QUALITY)
         with self._lock:
             self._previews[job_id] = denoised
+            change = self._changes.observe(job_id, snapshot.level, denoised.image)
+        if change is not None:
+            self.source.record_denoised_change(job_id, change)
 
     def _attempt(self, job_id: str, work: Callable[..., None], *args: object) -> None:
         """work(*args); a denoiser or file failure becomes the job's denoise error."""
@@ -185,3 +227,4 @@ class FarmDenoiser:
         write_image(denoised_path(self.source.final_image_path(job_id, "png")), result.image)
         with self._lock:
             self._previews.pop(job_id, None)
+            self._changes.forget(job_id)

@@ -26,6 +26,7 @@ from fiiray.service.chunk_plan import MIN_ROUNDS_BEFORE_CONVERGED
 from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
 from fiiray.service.denoiser import DenoiseInput, FarmDenoiser, denoised_path
 from fiiray.service.eventbus import Event, EventBus
+from fiiray.service.fireflies import FireflyReports
 from fiiray.service.job import FINAL_STATES, Job, JobSpec
 from fiiray.service.merger import JobImage
 from fiiray.service.settings import ServiceSettings
@@ -87,6 +88,7 @@ class Farm:
         self._thread: threading.Thread | None = None
         self._needs_restore = True
         self._error_cache: dict[str, tuple[int, float | None]] = {}
+        self.fireflies = FireflyReports()
         self.denoiser = FarmDenoiser(self)
         # Chunk stream entries delivered to a worker and not yet acknowledged -> that worker, as
         # of the last timeout check: who renders what, fresher than the workers' heartbeats.
@@ -546,6 +548,8 @@ class Farm:
         image = self.images.get(job.job_id)
         if image is not None:
             job.final_error_estimate = self._error_estimate(job, image)
+            job.final_fireflies = self.fireflies.report(job.job_id, job.image_version, image)
+        self.fireflies.forget(job.job_id)
         self._dirty_jobs.add(job.job_id)
         self._unsaved_images.add(job.job_id)
         self.checkpoint(force=True)
@@ -569,6 +573,8 @@ class Farm:
             pipe = self.redis.pipeline(transaction=True)
             store.save_job(pipe, job, with_spec=True)
             pipe.execute()
+            if spec.denoise:
+                self.denoiser.warm_up()
             # Queue its first chunks now rather than at the loop's next pass.
             self.dispatch(self.clock())
             return job
@@ -679,7 +685,16 @@ class Farm:
             if image is None or job is None or image.pixel_samples == 0:
                 return None
             aovs = {name: image.aov_image(name) for name in image.aovs}
-            return DenoiseInput(job.image_version, image.image(), aovs)
+            level = int(image.samples.min())
+            return DenoiseInput(job.image_version, image.image(), aovs, level, image.sampled_rect())
+
+    def record_denoised_change(self, job_id: str, change: float) -> None:
+        """The denoiser measured the job's denoised change; the job may stop on it."""
+        with self.lock:
+            job = self.jobs.get(job_id)
+            if job is not None and job.state not in FINAL_STATES:
+                job.denoised_change_measured(change)
+                self._dirty_jobs.add(job_id)
 
     def status(self, job: Job) -> dict[str, Any]:
         now = self.clock()
@@ -691,9 +706,11 @@ class Farm:
             )
             mean_samples = done_samples / (spec.settings["width"] * spec.settings["height"])
             error = job.final_error_estimate
+            fireflies = job.final_fireflies
         else:
             mean_samples = image.mean_samples
             error = self._error_estimate(job, image)
+            fireflies = self.fireflies.report(job.job_id, job.image_version, image)
         progress = min(1.0, mean_samples / spec.spp_cap)
         if spec.time_limit:
             progress = max(progress, min(1.0, job.elapsed(now) / spec.time_limit))
@@ -730,6 +747,7 @@ class Farm:
                 "spp": spec.spp_requested,
                 "time_limit": spec.time_limit,
                 "target_error": spec.target_error,
+                "denoised_change": spec.denoised_change,
             },
             "samples_done": mean_samples,
             "progress": progress,
@@ -748,6 +766,8 @@ class Farm:
             "denoise": spec.denoise,
             "denoised_version": self._denoised_version(job),
             "denoise_error": self.denoiser.error(job.job_id) if spec.denoise else None,
+            "denoised_change": job.denoised_change,
+            "fireflies": fireflies,
             "stop_reason": self._stop_reason(job, elapsed, error),
             "tiles_in_flight": [
                 {"rect": list(c.rect), "worker": self._delivered.get(c.entry_id)}
@@ -770,6 +790,8 @@ class Farm:
         if job.state != "finished":
             return job.state if job.state in FINAL_STATES else None
         spec = job.spec
+        if job.denoised_converged:
+            return "denoised_change"
         if spec.time_limit is not None and elapsed >= spec.time_limit:
             return "time_limit"
         if spec.target_error is not None and error is not None and error <= spec.target_error:

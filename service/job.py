@@ -49,6 +49,8 @@ class JobSpec:
     splatting: bool
     # Denoise previews and the final image (service/denoiser.py); the raw ones stay.
     denoise: bool = False
+    # End once the denoised image changes by less than this between rounds (denoise_stop.py).
+    denoised_change: float | None = None
     # The key that submitted it (jobs stored before there were keys were the token's).
     owner: str = TOKEN_NAME
     # The settings the body left out, taken from the scene file.
@@ -106,6 +108,10 @@ class Job:
         self.chunks_done = 0
         self.chunks_failed = 0
         self.final_error_estimate: float | None = None
+        self.final_fireflies: dict[str, Any] | None = None
+        # The latest change of the denoised image (denoise jobs), and whether it ended the job.
+        self.denoised_change: float | None = None
+        self.denoised_converged = False
         # The latest chunk errors, for the API (every error stays in its chunk's record).
         self._errors: deque[dict[str, Any]] = deque(maxlen=ERRORS_SHOWN)
 
@@ -181,7 +187,7 @@ class Job:
         # Past the time limit nothing more goes out, except that splatting jobs complete the
         # round they are in.
         mid_round = self.spec.splatting and not self.issuer.at_round_boundary()
-        return mid_round or not self._time_is_up(now)
+        return mid_round or not (self._time_is_up(now) or self.denoised_converged)
 
     def next_chunk(self, now: float, in_flight_cap: int = 1) -> Chunk | None:
         """Create the next chunk to queue, or None if nothing can go out now."""
@@ -223,6 +229,13 @@ class Job:
         target = self.spec.target_error or 0.0
         self.issuer.finished_round(chunk.region, relative_error, target, in_flight_cap)
 
+    def denoised_change_measured(self, change: float) -> None:
+        """The denoised image changed this much over its last doubling of samples."""
+        self.denoised_change = change
+        threshold = self.spec.denoised_change
+        if self.state == "running" and threshold is not None and change < threshold:
+            self.denoised_converged = True
+
     def chunk_failed(
         self, chunk: Chunk, worker_id: str, attempt: int, error: str, now: float
     ) -> FailOutcome:
@@ -260,6 +273,9 @@ class Job:
             "error": self.error,
             "worker_failures": self.worker_failures,
             "final_error_estimate": self.final_error_estimate,
+            "final_fireflies": self.final_fireflies,
+            "denoised_change": self.denoised_change,
+            "denoised_converged": self.denoised_converged,
         }
 
     def restore_state(self, record: dict[str, Any], chunks: list[Chunk], now: float) -> None:
@@ -271,6 +287,9 @@ class Job:
         self.error = record["error"]
         self.worker_failures = dict(record["worker_failures"])
         self.final_error_estimate = record.get("final_error_estimate")
+        self.final_fireflies = record.get("final_fireflies")
+        self.denoised_change = record.get("denoised_change")
+        self.denoised_converged = bool(record.get("denoised_converged", False))
         chunks.sort(key=lambda c: (c.round, c.region))
         self.chunks = {c.chunk_id: c for c in chunks}
         errors = [{"chunk_id": c.chunk_id, **e} for c in chunks for e in c.errors]

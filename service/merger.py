@@ -114,6 +114,17 @@ class JobImage:
             rgb = rgb + self.splat * (scale * self.width * self.height / self.pixel_samples)
         return rgb.astype(np.float32)
 
+    def sampled_rect(self) -> Rect | None:
+        """The bounding box of the pixels that have samples (every pixel where splats land
+        anywhere), or None before any."""
+        if self.pixel_samples == 0:
+            return None
+        if self.splat is not None:
+            return (0, 0, self.width, self.height)
+        sampled = self.samples > 0
+        rows, columns = np.flatnonzero(sampled.any(axis=1)), np.flatnonzero(sampled.any(axis=0))
+        return (int(columns[0]), int(rows[0]), int(columns[-1]) + 1, int(rows[-1]) + 1)
+
     def aov_image(self, name: str) -> np.ndarray:
         """An AOV's pixel values, float32 (H, W, channels): its sum / weight."""
         w = self.weight[..., None]

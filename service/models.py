@@ -49,6 +49,14 @@ class StopRule(RequestBody):
         lt=1,
         description="Relative error (RMS standard error / mean) every tile must reach",
     )
+    denoised_change: float | None = Field(
+        None,
+        ge=0,
+        lt=1,
+        description="With denoise: end once the denoised image changes by less than this "
+        "(relMSE of a denoised preview against the one at half its samples per pixel); "
+        "0 never ends the job",
+    )
 
 
 class PssmltOptions(RequestBody):
@@ -161,7 +169,23 @@ class TileInFlight(BaseModel):
     worker: str | None = Field(description="The worker rendering it; null: not claimed yet")
 
 
-StopReason = Literal["spp", "time_limit", "target_error", "cancelled", "failed"]
+StopReason = Literal["spp", "time_limit", "target_error", "denoised_change", "cancelled", "failed"]
+
+
+class Firefly(BaseModel):
+    x: int
+    y: int = Field(description="Row from the top")
+    effective_samples: float = Field(description="(sum of samples)^2 / sum of their squares")
+    spike: float = Field(description="Its dominant contribution: sum of squares / sum")
+
+
+class FireflyReport(BaseModel):
+    """Pixels whose estimate rests on at most 2 effective samples of their 16 or more, with a
+    spike brighter than the frame's mean (fiiray.fireflies); none for splatting integrators."""
+
+    pixels: int = Field(description="Firefly pixels")
+    judged: int = Field(description="Pixels with enough samples (16) to be judged")
+    worst: list[Firefly] = Field(description="The brightest few, brightest first")
 
 
 class JobStatus(BaseModel):
@@ -199,6 +223,14 @@ class JobStatus(BaseModel):
         None, description="The image_version the denoised image shows; none yet: null"
     )
     denoise_error: str | None = Field(None, description="Why the last denoising failed")
+    denoised_change: float | None = Field(
+        None,
+        description="How much the denoised image changed over its last doubling of samples "
+        "per pixel (relMSE); null until measured",
+    )
+    fireflies: FireflyReport | None = Field(
+        None, description="The merged image's fireflies; null for light tracing's splats"
+    )
     stop_reason: StopReason | None = Field(
         description="Why the job ended: the stop rule reached first, or cancelled or failed; "
         "null while it is active"

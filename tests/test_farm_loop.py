@@ -398,7 +398,7 @@ def read_exr_channels(path: Path, data: bytes | None) -> dict[str, np.ndarray]:
 
 def _denoise_job(spp: int = 8) -> JobSpec:
     render = guided(RenderSettings(width=8, height=4, spp=spp))
-    return spec(settings=dataclasses.asdict(render), denoise=True)
+    return spec(spp=spp, settings=dataclasses.asdict(render), denoise=True)
 
 
 def test_denoising_follows_the_latest_merge_and_denoises_the_final_image(client, tmp_path):
@@ -449,6 +449,68 @@ def test_a_failing_denoiser_is_reported_and_the_farm_goes_on(client, tmp_path, m
     restarted.denoiser.step()
     assert restarted.status(restarted.jobs["job1"])["denoised_version"] is not None
     assert (tmp_path / "jobs" / "job1" / "image.denoised.png").is_file()
+
+
+def _run_with_denoiser(client: redis.Redis, farm: Farm, clock: FakeClock) -> dict:
+    """Play worker w1 one chunk at a time, the denoiser looking after each step; the job's
+    status once it ended."""
+    job = farm.jobs["job1"]
+    for _ in range(80):
+        farm.step()
+        farm.denoiser.step()
+        for entry, task in claim(client, "w1"):
+            report(client, "w1", entry, task, fp.REPORT_DONE)
+        clock.now += 1
+        if job.state == "finished":
+            break
+    return farm.status(job)
+
+
+@pytest.mark.parametrize(("threshold", "reason"), [(0.01, "denoised_change"), (0.0, "spp")])
+def test_a_job_stops_once_its_denoised_image_stops_changing(client, tmp_path, threshold, reason):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    farm.submit(dataclasses.replace(_denoise_job(spp=64), denoised_change=threshold))
+    status = _run_with_denoiser(client, farm, clock)
+    assert (status["state"], status["stop_reason"]) == ("finished", reason)
+    assert status["stop"]["denoised_change"] == threshold
+    # A flat image denoises to the same image at every level: no change at all.
+    assert status["denoised_change"] == 0.0
+    if threshold:
+        # Compared first at 8 spp (against 4); the chunks already out still merged.
+        assert 8 <= status["samples_done"] < 64
+    else:
+        assert status["samples_done"] == 64
+    restarted = make_farm(client, tmp_path, clock)
+    assert restarted.status(restarted.jobs["job1"])["stop_reason"] == reason
+
+
+def test_a_jobs_status_reports_its_fireflies_and_keeps_them_once_it_ended(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    farm.submit(spec(spp=16, samples_per_chunk=16))
+    for _ in range(10):
+        farm.step()
+        for entry, task in claim(client, "w1"):
+            buffers = buffers_for(task)
+            if task.rect[0] == 4:  # the second tile: one of 16 samples at pixel (5, 2) is 501
+                buffers.radiance[2, 1] += 500.0
+                buffers.radiance_sq[2, 1] += 501.0**2 - 1.0
+            report(client, "w1", entry, task, fp.REPORT_DONE, buffers=fp.encode_buffers(buffers))
+        clock.now += 1
+        status = farm.status(farm.jobs["job1"])
+        if status["state"] == "finished":
+            break
+        if status["chunks"]["done"] == 1:
+            assert status["fireflies"] == {"pixels": 0, "judged": 16, "worst": []}
+    assert status["state"] == "finished"
+    [worst] = status["fireflies"]["worst"]
+    assert (worst["x"], worst["y"]) == (5, 2) and worst["effective_samples"] < 1.1
+    assert status["fireflies"]["pixels"] == 1 and status["fireflies"]["judged"] == 32
+    restarted = make_farm(client, tmp_path, clock)
+    assert restarted.status(restarted.jobs["job1"])["fireflies"] == status["fireflies"]
 
 
 def test_a_worker_is_rendering_from_its_claim_on_and_its_tile_is_in_the_view(client, tmp_path):

@@ -228,6 +228,11 @@ def test_the_farms_own_errors_have_the_documented_bodies(tmp_path, redis_url):
             ({**small, "integrator": "pssmlt", "aovs": ["albedo"]}, ["body", "aovs"], "path"),
             ({**small, "aovs": ["depth", "depth"]}, ["body", "aovs"], "asked for twice"),
             ({**small, "integrator": "pssmlt", "denoise": True}, ["body", "denoise"], "pssmlt"),
+            (
+                {**small, "stop": {"denoised_change": 0.01}},
+                ["body", "stop", "denoised_change"],
+                "denoise: true",
+            ),
         ]
         for body, loc, mentioned in cases:
             r = client.post("/api/v1/jobs", json=body, headers=AUTH)

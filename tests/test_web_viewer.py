@@ -283,6 +283,9 @@ def test_render_through_the_viewer(viewer: Page, farm: str, scene_zip: Path) -> 
     # Why it ended, and how far it got.
     expect(page.locator("#job-stats")).to_contain_text("16 spp reached")
     expect(row.locator(".job-meta")).to_contain_text("16 spp reached")
+    # fiiray.fireflies' count of pixels resting on one or two samples.
+    fireflies = _job(farm, job_id)["fireflies"]
+    expect(page.locator("#job-stats")).to_contain_text(f"{fireflies['pixels']} firefly pixel")
     # The job list shows a thumbnail of the final image.
     thumb = row.locator("img.thumb")
     expect(thumb).to_have_attribute("src", re.compile(r"^blob:"), timeout=20_000)
@@ -605,6 +608,25 @@ def test_the_denoised_toggle_switches_between_raw_and_denoised(
     _shown_as(page, job_id, job["image_version"], False)
     page.fill("#exposure", "0")
     np.testing.assert_array_equal(_canvas_rgb(page), raw)
+
+
+def test_a_job_stopped_by_its_denoised_change_says_so(
+    viewer: Page, farm: str, scene_zip: Path
+) -> None:
+    page = viewer
+    _upload_and_select(page, scene_zip)
+    page.fill("#name", "denoised change test")
+    for field, value in (("#width", "48"), ("#height", "48"), ("#spp", "1024")):
+        page.fill(field, value)
+    page.check("#denoise")
+    page.fill("#denoised-change", "0.5")
+    page.click("#submit-button")
+    row = page.locator(".job-row[data-job-id]", has_text="denoised change test")
+    expect(row.locator(".job-state")).to_have_text("finished", timeout=RENDER_TIMEOUT_MS)
+    job = _job(farm, row.get_attribute("data-job-id"))
+    assert job["stop_reason"] == "denoised_change" and job["samples_done"] < 1024
+    assert job["stop"]["denoised_change"] == 0.5 and job["denoised_change"] < 0.5
+    expect(page.locator("#job-stats")).to_contain_text("denoised image changed")
 
 
 def test_submit_without_token_shows_401(viewer: Page, farm: str, scene_zip: Path) -> None:

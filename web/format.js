@@ -17,12 +17,22 @@ export function fmtUnits(x, unit) {
   return `${(x / scale).toFixed(scale === 1 ? 0 : 1)} ${prefix}${unit}`;
 }
 
+export const fmtChange = (x) => (x == null ? "—" : x.toPrecision(2));
+
+// "3 firefly pixels (brightest at 12,40)": fireflies are pixels resting on one or two samples.
+export function fmtFireflies(report) {
+  if (!report) return "—";
+  const at = report.worst.map((f) => `${f.x},${f.y}`).join(" ");
+  return `${plural(report.pixels, "firefly pixel")}${at ? ` (brightest at ${at})` : ""}`;
+}
+
 export const fmtSamples = (job) => `${fmtNumber(job.samples_done)} / ${job.settings.spp ?? "?"} spp`;
 
 export const STOP_FORMATS = {
   spp: (v) => `${v} spp`,
   time_limit: fmtDuration,
   target_error: (v) => `err ${fmtPercent(v)}`,
+  denoised_change: (v) => `denoised change ${v}`,
 };
 
 // Why an ended job ended, and what it reached: "time limit 30 s reached at 12.5 spp".
@@ -33,5 +43,8 @@ export function fmtStopReason(job) {
   if (reason === "spp") return `${fmtNumber(job.samples_done)} spp reached`;
   if (reason === "time_limit") return `time limit ${fmtDuration(job.stop.time_limit)} reached ${at}`;
   if (reason === "target_error") return `target error ${fmtPercent(job.stop.target_error)} reached ${at}`;
+  if (reason === "denoised_change") {
+    return `denoised image changed ${fmtChange(job.denoised_change)} < ${job.stop.denoised_change} ${at}`;
+  }
   return `${reason} ${at}`;
 }

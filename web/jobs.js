@@ -4,7 +4,17 @@
 import { api, fetchFile, jobPath, jobUrl } from "./api.js";
 import { $, el, setText, showError, syncList } from "./dom.js";
 import { followEvents } from "./events.js";
-import { STOP_FORMATS, fmtDuration, fmtPercent, fmtSamples, fmtStopReason, fmtUnits, plural } from "./format.js";
+import {
+  STOP_FORMATS,
+  fmtChange,
+  fmtDuration,
+  fmtFireflies,
+  fmtPercent,
+  fmtSamples,
+  fmtStopReason,
+  fmtUnits,
+  plural,
+} from "./format.js";
 
 const TERMINAL = new Set(["finished", "failed", "cancelled"]);
 // A running job's thumbnail is fetched again at most this often; an ended job's once.
@@ -13,6 +23,8 @@ const THUMB_REFRESH_MS = 10_000;
 const HINTS = {
   "Error est.": "Relative error (RMS standard error over mean) of the worst tile: noise left, not bias",
   Denoised: "The image version the denoised image shows: the denoiser follows the merges",
+  Fireflies: "Pixels whose estimate rests on at most 2 effective samples of their 16 or more, with a spike brighter than the frame's mean",
+  "Denoised change": "How much the denoised image changed (relMSE) the last time every pixel's samples doubled",
 };
 
 const jobs = new Map();
@@ -181,6 +193,7 @@ function renderDetail() {
     ["Elapsed", fmtDuration(job.elapsed)],
     ["ETA", TERMINAL.has(job.state) ? "—" : fmtDuration(job.eta)],
     ["Error est.", fmtPercent(job.error_estimate)],
+    ["Fireflies", fmtFireflies(job.fireflies)],
     ["Chunks", `${c.done}/${c.issued} done, ${c.in_flight} in flight, ${c.failed} failed`],
     ["Image", `${s.width}×${s.height}, ${s.integrator}`],
     ["Mode", chunking],
@@ -191,6 +204,7 @@ function renderDetail() {
   if (job.denoise) {
     const shown = job.denoised_version == null ? "not yet" : `version ${job.denoised_version} of ${job.image_version}`;
     stats.push(["Denoised", job.denoise_error ? `failed: ${job.denoise_error}` : shown]);
+    stats.push(["Denoised change", fmtChange(job.denoised_change)]);
   }
   $("job-stats").replaceChildren(
     ...stats.map(([k, v]) =>

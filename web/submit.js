@@ -29,6 +29,7 @@ function jobRequest() {
       spp: numberField("spp"),
       time_limit: numberField("time-limit"),
       target_error: numberField("target-error"),
+      denoised_change: numberField("denoised-change"),
     },
     priority: numberField("priority"),
   };

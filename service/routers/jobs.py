@@ -97,6 +97,11 @@ def _spec(request: Request, body: JobCreate, owner: str) -> JobSpec:
                 f"{field} needs AOVs, rendered from each pixel's camera samples, which pssmlt "
                 "does not take: use the path, simple, light or bidir integrator",
             )
+    if stop.denoised_change is not None and not body.denoise:
+        raise unprocessable(
+            ("stop", "denoised_change"),
+            "stop.denoised_change watches the denoised image: submit the job with denoise: true",
+        )
     if body.denoise:
         try:
             check_available()
@@ -158,6 +163,7 @@ def _spec(request: Request, body: JobCreate, owner: str) -> JobSpec:
         created_at=_farm(request).clock(),
         splatting=splatting,
         denoise=body.denoise,
+        denoised_change=stop.denoised_change,
         owner=owner,
         from_scene=from_scene,
     )
