@@ -31,7 +31,6 @@ import numpy as np
 from fiiray.aov_layers import AOV_LAYERS, aov_layers, raw_layer
 from fiiray.denoise import DenoiseError, denoise
 from fiiray.imageio import ImageLayer, read_channels, write_image
-from fiiray.render import Rect
 from fiiray.service.denoise_stop import DenoisedChanges
 
 log = logging.getLogger(__name__)
@@ -51,7 +50,19 @@ class DenoiseInput:
     image: np.ndarray
     aovs: dict[str, np.ndarray]
     level: int = 0  # the fewest samples of any pixel
-    bounds: Rect | None = None  # the pixels that have samples, (x0, y0, x1, y1); None: all
+    # Where the images lie in a frame of this (height, width), black around them; None: they
+    # are the frame.
+    origin: tuple[int, int] = (0, 0)
+    frame: tuple[int, int] | None = None
+
+    def in_frame(self, pixels: np.ndarray) -> np.ndarray:
+        """`pixels` (of this snapshot's size) put in its frame."""
+        if self.frame is None:
+            return pixels
+        out = np.zeros((*self.frame, pixels.shape[2]), np.float32)
+        x0, y0 = self.origin
+        out[y0 : y0 + pixels.shape[0], x0 : x0 + pixels.shape[1]] = pixels
+        return out
 
 
 @dataclass(frozen=True)
@@ -78,17 +89,11 @@ def denoised_path(final_image: Path) -> Path:
 
 
 def _denoise_snapshot(snapshot: DenoiseInput, quality: str) -> Denoised:
-    aovs = snapshot.aovs
-    h, w = snapshot.image.shape[:2]
-    x0, y0, x1, y1 = snapshot.bounds or (0, 0, w, h)
-    crop = (slice(y0, y1), slice(x0, x1))
-    image = np.zeros_like(snapshot.image)
-    if x1 > x0 and y1 > y0:
-        image[crop] = denoise(
-            snapshot.image[crop], aovs["albedo"][crop], aovs["normal"][crop], quality=quality
-        )
-    layers = [raw_layer(snapshot.image), *aov_layers(aovs)]
-    return Denoised(snapshot.version, image, layers)
+    aovs, place = snapshot.aovs, snapshot.in_frame
+    image = denoise(snapshot.image, aovs["albedo"], aovs["normal"], quality=quality)
+    raw = place(snapshot.image)
+    layers = [raw_layer(raw), *aov_layers({name: place(a) for name, a in aovs.items()})]
+    return Denoised(snapshot.version, place(image), layers)
 
 
 def _read_final(path: Path) -> DenoiseInput:

@@ -682,11 +682,19 @@ class Farm:
     def denoise_input(self, job_id: str) -> DenoiseInput | None:
         with self.lock:
             image, job = self.images.get(job_id), self.jobs.get(job_id)
-            if image is None or job is None or image.pixel_samples == 0:
+            # Only the sampled pixels: outside their bounding box every image is black.
+            rect = None if image is None else image.sampled_rect()
+            if image is None or job is None or rect is None:
                 return None
-            aovs = {name: image.aov_image(name) for name in image.aovs}
-            level = int(image.samples.min())
-            return DenoiseInput(job.image_version, image.image(), aovs, level, image.sampled_rect())
+            aovs = {name: image.aov_image(name, rect) for name in image.aovs}
+            return DenoiseInput(
+                job.image_version,
+                image.image(rect),
+                aovs,
+                level=int(image.samples.min()),
+                origin=(rect[0], rect[1]),
+                frame=(image.height, image.width),
+            )
 
     def record_denoised_change(self, job_id: str, change: float) -> None:
         """The denoiser measured the job's denoised change; the job may stop on it."""

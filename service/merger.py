@@ -104,14 +104,19 @@ class JobImage:
     def mean_samples(self) -> float:
         return self.pixel_samples / (self.width * self.height)
 
-    def image(self) -> np.ndarray:
-        """Linear radiance, float32 (H, W, 3), row 0 at the top."""
-        w = self.weight[..., None]
+    def _crop(self, rect: Rect | None) -> tuple[slice, slice]:
+        x0, y0, x1, y1 = rect or (0, 0, self.width, self.height)
+        return slice(y0, y1), slice(x0, x1)
+
+    def image(self, rect: Rect | None = None) -> np.ndarray:
+        """Linear radiance, float32 (H, W, 3), row 0 at the top; of `rect` only if given."""
+        crop = self._crop(rect)
+        w = self.weight[crop][..., None]
         with np.errstate(invalid="ignore", divide="ignore"):
-            rgb = np.where(w > 0.0, self.radiance / w, 0.0)
+            rgb = np.where(w > 0.0, self.radiance[crop] / w, 0.0)
         if self.splat is not None and self.pixel_samples > 0:
             scale = ChunkBuffers.brightness_scale(self.brightness)
-            rgb = rgb + self.splat * (scale * self.width * self.height / self.pixel_samples)
+            rgb = rgb + self.splat[crop] * (scale * self.width * self.height / self.pixel_samples)
         return rgb.astype(np.float32)
 
     def sampled_rect(self) -> Rect | None:
@@ -125,11 +130,12 @@ class JobImage:
         rows, columns = np.flatnonzero(sampled.any(axis=1)), np.flatnonzero(sampled.any(axis=0))
         return (int(columns[0]), int(rows[0]), int(columns[-1]) + 1, int(rows[-1]) + 1)
 
-    def aov_image(self, name: str) -> np.ndarray:
-        """An AOV's pixel values, float32 (H, W, channels): its sum / weight."""
-        w = self.weight[..., None]
+    def aov_image(self, name: str, rect: Rect | None = None) -> np.ndarray:
+        """An AOV's pixel values, float32 (H, W, channels): its sum / weight; of `rect` only."""
+        crop = self._crop(rect)
+        w = self.weight[crop][..., None]
         with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(w > 0.0, self.aovs[name] / w, 0.0).astype(np.float32)
+            return np.where(w > 0.0, self.aovs[name][crop] / w, 0.0).astype(np.float32)
 
     def relative_error(self, rect: Rect | None = None) -> float | None:
         """RMS standard error of the pixel estimates over their mean, in `rect` (default: the

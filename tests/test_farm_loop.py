@@ -412,8 +412,12 @@ def test_denoising_follows_the_latest_merge_and_denoises_the_final_image(client,
     assert farm.status(job)["denoised_version"] == job.image_version > 0
     preview = farm.denoised_image("job1")
     assert preview is not None and preview.shape == (4, 8, 3)
-    # One tile of two merged: the denoised preview shows it bright and the other dark.
-    assert preview[:, :4].mean() > 0.8 and preview[:, 4:].mean() < 0.2
+    # One tile of two merged: only it is denoised, the other stays black as in the raw image.
+    assert preview[:, :4].mean() > 0.8 and np.all(preview[:, 4:] == 0)
+    layers = read_exr_channels(tmp_path / "preview.exr", farm.denoised_exr("job1"))
+    raw = np.stack([layers[f"Raw.{c}"] for c in "RGB"], axis=-1)
+    np.testing.assert_array_equal(raw, farm.image("job1"))
+    np.testing.assert_array_equal(layers["Albedo.G"][:, :4], AOV_VALUE)
     run_all(client, farm)
     assert job.state == "finished"
     farm.denoiser.step()  # the final image, from the final EXR
