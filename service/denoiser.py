@@ -145,18 +145,22 @@ class FarmDenoiser:
                 self.step()
             except Exception:  # one bad job must not stop the previews of the others
                 log.exception("denoiser error")
-            self._wake.wait(POLL_SECONDS)
-            self._wake.clear()
+            with self._lock:
+                more = bool(self._finals)
+            if not more:
+                self._wake.wait(POLL_SECONDS)
+                self._wake.clear()
 
     def step(self) -> None:
-        """Denoise the ended jobs' final images, then every preview whose version moved."""
+        """Denoise every preview whose version moved, then one ended job's final image.
+
+        Previews first, and one final (at high quality: about a second at 512x512) a step: a
+        running job's preview waits for one ended job's final at most, not for all of them.
+        """
         with self._lock:
-            finals, self._finals = self._finals, []
             warm_up, self._warm_up = self._warm_up, False
         if warm_up:
             _load_denoiser()
-        for job_id in finals:
-            self._finish(job_id)
         for job_id, version in self.source.denoise_versions().items():
             with self._lock:
                 current = self._previews.get(job_id)
@@ -165,6 +169,10 @@ class FarmDenoiser:
             snapshot = self.source.denoise_input(job_id)
             if snapshot is not None:
                 self._attempt(job_id, self._preview, job_id, snapshot)
+        with self._lock:
+            final = self._finals.pop(0) if self._finals else None
+        if final is not None:
+            self._finish(final)
 
     def wake(self) -> None:
         """Look at the jobs now rather than at the next poll (the farm merged something)."""
