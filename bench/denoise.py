@@ -5,13 +5,15 @@ samples per pixel (passes adding up, seed fixed) with the albedo and normal AOVs
 state is denoised by Open Image Denoise; the reference is the scene's `path` render at many
 samples with another seed (cached, as part (d) does). relMSE is measured against it, time is
 the render's plus, for the denoised image, the denoiser's. The issue's target: denoised relMSE
-<= 0.25x the raw image's at low spp. Also the denoiser's cost per megapixel on this machine.
+<= 0.25x the raw image's at low spp. The curves are plotted and tabled per scene. Also the
+denoiser's cost per megapixel on this machine, at the final image's quality and the previews'.
 """
 
 from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -37,6 +39,19 @@ SCENES = (
 )
 # The spp whose ratio the summary reports (the issue's "low spp").
 LOW_SPP = 4
+
+
+def guided_scene(
+    cfg: BenchConfig, name: str, width: int, ref_spp: int
+) -> tuple[Any, Any, np.ndarray]:
+    """An example scene, its `path` settings at this width with the denoiser's guide AOVs, and
+    its reference image (cached)."""
+    path: Path = cfg.repo_root / "scenes" / name / f"{name}.xml"
+    scene = load_scene(path)
+    s = scene.settings
+    size = (width, max(1, round(width * s.height / s.width)))
+    reference, _, _ = reference_image(cfg, scene, path, size, ref_spp)
+    return scene, guided(s.replace(width=size[0], height=size[1], integrator="path")), reference
 
 
 def _curve(
@@ -67,20 +82,30 @@ def _curve(
     return points
 
 
-def _denoise_cost(side: int) -> float:
+def _denoise_cost(side: int, quality: str) -> float:
     """Seconds per megapixel to denoise a side x side image with albedo and normal (best of 3)."""
     rng = np.random.default_rng(1)
     color = rng.gamma(2.0, 0.25, (side, side, 3)).astype(np.float32)
     albedo = np.full_like(color, 0.5)
     normal = np.zeros_like(color)
     normal[..., 2] = 1
-    denoise(color, albedo, normal)  # the first call loads the model
+    denoise(color, albedo, normal, quality=quality)  # the first call loads the model
     best = np.inf
     for _ in range(3):
         started = time.perf_counter()
-        denoise(color, albedo, normal)
+        denoise(color, albedo, normal, quality=quality)
         best = min(best, time.perf_counter() - started)
     return best / (side * side / 1e6)
+
+
+def _curve_table(curves: dict[str, list[list[float]]]) -> str:
+    levels = [int(p[0]) for p in next(iter(curves.values()))]
+    header = ["scene"] + [f"{spp} spp: s, relMSE raw / denoised" for spp in levels]
+    rows = [
+        [name] + [f"{p[1]:.2f} / {p[3]:.2f} s, {p[2]:.2e} / {p[4]:.2e}" for p in points]
+        for name, points in curves.items()
+    ]
+    return table(header, rows)
 
 
 def run(cfg: BenchConfig) -> Section:
@@ -90,12 +115,7 @@ def run(cfg: BenchConfig) -> Section:
     max_spp = 4 if cfg.quick else 16
     rows, curves, notes = [], {}, []
     for name in SCENES:
-        path: Path = cfg.repo_root / "scenes" / name / f"{name}.xml"
-        scene = load_scene(path)
-        s = scene.settings
-        size = (width, max(1, round(width * s.height / s.width)))
-        reference, _, _ = reference_image(cfg, scene, path, size, ref_spp)
-        settings = guided(s.replace(width=size[0], height=size[1], integrator="path"))
+        scene, settings, reference = guided_scene(cfg, name, width, ref_spp)
         points = _curve(scene, settings, reference, max_spp)
         curves[name] = points
         low = next(p for p in points if p[0] >= LOW_SPP)
@@ -104,7 +124,8 @@ def run(cfg: BenchConfig) -> Section:
     ratios = [r[3] for r in rows]
     met = sum(r <= 0.25 for r in ratios)
     side = 128 if cfg.quick else 512
-    cost = _denoise_cost(side)
+    cost = _denoise_cost(side, "high")
+    fast_cost = _denoise_cost(side, "fast")
 
     fig, (left, right) = new_figure(11, 4.5, ncols=2)
     for i, (name, points) in enumerate(curves.items()):
@@ -140,7 +161,11 @@ def run(cfg: BenchConfig) -> Section:
             ),
             f"Denoised / raw at {LOW_SPP} spp: median {np.median(ratios):.3f}, worst "
             f"{max(ratios):.3f}; <= 0.25 on {met} of {len(rows)} scenes. Denoising a "
-            f"{side}x{side} image with albedo and normal: {cost:.2f} s per megapixel.",
+            f"{side}x{side} image with albedo and normal: {cost:.2f} s per megapixel at "
+            f"`high` (final images), {fast_cost:.2f} s at `fast` (farm previews).",
+            "Error against time, each pass: seconds (the denoised image's include the "
+            "denoiser's) and relMSE, raw / denoised.",
+            _curve_table(curves),
         ]
     )
     return Section(title, markdown, plots=[plot], notes=notes)

@@ -18,6 +18,8 @@ from bench import (
     build,
     convergence,
     denoise,
+    denoise_preview,
+    denoise_stop,
     farm,
     lights,
     load,
@@ -43,6 +45,8 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "textures": ("(j) Textures: memory, load time, cost of a lookup", textures.run),
     "blender": ("(k) Blender add-on: export, and fiiRay vs Cycles at equal error", blender.run),
     "denoise": ("(l) Denoising: raw vs Open Image Denoise", denoise.run),
+    "denoise-preview": ("(m) Farm: submit to the first denoised preview", denoise_preview.run),
+    "denoise-stop": ("(n) Denoised-change stop vs the raw error stop", denoise_stop.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

@@ -17,7 +17,7 @@ from pathlib import Path
 import httpx
 import numpy as np
 import pytest
-from playwright.sync_api import Browser, ConsoleMessage, Page, expect, sync_playwright
+from playwright.sync_api import Browser, ConsoleMessage, Locator, Page, expect, sync_playwright
 
 from fiiray.imageio import read_image, tone_map
 from fiiray.service.redis_server import free_port
@@ -561,18 +561,23 @@ def _shown_as(page: Page, job_id: str, version: int, denoised: bool) -> None:
     )
 
 
+def _submit_denoised(page: Page, scene_zip: Path, name: str, spp: int, change: str = "") -> Locator:
+    """Submit a 48x48 job with Denoise (and a denoised change to stop at) through the form;
+    its row in the job list."""
+    _upload_and_select(page, scene_zip)
+    for field, value in (("#name", name), ("#width", "48"), ("#height", "48"), ("#spp", str(spp))):
+        page.fill(field, value)
+    page.check("#denoise")
+    page.fill("#denoised-change", change)
+    page.click("#submit-button")
+    return page.locator(".job-row[data-job-id]", has_text=name)
+
+
 def test_the_denoised_toggle_switches_between_raw_and_denoised(
     viewer: Page, farm: str, scene_zip: Path
 ) -> None:
     page = viewer
-    _upload_and_select(page, scene_zip)
-    page.fill("#name", "denoise test")
-    page.fill("#width", "48")
-    page.fill("#height", "48")
-    page.fill("#spp", "4")
-    page.check("#denoise")
-    page.click("#submit-button")
-    row = page.locator(".job-row[data-job-id]", has_text="denoise test")
+    row = _submit_denoised(page, scene_zip, "denoise test", 4)
     expect(row).to_have_count(1)
     job_id = row.get_attribute("data-job-id")
     assert job_id is not None
@@ -614,14 +619,7 @@ def test_a_job_stopped_by_its_denoised_change_says_so(
     viewer: Page, farm: str, scene_zip: Path
 ) -> None:
     page = viewer
-    _upload_and_select(page, scene_zip)
-    page.fill("#name", "denoised change test")
-    for field, value in (("#width", "48"), ("#height", "48"), ("#spp", "1024")):
-        page.fill(field, value)
-    page.check("#denoise")
-    page.fill("#denoised-change", "0.5")
-    page.click("#submit-button")
-    row = page.locator(".job-row[data-job-id]", has_text="denoised change test")
+    row = _submit_denoised(page, scene_zip, "denoised change test", 1024, change="0.5")
     expect(row.locator(".job-state")).to_have_text("finished", timeout=RENDER_TIMEOUT_MS)
     job = _job(farm, row.get_attribute("data-job-id"))
     assert job["stop_reason"] == "denoised_change" and job["samples_done"] < 1024
