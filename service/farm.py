@@ -784,11 +784,12 @@ class Farm:
         }
 
     def _denoised_version(self, job: Job) -> int | None:
-        """The image version the denoised image shows (the final one's once it is written)."""
+        """The image version the denoised image shows; once the job ended, only its final
+        denoised image's (a preview of the last version is not the final, high quality one)."""
         if not job.spec.denoise:
             return None
         preview = self.denoiser.preview(job.job_id)
-        if preview is not None:
+        if preview is not None and job.state not in FINAL_STATES:
             return preview.version
         return job.image_version if self._final_denoised(job.job_id) is not None else None
 

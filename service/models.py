@@ -220,7 +220,9 @@ class JobStatus(BaseModel):
     image_version: int = Field(description="Grows each time the preview changes")
     denoise: bool = Field(False, description="Whether the job was submitted with denoise: true")
     denoised_version: int | None = Field(
-        None, description="The image_version the denoised image shows; none yet: null"
+        None,
+        description="The image_version the denoised image shows; none yet: null (once the "
+        "job ended, its final denoised image's)",
     )
     denoise_error: str | None = Field(None, description="Why the last denoising failed")
     denoised_change: float | None = Field(
