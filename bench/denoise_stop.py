@@ -29,7 +29,7 @@ from fiiray.service.merger import JobImage
 SCENES = ("cornell-box", "cornell-box-mirror-glass", "veach-mis", "textured")
 ROUND_SPP = 16  # the farm's samples per tile chunk
 DENOISED_CHANGES = (0.01, 0.001)
-TARGET_ERRORS = (0.05, 0.02)
+TARGET_ERRORS = (0.2, 0.1, 0.05)
 
 
 Round = dict[str, Any]
