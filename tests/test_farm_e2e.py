@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -416,12 +417,16 @@ def test_submit_command_waits_and_writes_the_image(shared, tmp_path):
 def test_submit_command_denoises_and_keeps_the_raw_image(shared, tmp_path):
     out = tmp_path / "cornell.png"
     args = ["submit", str(CORNELL_FILE), "--spp", "4", "--resolution", "32x24", "--seed", "4"]
-    args += ["--denoise", "--server", shared.url, "--token", TOKEN, "-o", str(out)]
-    result = run_cli(*args)
+    args += ["--denoise", "--denoised-change", "0", "--server", shared.url, "--token", TOKEN]
+    result = run_cli(*args, "-o", str(out))
     assert result.returncode == 0, result.stderr
     raw = fiiray.read_image(tmp_path / "cornell.raw.png")
     denoised = fiiray.read_image(out)
     assert raw.shape == denoised.shape == (24, 32, 3) and not np.array_equal(raw, denoised)
+    submitted = re.search(r"job (\w+) submitted", result.stdout)
+    assert submitted is not None, result.stdout
+    job = shared.job(submitted.group(1))
+    assert (job["stop"]["denoised_change"], job["stop_reason"]) == (0.0, "spp")
 
 
 # --- crashes: each test has a farm of its own -------------------------------------------------

@@ -29,6 +29,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     stop.add_argument("--spp", type=int, help="samples per pixel")
     stop.add_argument("--time", type=float, metavar="SECONDS", help="time budget")
     stop.add_argument("--target-error", type=float, metavar="E", help="relative error to reach")
+    s.add_argument(
+        "--denoised-change",
+        type=float,
+        metavar="C",
+        help="with --denoise: stop once the denoised image changes by less than C (relMSE) "
+        "when every pixel's samples double",
+    )
     s.add_argument("--seed", type=int)
     s.add_argument("--integrator", choices=INTEGRATORS)
     s.add_argument("--resolution", metavar="WxH")
@@ -135,6 +142,8 @@ def cmd_submit(args: argparse.Namespace) -> int:
         body["stop"]["time_limit"] = args.time
     if args.target_error:
         body["stop"]["target_error"] = args.target_error
+    if args.denoised_change is not None:
+        body["stop"]["denoised_change"] = args.denoised_change
     for name in ("seed", "integrator"):
         if getattr(args, name) is not None:
             body[name] = getattr(args, name)
