@@ -84,26 +84,18 @@ def find_fireflies(
     s = np.abs(np.asarray(radiance, dtype=np.float64))
     q = np.asarray(radiance_sq, dtype=np.float64)
     n = np.broadcast_to(np.asarray(samples, dtype=np.int64), s.shape[:2])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        lit = q > 0.0
-        effective = np.where(lit, s * s / q, np.inf)
-        spike = np.where(lit, q / s, 0.0)
-        sampled = n > 0
-        values = s.mean(axis=2) / np.where(sampled, n, 1)
-    frame_mean = float(values[sampled].mean()) if sampled.any() else 0.0
+    sampled = n > 0
+    frame_mean = float((s.sum(axis=2)[sampled] / n[sampled]).mean()) / 3 if sampled.any() else 0.0
     judged = n >= MIN_SAMPLES
-    flagged = (effective <= MAX_EFFECTIVE_SAMPLES) & (spike > frame_mean) & judged[..., None]
-    pixel = flagged.any(axis=2)
-    ys, xs = np.nonzero(pixel)
-    worst_spike = np.where(flagged, spike, 0.0).max(axis=2)[ys, xs]
+    # n_eff = S^2/Q <= k and Q/S > the mean, without dividing (Q > 0 follows from the second).
+    flagged = (s * s <= MAX_EFFECTIVE_SAMPLES * q) & (q > frame_mean * s) & judged[..., None]
+    ys, xs = np.nonzero(flagged.any(axis=2))
+    s_f, q_f, hit = s[ys, xs], q[ys, xs], flagged[ys, xs]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        effective = np.where(q_f > 0.0, s_f * s_f / q_f, np.inf).min(axis=1)
+        worst_spike = np.where(hit, q_f / s_f, 0.0).max(axis=1)
     order = np.argsort(-worst_spike, kind="stable")[:WORST_SHOWN]
     worst = tuple(
-        Firefly(
-            int(xs[i]),
-            int(ys[i]),
-            float(effective[ys[i], xs[i]].min()),
-            float(worst_spike[i]),
-        )
-        for i in order
+        Firefly(int(xs[i]), int(ys[i]), float(effective[i]), float(worst_spike[i])) for i in order
     )
-    return FireflyReport(int(pixel.sum()), int(judged.sum()), worst)
+    return FireflyReport(len(ys), int(judged.sum()), worst)
