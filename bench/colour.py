@@ -1,4 +1,4 @@
-"""(m) Colour: what a view transform costs on a 1920 x 1080 frame, on one core.
+"""(o) Colour: what a view transform costs on a 1920 x 1080 frame, on one core.
 
 fiiray.colour.display (OpenColorIO's CPU processor on float32) for each view, best of the
 repeats after one call that builds the processor.
@@ -31,4 +31,4 @@ def run(cfg: BenchConfig) -> Section:
     body = f"A random linear frame (values in [0, 4)), best of {cfg.repeats}.\n\n" + table(
         ["view", "frame", "seconds", "s / Mpixel"], rows
     )
-    return Section("(m) Colour: view transforms", body)
+    return Section("(o) Colour: view transforms", body)

@@ -391,6 +391,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         print("fiiray: stopped before the first pass finished; no image written", file=sys.stderr)
         return EXIT_INTERRUPTED if interrupted else EXIT_FAILURE
     done = result.buffers.samples[1]
+    fireflies = _firefly_report(result.buffers)
+    # What the files say of the render: its clamp (biased) and its fireflies.
+    metadata = {**render_metadata(settings), **({} if fireflies is None else fireflies.metadata())}
     denoised, denoise_error = None, None
     if args.denoise:
         from fiiray.denoise import DenoiseError, denoise_buffers
@@ -406,7 +409,7 @@ def cmd_render(args: argparse.Namespace) -> int:
                 "exposure": args.exposure,
                 "view": args.view,
                 "look": args.look,
-                "metadata": render_metadata(settings),
+                "metadata": metadata,
             }
             if denoise_error is not None:
                 write_image(raw_path(output), result.buffers.image(), **display)
@@ -428,7 +431,18 @@ def cmd_render(args: argparse.Namespace) -> int:
         f"{result.passes} passes, {result.elapsed:.2f} s)",
         file=sys.stderr,
     )
+    if fireflies is not None:
+        print(f"fiiray: {fireflies.summary()}", file=sys.stderr)
     return EXIT_INTERRUPTED if interrupted else EXIT_OK
+
+
+def _firefly_report(buffers: Any) -> Any:
+    """The render's fireflies (fiiray.fireflies), or None for light tracing's splats."""
+    from fiiray.fireflies import find_fireflies
+
+    if buffers.splat is not None:
+        return None
+    return find_fireflies(buffers.radiance, buffers.radiance_sq, buffers.samples[1])
 
 
 def _write_strategy_images(
