@@ -16,8 +16,11 @@ from pathlib import Path
 from bench import (
     blender,
     build,
+    colour,
     convergence,
     denoise,
+    denoise_preview,
+    denoise_stop,
     farm,
     farm_latency,
     lights,
@@ -44,7 +47,10 @@ PARTS: dict[str, tuple[str, Callable[[BenchConfig], Section]]] = {
     "textures": ("(j) Textures: memory, load time, cost of a lookup", textures.run),
     "blender": ("(k) Blender add-on: export, and fiiRay vs Cycles at equal error", blender.run),
     "denoise": ("(l) Denoising: raw vs Open Image Denoise", denoise.run),
-    "latency": ("(o) Farm responsiveness while the largest frame merges", farm_latency.run),
+    "denoise-preview": ("(m) Farm: submit to the first denoised preview", denoise_preview.run),
+    "denoise-stop": ("(n) Denoised-change stop vs the raw error stop", denoise_stop.run),
+    "colour": ("(o) Colour: view transforms", colour.run),
+    "latency": ("(p) Farm responsiveness while the largest frame merges", farm_latency.run),
 }
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

@@ -595,6 +595,7 @@ class Farm:
             for job_id, frame in frames:
                 self.job_dir(job_id).mkdir(parents=True, exist_ok=True)
                 frame.save(self._checkpoint_path(job_id))
+                frame.refresh_fireflies()  # as often as the preview, never on a status
         except BaseException:
             with self.lock:  # tried again at the next checkpoint
                 self._unsaved_reports[:0] = reports
@@ -603,9 +604,12 @@ class Farm:
             raise
         self._checkpoint_seconds = self.clock() - started
         with self.lock:
-            for job_id, _ in frames:
-                if job_id not in self.jobs:  # deleted while its checkpoint was written
+            for job_id, frame in frames:
+                job = self.jobs.get(job_id)
+                if job is None:  # deleted while its checkpoint was written
                     shutil.rmtree(self.job_dir(job_id), ignore_errors=True)
+                elif job.state in FINAL_STATES:
+                    job.final_fireflies = frame.fireflies
             pipe = self.redis.pipeline(transaction=True)
             _acknowledge(pipe, fp.REPORT_STREAM, fp.REPORT_GROUP, reports)
             _acknowledge(pipe, fp.CHUNK_STREAM, fp.CHUNK_GROUP, entries)
@@ -651,6 +655,7 @@ class Farm:
         frame = self.frames.get(job.job_id)
         if frame is not None:
             job.final_error_estimate = frame.error_estimate()
+            job.final_fireflies = frame.fireflies  # refreshed by the checkpoint if it moved
         self._dirty_jobs.add(job.job_id)
         self._ended.append(job.job_id)
 
@@ -705,6 +710,8 @@ class Farm:
             pipe = self.redis.pipeline(transaction=True)
             store.save_job(pipe, job, with_spec=True)
             pipe.execute()
+            if spec.denoise:
+                self.denoiser.warm_up()
             # Queue its first chunks now rather than at the loop's next pass.
             self.dispatch(self.clock())
             return job
@@ -825,6 +832,14 @@ class Farm:
             version = job.image_version
         return frame.denoise_input(version)
 
+    def record_denoised_change(self, job_id: str, change: float) -> None:
+        """The denoiser measured the job's denoised change; the job may stop on it."""
+        with self.lock:
+            job = self.jobs.get(job_id)
+            if job is not None and job.state not in FINAL_STATES:
+                job.denoised_change_measured(change)
+                self._dirty_jobs.add(job_id)
+
     def status(self, job: Job) -> dict[str, Any]:
         now = self.clock()
         spec = job.spec
@@ -832,9 +847,11 @@ class Farm:
         if frame is None:
             mean_samples = job.pixel_samples_done / spec.pixels
             error = job.final_error_estimate
+            fireflies = job.final_fireflies
         else:
             mean_samples = frame.mean_samples
             error = frame.error_estimate()
+            fireflies = frame.fireflies
         progress = min(1.0, mean_samples / spec.spp_cap)
         if spec.time_limit:
             progress = max(progress, min(1.0, job.elapsed(now) / spec.time_limit))
@@ -871,6 +888,7 @@ class Farm:
                 "spp": spec.spp_requested,
                 "time_limit": spec.time_limit,
                 "target_error": spec.target_error,
+                "denoised_change": spec.denoised_change,
             },
             "samples_done": mean_samples,
             "progress": progress,
@@ -890,6 +908,8 @@ class Farm:
             "biased": spec.settings.get("clamp", 0.0) > 0,
             "denoised_version": self._denoised_version(job),
             "denoise_error": self.denoiser.error(job.job_id) if spec.denoise else None,
+            "denoised_change": job.denoised_change,
+            "fireflies": fireflies,
             "stop_reason": self._stop_reason(job, elapsed, error),
             "tiles_in_flight": [
                 {"rect": list(c.rect), "worker": self._delivered.get(c.entry_id)}
@@ -898,7 +918,8 @@ class Farm:
         }
 
     def _denoised_version(self, job: Job) -> int | None:
-        """The image version the denoised image shows (the final one's once it is written)."""
+        """The image version the denoised image shows; once the job ended, only its final
+        denoised image's (a preview of the last version is not the final, high quality one)."""
         if not job.spec.denoise:
             return None
         if self._final_denoised(job.job_id) is not None:
@@ -916,6 +937,8 @@ class Farm:
         if job.state != "finished":
             return job.state if job.state in FINAL_STATES else None
         spec = job.spec
+        if job.denoised_converged:
+            return "denoised_change"
         if spec.time_limit is not None and elapsed >= spec.time_limit:
             return "time_limit"
         if spec.target_error is not None and error is not None and error <= spec.target_error:

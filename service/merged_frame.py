@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import threading
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -19,6 +20,7 @@ from fiiray.aov_layers import aov_layers
 from fiiray.imageio import ImageLayer
 from fiiray.render import ChunkBuffers, Rect
 from fiiray.service.denoiser import DenoiseInput
+from fiiray.service.fireflies import image_fireflies
 from fiiray.service.merger import JobImage
 
 
@@ -32,6 +34,10 @@ class MergedFrame:
         self.region_errors: list[float | None] = (
             image.region_errors(regions) if merged_before else [None] * len(regions)
         )
+        # The latest firefly report (refresh_fireflies), None before anything merged.
+        self.fireflies: dict[str, Any] | None = None
+        if merged_before:
+            self.refresh_fireflies()
 
     @property
     def pixel_samples(self) -> int:
@@ -68,11 +74,26 @@ class MergedFrame:
             return self.image.image(), self._layers()
 
     def denoise_input(self, version: int) -> DenoiseInput | None:
+        """The sampled pixels only: outside their bounding box every image is black."""
         with self.lock:
-            if self.image.pixel_samples == 0:
+            image = self.image
+            rect = image.sampled_rect()
+            if rect is None:
                 return None
-            aovs = {name: self.image.aov_image(name) for name in self.image.aovs}
-            return DenoiseInput(version, self.image.image(), aovs)
+            return DenoiseInput(
+                version,
+                image.image(rect),
+                {name: image.aov_image(name, rect) for name in image.aovs},
+                level=int(image.samples.min()),
+                origin=(rect[0], rect[1]),
+                frame=(image.height, image.width),
+            )
+
+    def refresh_fireflies(self) -> None:
+        """Work the firefly report out from the sums as they are (a pass over the frame)."""
+        with self.lock:
+            report = image_fireflies(self.image) if self.image.pixel_samples > 0 else None
+        self.fireflies = report
 
     def save(self, path: Path) -> None:
         """The checkpoint (JobImage.save: a temporary file renamed over the old one)."""

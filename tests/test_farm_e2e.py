@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -36,7 +37,7 @@ import fiiray
 from bench.metrics import relative_mse
 from fiiray import farm_protocol as fp
 from fiiray.cli import main as cli_main
-from fiiray.imageio import read_channels
+from fiiray.imageio import read_channels, tone_map
 from fiiray.service.redis_server import RedisServer
 
 CORNELL = SCENES / "cornell-box"
@@ -418,12 +419,19 @@ def test_submit_command_waits_and_writes_the_image(shared, tmp_path):
 def test_submit_command_denoises_and_keeps_the_raw_image(shared, tmp_path):
     out = tmp_path / "cornell.png"
     args = ["submit", str(CORNELL_FILE), "--spp", "4", "--resolution", "32x24", "--seed", "4"]
-    args += ["--denoise", "--server", shared.url, "--token", TOKEN, "-o", str(out)]
-    result = run_cli(*args)
+    args += ["--denoise", "--denoised-change", "0", "--server", shared.url, "--token", TOKEN]
+    result = run_cli(*args, "-o", str(out), "--view", "filmic")
     assert result.returncode == 0, result.stderr
     raw = fiiray.read_image(tmp_path / "cornell.raw.png")
     denoised = fiiray.read_image(out)
     assert raw.shape == denoised.shape == (24, 32, 3) and not np.array_equal(raw, denoised)
+    submitted = re.search(r"job (\w+) submitted", result.stdout)
+    assert submitted is not None, result.stdout
+    job = shared.job(submitted.group(1))
+    assert (job["stop"]["denoised_change"], job["stop_reason"]) == (0.0, "spp")
+    # Both PNGs through the chosen view: the raw one is the filmic view of the job's image.
+    expected = tone_map(shared.image(job["id"])[..., :3], view="filmic")
+    np.testing.assert_array_equal(np.round(raw * 255).astype(np.uint8), expected)
 
 
 def test_jobs_commands_list_show_steer_download_and_delete(

@@ -22,6 +22,7 @@ from types import FrameType
 from typing import Any
 
 from fiiray.cli_errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, CliError
+from fiiray.colour import DEFAULT_LOOK, DEFAULT_VIEW, LOOKS, VIEWS
 from fiiray.scene_info import scene_info
 from fiiray.settings import AOVS, INTEGRATORS, LIGHT_SAMPLERS, PSSMLT_INTEGRATORS
 
@@ -168,6 +169,19 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=_non_negative_int, help="random seed")
     r.add_argument(
         "--exposure", type=float, default=0.0, help="exposure in stops applied when writing"
+    )
+    r.add_argument(
+        "--view",
+        choices=list(VIEWS),
+        default=DEFAULT_VIEW,
+        help="display view of .png outputs: standard (the sRGB curve, default), filmic, aces "
+        "(ACES 1.0 SDR Video); .exr and .hdr stay scene-linear",
+    )
+    r.add_argument(
+        "--look",
+        choices=list(LOOKS),
+        default=DEFAULT_LOOK,
+        help="look applied in scene-linear before the view of .png outputs (default none)",
     )
     r.add_argument(
         "--aov",
@@ -355,7 +369,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     from fiiray.imageio import write_image
     from fiiray.progressive import render_progressive
     from fiiray.render import resolve_settings
-    from fiiray.render_output import raw_path, write_render
+    from fiiray.render_output import raw_path, render_metadata, write_render
 
     overrides: dict[str, Any] = {}
     if args.spp is not None:
@@ -418,6 +432,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         print("fiiray: stopped before the first pass finished; no image written", file=sys.stderr)
         return EXIT_INTERRUPTED if interrupted else EXIT_FAILURE
     done = result.buffers.samples[1]
+    fireflies = _firefly_report(result.buffers)
+    # What the files say of the render: its clamp (biased) and its fireflies.
+    metadata = {**render_metadata(settings), **({} if fireflies is None else fireflies.metadata())}
     denoised, denoise_error = None, None
     if args.denoise:
         from fiiray.denoise import DenoiseError, denoise_buffers
@@ -429,12 +446,17 @@ def cmd_render(args: argparse.Namespace) -> int:
     files = []
     try:
         for output in args.output:
+            display = {
+                "exposure": args.exposure,
+                "view": args.view,
+                "look": args.look,
+                "metadata": metadata,
+            }
             if denoise_error is not None:
-                write_image(raw_path(output), result.buffers.image(), exposure=args.exposure)
+                write_image(raw_path(output), result.buffers.image(), **display)
                 files.append(raw_path(output))
             else:
-                exposure = args.exposure
-                files += write_render(output, result.buffers, denoised=denoised, exposure=exposure)
+                files += write_render(output, result.buffers, denoised=denoised, **display)
     except (OSError, ValueError) as e:
         raise CliError(_one_line(e), EXIT_FAILURE) from e
     written = ", ".join(str(f) for f in files)
@@ -450,7 +472,18 @@ def cmd_render(args: argparse.Namespace) -> int:
         f"{result.passes} passes, {result.elapsed:.2f} s)",
         file=sys.stderr,
     )
+    if fireflies is not None:
+        print(f"fiiray: {fireflies.summary()}", file=sys.stderr)
     return EXIT_INTERRUPTED if interrupted else EXIT_OK
+
+
+def _firefly_report(buffers: Any) -> Any:
+    """The render's fireflies (fiiray.fireflies), or None for light tracing's splats."""
+    from fiiray.fireflies import find_fireflies
+
+    if buffers.splat is not None:
+        return None
+    return find_fireflies(buffers.radiance, buffers.radiance_sq, buffers.samples[1])
 
 
 def _write_strategy_images(

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from fiiray.cli_errors import EXIT_FAILURE, EXIT_INTERRUPTED, CliError
+from fiiray.colour import DEFAULT_LOOK, DEFAULT_VIEW, LOOKS, VIEWS
 from fiiray.farm_client import FarmClient, add_connection_arguments, connection
 from fiiray.settings import FILTERS, INTEGRATORS, PSSMLT_INTEGRATORS
 
@@ -33,6 +34,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     stop.add_argument("--time", type=float, metavar="SECONDS", help="time budget")
     stop.add_argument("--target-error", type=float, metavar="E", help="relative error to reach")
     s.add_argument("--name", help="the job's name (default: the scene's file and the size)")
+    s.add_argument(
+        "--denoised-change",
+        type=float,
+        metavar="C",
+        help="with --denoise: stop once the denoised image changes by less than C (relMSE) "
+        "when every pixel's samples double",
+    )
     s.add_argument("--seed", type=int)
     s.add_argument("--integrator", choices=INTEGRATORS)
     s.add_argument(
@@ -72,6 +80,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument(
         "-o", "--output", type=Path, help="wait, then write the final image (.exr or .png)"
     )
+    s.add_argument(
+        "--view", choices=list(VIEWS), default=DEFAULT_VIEW, help="display view of a .png -o"
+    )
+    s.add_argument("--look", choices=list(LOOKS), default=DEFAULT_LOOK, help="look of a .png -o")
     s.set_defaults(func=cmd_submit)
 
 
@@ -131,6 +143,8 @@ def job_body(args: argparse.Namespace) -> dict[str, Any]:
         body["stop"]["time_limit"] = args.time
     if args.target_error:
         body["stop"]["target_error"] = args.target_error
+    if args.denoised_change is not None:
+        body["stop"]["denoised_change"] = args.denoised_change
     for option in ("name", "seed", "integrator", "max_depth", "filter"):
         if getattr(args, option) is not None:
             body[option] = getattr(args, option)
@@ -176,15 +190,16 @@ def cmd_submit(args: argparse.Namespace) -> int:
         if args.output:
             ext = args.output.suffix.lower()
             image = f"/jobs/{job['id']}/image{ext}"
+            display = {"view": args.view, "look": args.look} if ext == ".png" else {}
             if not args.denoise:
-                client.save(image, "image", args.output)
+                client.save(image, "image", args.output, **display)
                 return 0
             _wait_for_final_denoise(client, job)
-            client.save(image, "denoised image", args.output, denoised="true")
+            client.save(image, "denoised image", args.output, denoised="true", **display)
             if ext == ".png":
                 from fiiray.render_output import raw_path
 
-                client.save(image, "image", raw_path(args.output))
+                client.save(image, "image", raw_path(args.output), **display)
     return 0
 
 
