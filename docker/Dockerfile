@@ -16,10 +16,11 @@ COPY . .
 ENV FIIRAY_NATIVE_ARCH=OFF \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
     PIP_ROOT_USER_ACTION=ignore
-# Wheels for fiiray and every dependency, so the runtime stage installs offline and needs no
-# compiler. The cache mount keeps downloaded wheels between builds.
+# Wheels for fiiray and every dependency (the denoiser, Open Image Denoise, included), so the
+# runtime stage installs offline and needs no compiler. The cache mount keeps downloaded wheels
+# between builds.
 RUN --mount=type=cache,target=/root/.cache/pip \
-    pip wheel . -w /wheels
+    pip wheel ".[denoise]" -w /wheels
 
 FROM ${PYTHON_IMAGE} AS runtime
 ENV PYTHONUNBUFFERED=1 \
@@ -28,7 +29,7 @@ ENV PYTHONUNBUFFERED=1 \
     PIP_ROOT_USER_ACTION=ignore
 # Bind-mount the wheels instead of COPYing them: they would stay in a layer otherwise.
 RUN --mount=type=bind,from=builder,source=/wheels,target=/wheels \
-    pip install --no-index --find-links /wheels fiiray
+    pip install --no-index --find-links /wheels "fiiray[denoise]"
 # /data is created here, owned by fiiray, because a fresh named volume mounted on it copies
 # this ownership; no VOLUME line, so worker containers do not each get an anonymous volume.
 RUN useradd --system --user-group --uid 10001 --create-home --home-dir /home/fiiray fiiray \
