@@ -25,6 +25,7 @@ import redis
 
 from fiiray import farm_protocol as fp
 from fiiray.imageio import encode_image, read_image, write_image
+from fiiray.render_output import render_metadata
 from fiiray.service import store
 from fiiray.service.chunk_plan import MIN_ROUNDS_BEFORE_CONVERGED
 from fiiray.service.chunk_state_machine import Chunk, ChunkState, FailOutcome
@@ -677,9 +678,11 @@ class Farm:
             failure = None
             if picture is not None:
                 rgb, layers = picture
+                metadata = render_metadata(job.spec.settings)
                 try:
-                    write_image(self.final_image_path(job_id, "exr"), rgb, layers=layers)
-                    write_image(self.final_image_path(job_id, "png"), rgb)
+                    exr = self.final_image_path(job_id, "exr")
+                    write_image(exr, rgb, layers=layers, metadata=metadata)
+                    write_image(self.final_image_path(job_id, "png"), rgb, metadata=metadata)
                 except OSError as e:
                     failure = e
             with self.lock:
@@ -775,13 +778,14 @@ class Farm:
         """The job's image so far as an EXR with its AOV layers (once it ended, the final file),
         or None before anything merged."""
         with self.lock:
-            frame = self.frames.get(job_id)
-        if frame is not None:
+            frame, job = self.frames.get(job_id), self.jobs.get(job_id)
+        if frame is not None and job is not None:
             picture = frame.rgb_and_layers()
             if picture is None:
                 return None
             rgb, layers = picture
-            return encode_image(rgb, ".exr", layers=layers)
+            metadata = render_metadata(job.spec.settings)
+            return encode_image(rgb, ".exr", layers=layers, metadata=metadata)
         path = self.final_image_path(job_id, "exr")
         return path.read_bytes() if path.exists() else None
 

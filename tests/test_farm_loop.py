@@ -10,6 +10,7 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import OpenImageIO as oiio
 import pytest
 import redis
 
@@ -388,6 +389,24 @@ def test_a_jobs_aovs_are_merged_and_served_as_exr_layers(client, tmp_path):
     assert sorted(final) == ["Albedo.B", "Albedo.G", "Albedo.R", "B", "Depth.Z", "G", "R"]
     np.testing.assert_allclose(final["Depth.Z"], AOV_VALUE)
     np.testing.assert_allclose(final["R"], 1.0)
+
+
+def test_a_clamped_jobs_images_say_they_are_biased(client, tmp_path):
+    clock = FakeClock()
+    heartbeat(client, "w1", clock.now)
+    farm = make_farm(client, tmp_path, clock)
+    settings = dataclasses.asdict(RenderSettings(width=8, height=4, spp=8, clamp=2.5))
+    submit_and_start(client, farm, spec(settings=settings), "w1")
+    run_all(client, farm)
+    assert farm.jobs["job1"].state == "finished"
+    running = tmp_path / "final.exr"
+    running.write_bytes(farm.exr("job1"))
+    for path in (running, farm.final_image_path("job1", "exr")):
+        header = oiio.ImageInput.open(str(path))
+        spec_ = header.spec()
+        header.close()
+        assert spec_.get_int_attribute("fiiray:biased") == 1, path
+        assert spec_.get_float_attribute("fiiray:clamp") == 2.5, path
 
 
 def read_exr_channels(path: Path, data: bytes | None) -> dict[str, np.ndarray]:
