@@ -99,6 +99,19 @@ def free_port(host: str = "127.0.0.1") -> int:
         return int(sock.getsockname()[1])
 
 
+def port_is_free(host: str, port: int) -> bool:
+    """Whether nobody listens on `port` now (same race as free_port). SO_REUSEADDR, as
+    redis-server sets it: connections of an earlier server still in TIME_WAIT do not count."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as sock:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
 def _is_loopback(host: str) -> bool:
     if host == "localhost":
         return True
@@ -182,7 +195,9 @@ class RedisServer:
         kept = self._kept_port() if self._pick_port else None
         for attempt in range(1, _START_ATTEMPTS + 1):
             if self._pick_port:
-                self.port = kept if kept is not None and attempt == 1 else free_port(self.host)
+                # A kept port someone else holds now would only answer (or hang) as theirs.
+                reuse = kept is not None and attempt == 1 and port_is_free(self.host, kept)
+                self.port = kept if reuse else free_port(self.host)
             log_offset = self.log_path.stat().st_size if self.log_path.exists() else 0
             self._spawn(executable)
             try:
