@@ -132,13 +132,21 @@ class FarmHarness:
         self.service.wait()
 
     def start_worker(
-        self, threads: int = 1, *, ask_api_for_redis: bool = False, grace: float = 10.0
+        self,
+        threads: int = 1,
+        *,
+        ask_api_for_redis: bool = False,
+        grace: float = 10.0,
+        launcher: tuple[str, ...] = (),
     ) -> subprocess.Popen[bytes]:
+        """A `fiiray worker` process; `launcher` runs it through another command (e.g. `ip netns
+        exec NS`, to put it on a network host of its own)."""
         n = len(self.workers)
         redis_args = [] if ask_api_for_redis else ["--redis", self.redis_url]
         log = open(self.tmp_path / f"worker{n}.log", "ab")  # noqa: SIM115
         worker = subprocess.Popen(
             [
+                *launcher,
                 sys.executable,
                 "-m",
                 "fiiray.cli",

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -94,34 +93,8 @@ def remote_farm(tmp_path: Path, hosts: Hosts) -> Iterator[FarmHarness]:
 def start_remote_worker(farm: FarmHarness, hosts: Hosts, name: str) -> subprocess.Popen[bytes]:
     """A worker in `name`'s namespace that knows only the API's address; it asks the API for
     the Redis URL (and its password) and downloads the scene's bundle from it."""
-    log = open(farm.tmp_path / f"worker-{name}.log", "ab")  # noqa: SIM115 - lives with it
-    worker = subprocess.Popen(
-        [
-            "ip",
-            "netns",
-            "exec",
-            hosts.namespaces[name],
-            sys.executable,
-            "-m",
-            "fiiray.cli",
-            "worker",
-            "--api",
-            farm.url,
-            "--threads",
-            "1",
-            "--heartbeat",
-            "0.3",
-            "--shutdown-grace",
-            "2",
-            "--cache",
-            str(farm.tmp_path / f"cache-{name}"),
-        ],
-        env=farm.env,
-        stdout=log,
-        stderr=subprocess.STDOUT,
-    )
-    farm.workers.append(worker)
-    return worker
+    launcher = ("ip", "netns", "exec", hosts.namespaces[name])
+    return farm.start_worker(ask_api_for_redis=True, grace=2, launcher=launcher)
 
 
 def _hosts_that_rendered(farm: FarmHarness) -> int:
@@ -129,15 +102,26 @@ def _hosts_that_rendered(farm: FarmHarness) -> int:
     return sum(w["samples_per_second"] > 0 for w in farm.client.get("/api/v1/workers").json())
 
 
+def _job_on_both_hosts(farm: FarmHarness, hosts: Hosts, spp: int, chunk: int, seed: int) -> dict:
+    """The Cornell box at 48 x 32 in 16-pixel tiles, a worker on each host."""
+    scene_id = farm.upload(CORNELL)
+    for name in hosts.namespaces:
+        start_remote_worker(farm, hosts, name)
+    return farm.submit(
+        scene_id,
+        width=48,
+        height=32,
+        tile_size=16,
+        samples_per_chunk=chunk,
+        seed=seed,
+        stop={"spp": spp},
+    )
+
+
 def test_a_job_renders_across_two_hosts_equal_to_the_local_render(
     remote_farm: FarmHarness, hosts: Hosts
 ) -> None:
-    scene_id = remote_farm.upload(CORNELL)
-    for name in hosts.namespaces:
-        start_remote_worker(remote_farm, hosts, name)
-    job = remote_farm.submit(
-        scene_id, width=48, height=32, tile_size=16, samples_per_chunk=32, seed=3, stop={"spp": 256}
-    )
+    job = _job_on_both_hosts(remote_farm, hosts, spp=256, chunk=32, seed=3)
     done = remote_farm.wait(job["id"], timeout=120)
     assert _hosts_that_rendered(remote_farm) == 2
     assert_same_image(remote_farm.image(job["id"]), reference_image(CORNELL_FILE, done))
@@ -146,19 +130,8 @@ def test_a_job_renders_across_two_hosts_equal_to_the_local_render(
 def test_a_host_whose_link_goes_down_has_its_chunks_rendered_by_the_other(
     remote_farm: FarmHarness, hosts: Hosts
 ) -> None:
-    scene_id = remote_farm.upload(CORNELL)
-    for name in hosts.namespaces:
-        start_remote_worker(remote_farm, hosts, name)
     spp = 4096
-    job = remote_farm.submit(
-        scene_id,
-        width=48,
-        height=32,
-        tile_size=16,
-        samples_per_chunk=256,
-        seed=4,
-        stop={"spp": spp},
-    )
+    job = _job_on_both_hosts(remote_farm, hosts, spp=spp, chunk=256, seed=4)
     remote_farm.wait_for(
         lambda: _hosts_that_rendered(remote_farm) == 2, timeout=60, what="both hosts rendering"
     )
