@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from farm_harness import REPO, SCENES, served_farm
 
-from bench.farm_latency import Poller, timed
+from bench.latency_probe import Poller, timed
 
 WIDTH, HEIGHT, TILE = 2048, 1024, 512
 # Generous for a 2-core machine shared with other work (p99 70-150 ms at load average 11);
