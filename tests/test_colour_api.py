@@ -22,10 +22,9 @@ def test_image_png_takes_a_view_and_a_look_and_names_the_known_ones(
         # Merged samples without a worker: a ramp over ten stops, so the views differ.
         ramp = (0.01 * 2.0 ** np.linspace(0, 10, 36)).reshape(2, 6, 3)
         farm = client.app.state.farm
-        with farm.lock:
-            farm.images[job_id].add(
-                "x", ChunkBuffers(ramp, np.ones((2, 6)), ramp**2, (0, 0, 6, 2), (0, 1))
-            )
+        farm.frames[job_id].add(
+            "x", ChunkBuffers(ramp, np.ones((2, 6)), ramp**2, (0, 0, 6, 2), (0, 1)), 0
+        )
         linear = np.frombuffer(client.get(f"/api/v1/jobs/{job_id}/image.f32").content, "<f4")
         linear = linear.reshape(2, 6, 3)
         url = f"/api/v1/jobs/{job_id}/image.png"
