@@ -7,7 +7,8 @@
 
 namespace fiiray {
 
-// `max` <= 0: no clamp.
+// `max` <= 0: no clamp. A non-finite `l` stays non-finite (NaN compares false; inf scales to
+// NaN), so callers find it afterwards as they would unclamped.
 inline Spectrum clamp_radiance(const Spectrum& l, float max) {
     if (!(max > 0)) return l;
     float m = max_component(l);

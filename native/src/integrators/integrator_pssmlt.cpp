@@ -33,7 +33,7 @@ class RecordingSink final : public SplatSink {
 public:
     RecordingSink(std::vector<Contribution>& out, float weight, float clamp) : out_(out), weight_(weight), clamp_(clamp) {}
     void splat(Vec2 ndc, const Spectrum& value) override {
-        out_.push_back({ndc, (is_finite(value) ? clamp_radiance(value, clamp_) : value) * weight_});
+        out_.push_back({ndc, clamp_radiance(value, clamp_) * weight_});
     }
 
 private:
@@ -75,7 +75,7 @@ public:
         RecordingSink sink(out, splat_weight_, clamp_);
         Spectrum l = integrator_->li(ctx_, camera_->generate_ray(ndc, lens), sampler,
                                      integrator_->splats() ? &sink : nullptr);
-        if (!is_black(l)) out.push_back({ndc, is_finite(l) ? clamp_radiance(l, clamp_) : l});
+        if (!is_black(l)) out.push_back({ndc, clamp_radiance(l, clamp_)});
         float brightness = 0;
         for (const Contribution& c : out) {
             if (!is_finite(c.value)) {

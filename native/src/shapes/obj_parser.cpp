@@ -32,18 +32,18 @@ private:
     std::string_view rest_;
 };
 
-bool parse_number(std::string_view token, double& out) {
-    if (!token.empty() && token[0] == '+') token.remove_prefix(1);  // C's strtod takes a '+'
+// The whole token as a number (double) or a whole number (int64_t); a leading '+' is taken, as
+// C's strtod takes it.
+template <typename T>
+bool parse_token(std::string_view token, T& out) {
+    if (!token.empty() && token[0] == '+') token.remove_prefix(1);
     if (token.empty() || token[0] == '+') return false;
     auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), out);
     return ec == std::errc() && end == token.data() + token.size();
 }
 
-bool parse_index(std::string_view part, int64_t& out) {
-    if (!part.empty() && part[0] == '+') part.remove_prefix(1);
-    if (part.empty() || part[0] == '+') return false;
-    auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), out);
-    return ec == std::errc() && end == part.data() + part.size();
+ObjError obj_error(int64_t line, std::string message, std::string_view token, std::string_view part) {
+    return {line + 1, std::move(message), std::string(token), std::string(part)};
 }
 
 std::string shortest(float v) {
@@ -151,7 +151,7 @@ public:
 
 private:
     bool fail(int64_t line, std::string message, std::string_view token = {}, std::string_view part = {}) {
-        out_.error = ObjError{line + 1, std::move(message), std::string(token), std::string(part)};
+        out_.error = obj_error(line, std::move(message), token, part);
         return false;
     }
 
@@ -178,7 +178,7 @@ private:
         int count = 0;
         for (std::string_view token; tokens.next(token); ++count) {
             double v;
-            if (!parse_number(token, v)) return fail(line, "{token} is not a number", token);
+            if (!parse_token(token, v)) return fail(line, "{token} is not a number", token);
             if (count < width) values[count] = float(v);
         }
         if (count < least)
@@ -213,7 +213,7 @@ private:
             std::string_view parts[3] = {c.v, c.vt, c.vn};
             bool given[3] = {true, c.has_vt, c.has_vn};
             for (int k = 0; k < 3; ++k)
-                if (given[k] && !parse_index(parts[k], raw[k]))
+                if (given[k] && !parse_token(parts[k], raw[k]))
                     return fail(line, "face corner {token} has {part}, not a whole number", token, parts[k]);
             out_.v.push_back(encode(raw[0], out_.positions.size() / 3));
             out_.vt.push_back(c.has_vt ? encode(raw[1], out_.uvs.size() / 2) : kZero);
@@ -274,10 +274,7 @@ public:
 
 private:
     bool fail(int64_t line, std::string message, std::string_view token = {}, std::string_view part = {}) {
-        error_.line = line + 1;
-        error_.message = std::move(message);
-        error_.token = std::string(token);
-        error_.part = std::string(part);
+        error_ = obj_error(line, std::move(message), token, part);
         return false;
     }
 
@@ -352,7 +349,7 @@ private:
         CornerText c;
         split_corner(token, c);
         int64_t value = 0;
-        parse_index(kind == 0 ? c.v : kind == 1 ? c.vt : c.vn, value);
+        parse_token(kind == 0 ? c.v : kind == 1 ? c.vt : c.vn, value);
         std::string reason = value == 0 ? "index 0 is not valid: OBJ indices count from 1"
                                         : "index " + std::to_string(value) + " refers to no '" + keywords[kind] +
                                               "' line: the file has " + std::to_string(total) + " (" +
