@@ -8,6 +8,7 @@ BVH build). The first run is shown separately as it also pays one-time costs.
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from collections.abc import Callable
@@ -89,20 +90,45 @@ def _time_load(scene: Path) -> tuple[float, float, float]:
     return total, parse, build
 
 
-def _mitsuba_call(mi: Any, function: str, argument: object) -> object:
-    return getattr(mi, function)(argument)
-
-
 def _seconds(read: Callable[[], object]) -> float:
     start = time.perf_counter()
     read()
     return time.perf_counter() - start
 
 
+def _mitsuba_variants() -> list[str]:
+    """Mitsuba's CPU variants that load here: scalar_rgb, and llvm_ad_rgb where an LLVM it can
+    use is installed (DRJIT_LIBLLVM_PATH). Which is faster depends on the file (llvm reads PLY
+    five times as fast, OBJ alike), so every row takes the faster."""
+    try:
+        from bench.peers.mitsuba_scene import import_mitsuba
+    except ImportError:
+        return []
+    variants = []
+    # Without an LLVM named, the llvm variant can abort the process rather than raise.
+    candidates = (
+        ("scalar_rgb", "llvm_ad_rgb") if os.environ.get("DRJIT_LIBLLVM_PATH") else ("scalar_rgb",)
+    )
+    for variant in candidates:
+        try:
+            import_mitsuba(variant)
+        except (ImportError, ValueError, RuntimeError):  # not installed, or no LLVM
+            continue
+        variants.append(variant)
+    return variants
+
+
+def _mitsuba_load(variant: str, function: str, argument: object) -> object:
+    import mitsuba as mi
+
+    mi.set_variant(variant)
+    return getattr(mi, function)(argument)
+
+
 def _mesh_file_rows(folder: Path, mesh: meshes.Mesh, repeats: int) -> tuple[list[list[Any]], str]:
     """Reading the mesh (positions and uvs) from text OBJ and binary PLY: fiiRay's readers and,
-    where it is installed, Mitsuba's (scalar_rgb; its mesh loading is the same in every
-    variant), alternating run by run."""
+    where it is installed, Mitsuba's in its faster variant for each, alternating run by run."""
+    from fiiray import load_scene
     from fiiray.meshio import MeshData, read_obj, read_ply, write_obj, write_ply
 
     uvs = (mesh.positions[:, :2] * 0.5 + 0.5).astype(np.float32)
@@ -110,15 +136,8 @@ def _mesh_file_rows(folder: Path, mesh: meshes.Mesh, repeats: int) -> tuple[list
     files = {"obj": folder / "terrain.obj", "ply": folder / "terrain.ply"}
     write_obj(files["obj"], data)
     write_ply(files["ply"], data)
-    try:
-        from bench.peers.mitsuba_scene import import_mitsuba
-
-        mi: Any = import_mitsuba()
-        note = ""
-    except ImportError:
-        mi, note = None, "Mitsuba 3 is not installed (the peers extra): its column is empty."
-    from fiiray import load_scene
-
+    variants = _mitsuba_variants()
+    note = "" if variants else "Mitsuba 3 is not installed (the peers extra): its column is empty."
     readers = {"obj": read_obj, "ply": read_ply}
     rows: list[list[Any]] = []
     for kind, path in files.items():
@@ -126,25 +145,26 @@ def _mesh_file_rows(folder: Path, mesh: meshes.Mesh, repeats: int) -> tuple[list
         # included) by each renderer.
         scene = folder / f"mitsuba-{kind}.xml"
         scene.write_text(_MITSUBA_SCENE.format(kind=kind, file=path.name), encoding="utf-8")
-        cases: dict[str, tuple[Callable[[], object], Callable[[], object]]] = {
+        cases: dict[str, tuple[Callable[[], object], tuple[str, object]]] = {
             "mesh": (
                 partial(readers[kind], path),
-                partial(_mitsuba_call, mi, "load_dict", {"type": kind, "filename": str(path)}),
+                ("load_dict", {"type": kind, "filename": str(path)}),
             ),
-            "scene": (
-                partial(load_scene, scene),
-                partial(_mitsuba_call, mi, "load_file", str(scene)),
-            ),
+            "scene": (partial(load_scene, scene), ("load_file", str(scene))),
         }
-        for what, (ours_fn, theirs_fn) in cases.items():
-            ours, theirs = float("inf"), None
+        for what, (ours_fn, (function, argument)) in cases.items():
+            ours = float("inf")
+            theirs = {variant: float("inf") for variant in variants}
             for _ in range(repeats):
                 ours = min(ours, _seconds(ours_fn))
-                if mi is not None:
-                    load = _seconds(theirs_fn)
-                    theirs = load if theirs is None else min(theirs, load)
-            ratio = None if theirs is None else theirs / ours
-            rows.append([f".{kind} {what}", path.stat().st_size / 2**20, ours, theirs, ratio])
+                for variant in variants:
+                    load = _seconds(partial(_mitsuba_load, variant, function, argument))
+                    theirs[variant] = min(theirs[variant], load)
+            best = min(theirs, key=theirs.__getitem__) if theirs else None
+            seconds = None if best is None else theirs[best]
+            ratio = None if seconds is None else seconds / ours
+            size = path.stat().st_size / 2**20
+            rows.append([f".{kind} {what}", size, ours, seconds, best or "", ratio])
     return rows, note
 
 
@@ -190,11 +210,22 @@ def run(cfg: BenchConfig) -> Section:
         "",
         f"The same {mesh.triangles:,}-triangle mesh with uvs as a text OBJ and a binary PLY, read "
         "by fiiray.meshio (read_obj: the native parser; read_ply: plyfile) and by Mitsuba 3's "
-        "`obj` / `ply` shapes (mi.load_dict, which also computes vertex normals); then a "
+        "`obj` / `ply` shapes in the faster of its CPU variants for each row (mi.load_dict, which "
+        "also computes vertex normals); then a "
         "Mitsuba scene file holding it, loaded whole by fiiray.load_scene and mi.load_file "
         f"(each building its acceleration structure). Best of {cfg.repeats}, alternating. "
         f"{file_note}",
         "",
-        table(["file, loaded as", "MiB", "fiiRay s", "Mitsuba 3 s", "Mitsuba / fiiRay"], file_rows),
+        table(
+            [
+                "file, loaded as",
+                "MiB",
+                "fiiRay s",
+                "Mitsuba 3 s",
+                "its variant",
+                "Mitsuba / fiiRay",
+            ],
+            file_rows,
+        ),
     ]
     return Section("(c) Scene load time", "\n".join(body), notes=notes)
