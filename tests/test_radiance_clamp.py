@@ -73,7 +73,7 @@ def test_a_clamp_above_every_sample_changes_nothing(
 
 
 @pytest.mark.parametrize("integrator", ["path", "light", "bidir", "pssmlt"])
-def test_a_low_clamp_takes_energy_from_bright_samples_only(
+def test_a_lower_clamp_takes_more_energy_on_every_integrator(
     glass_room: _native.Scene, integrator: str
 ) -> None:
     free = _image(glass_room, integrator)

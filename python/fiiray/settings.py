@@ -101,7 +101,7 @@ def _check_aovs(aovs: Any, integrator: str) -> tuple[str, ...]:
             "use the path, simple, light or bidir integrator for AOVs"
         )
     split = [n for n in names if n in SPLIT_AOVS]
-    if split and integrator not in ("path", "simple"):
+    if split and integrator in SPLATTING_INTEGRATORS:
         raise ValueError(
             f"the {' and '.join(split)} AOV{'s' if len(split) > 1 else ''} split path "
             f"tracing's own estimate; render with the path or simple integrator, not {integrator}"
